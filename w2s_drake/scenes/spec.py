@@ -1,0 +1,221 @@
+"""The scene spec: a typed, YAML round-trippable description of one tabletop scene.
+
+Poses are in the world frame W, whose origin is the robot base (panda_link0) and whose
+xy-plane is the table top (the robot stands on the table). Lengths in metres, masses in
+kilograms. Shapes are a tagged union (``!Box``, ``!Cylinder``, ``!Sphere``, ``!Mesh``)
+so a hand-written YAML with only primitive obstacles loads::
+
+    env_type: 1
+    seed: 0
+    task: grasp
+    target:
+      name: target
+      shape: !Box {size: [0.05, 0.05, 0.12]}
+      X_WO: {translation: [0.55, 0.0, 0.06]}
+    obstacles:
+    - name: can
+      shape: !Cylinder {radius: 0.04, length: 0.15}
+      X_WO: {translation: [0.5, 0.2, 0.075], rotation: !Rpy {deg: [0, 0, 30]}}
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import math
+from pathlib import Path
+from typing import Union
+
+from pydrake.common.schema import Transform
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+
+from w2s_drake.fileio import atomic_write_text
+
+TASKS = ("grasp", "place")
+ENV_TYPES = (1, 2, 3, 4, 5, 6)
+
+
+class SceneSpecError(ValueError):
+    """A scene spec is malformed, incomplete, or physically impossible."""
+
+
+@dc.dataclass
+class Box:
+    """An axis-aligned box in the object frame O, centred at O."""
+
+    size: list[float] = dc.field(default_factory=lambda: [0.05, 0.05, 0.05])  # m
+
+
+@dc.dataclass
+class Cylinder:
+    """A cylinder along O's z axis, centred at O."""
+
+    radius: float = 0.03  # m
+    length: float = 0.1  # m
+
+
+@dc.dataclass
+class Sphere:
+    """A sphere centred at O."""
+
+    radius: float = 0.03  # m
+
+
+@dc.dataclass
+class Mesh:
+    """A triangle mesh (OBJ) in O. Collision uses its convex decomposition.
+
+    ``path`` is absolute or relative to the YAML file that names it.
+    """
+
+    path: str = ""
+    scale: float = 1.0
+
+
+Shape = Union[Box, Cylinder, Sphere, Mesh]
+
+
+@dc.dataclass
+class SceneObject:
+    """One rigid object of the scene."""
+
+    # Unique name; becomes the Drake model instance name.
+    name: str = ""
+    # Geometry in the object frame O.
+    shape: Shape = dc.field(default_factory=Box)
+    # Pose of O in the world frame.
+    X_WO: Transform = dc.field(default_factory=Transform)
+    # Mass in kg (ignored when fixed).
+    mass: float = 0.1
+    # Welded to the world (structures, the table) instead of a free body.
+    fixed: bool = False
+    # Visual colour, RGBA in [0, 1].
+    rgba: list[float] = dc.field(default_factory=lambda: [0.6, 0.6, 0.6, 1.0])
+    # Library provenance ("category/index/seed"), empty for hand-made objects.
+    source: str = ""
+
+
+@dc.dataclass
+class Table:
+    """The table: a box whose top face is the world xy-plane."""
+
+    # Extents of the table top in x, y, and its thickness, m.
+    size: list[float] = dc.field(default_factory=lambda: [1.4, 1.6, 0.05])
+    # Centre of the top face in world x, y (the robot base is at the origin).
+    center_xy: list[float] = dc.field(default_factory=lambda: [0.45, 0.0])
+
+
+@dc.dataclass
+class SceneSpec:
+    """A whole scene: table, target, obstacles, structure parts, container."""
+
+    # Environment type 1-6 (DESIGN §4); 0 marks an open demonstration scene.
+    env_type: int = 1
+    # The seed the scene was generated from.
+    seed: int = 0
+    # "grasp" or "place".
+    task: str = "grasp"
+    table: Table = dc.field(default_factory=Table)
+    # The object to grasp (grasp task) or the held object (place task).
+    target: SceneObject = dc.field(
+        default_factory=lambda: SceneObject(name="target", rgba=[0.2, 0.8, 0.2, 1.0])
+    )
+    # Free or fixed clutter.
+    obstacles: list[SceneObject] = dc.field(default_factory=list)
+    # Fixed structure parts (walls, shelves, cubbies).
+    structure: list[SceneObject] = dc.field(default_factory=list)
+    # The container for the place task.
+    container: SceneObject | None = None
+
+    def all_objects(self) -> list[SceneObject]:
+        """Target, obstacles, structure and container, in that order."""
+        objects = [self.target, *self.obstacles, *self.structure]
+        if self.container is not None:
+            objects.append(self.container)
+        return objects
+
+    def validate(self) -> None:
+        """Raises SceneSpecError naming the first bad field."""
+        if self.env_type not in (0, *ENV_TYPES):
+            raise SceneSpecError(
+                f"env_type: {self.env_type!r} is not one of 0 (open) or {ENV_TYPES}"
+            )
+        if self.task not in TASKS:
+            raise SceneSpecError(f"task: {self.task!r} is not one of {TASKS}")
+        if len(self.table.size) != 3 or min(self.table.size) <= 0:
+            raise SceneSpecError(f"table.size: need 3 positive values, got {self.table.size}")
+        if len(self.table.center_xy) != 2:
+            raise SceneSpecError(f"table.center_xy: need 2 values, got {self.table.center_xy}")
+        if self.task == "place" and self.container is None:
+            raise SceneSpecError("container: the place task needs a container")
+        names = set()
+        fields = [("target", self.target)]
+        fields += [(f"obstacles[{i}]", o) for i, o in enumerate(self.obstacles)]
+        fields += [(f"structure[{i}]", o) for i, o in enumerate(self.structure)]
+        if self.container is not None:
+            fields.append(("container", self.container))
+        for field, obj in fields:
+            _validate_object(field, obj)
+            if obj.name in names:
+                raise SceneSpecError(f"{field}.name: {obj.name!r} is used twice")
+            names.add(obj.name)
+        if self.target.fixed:
+            raise SceneSpecError("target.fixed: the target must be a free body")
+
+
+def _validate_object(field: str, obj: SceneObject) -> None:
+    if not obj.name or not obj.name.replace("_", "").isalnum():
+        raise SceneSpecError(f"{field}.name: {obj.name!r} must be non-empty [A-Za-z0-9_]")
+    shape = obj.shape
+    if isinstance(shape, Box):
+        if len(shape.size) != 3 or min(shape.size) <= 0:
+            raise SceneSpecError(f"{field}.shape.size: need 3 positive values, got {shape.size}")
+    elif isinstance(shape, (Cylinder, Sphere)):
+        dims = [shape.radius] + ([shape.length] if isinstance(shape, Cylinder) else [])
+        if min(dims) <= 0 or not all(math.isfinite(d) for d in dims):
+            raise SceneSpecError(f"{field}.shape: dimensions must be positive, got {shape}")
+    elif isinstance(shape, Mesh):
+        if not shape.path:
+            raise SceneSpecError(f"{field}.shape.path: a Mesh needs a path to an OBJ file")
+        if not Path(shape.path).is_file():
+            raise SceneSpecError(f"{field}.shape.path: mesh file {shape.path!r} does not exist")
+        if shape.scale <= 0:
+            raise SceneSpecError(f"{field}.shape.scale: must be positive, got {shape.scale}")
+    if not obj.fixed and not obj.mass > 0:
+        raise SceneSpecError(f"{field}.mass: a free body needs a positive mass, got {obj.mass}")
+    if len(obj.rgba) != 4:
+        raise SceneSpecError(f"{field}.rgba: need 4 values, got {obj.rgba}")
+    p = obj.X_WO.translation
+    if len(p) != 3 or not all(math.isfinite(float(v)) for v in p):
+        raise SceneSpecError(f"{field}.X_WO.translation: need 3 finite values, got {p}")
+
+
+def load_scene(path: str | Path) -> SceneSpec:
+    """Loads and validates a scene YAML; relative mesh paths resolve against its folder."""
+    path = Path(path)
+    if not path.is_file():
+        raise SceneSpecError(f"scene file {str(path)!r} does not exist")
+    return scene_from_yaml(path.read_text(), base_dir=path.parent)
+
+
+def scene_from_yaml(text: str, *, base_dir: Path | None = None) -> SceneSpec:
+    """Parses and validates scene YAML text."""
+    try:
+        scene = yaml_load_typed(schema=SceneSpec, data=text)
+    except RuntimeError as e:  # Drake's yaml reader names the bad key in its message.
+        raise SceneSpecError(f"malformed scene YAML: {e}") from None
+    if base_dir is not None:
+        for obj in scene.all_objects():
+            if isinstance(obj.shape, Mesh) and not Path(obj.shape.path).is_absolute():
+                obj.shape.path = str((base_dir / obj.shape.path).resolve())
+    scene.validate()
+    return scene
+
+
+def scene_to_yaml(scene: SceneSpec) -> str:
+    """Serialises a scene to YAML text (round-trips through scene_from_yaml)."""
+    return yaml_dump_typed(scene)
+
+
+def save_scene(scene: SceneSpec, path: str | Path) -> None:
+    """Writes a scene YAML atomically."""
+    atomic_write_text(Path(path), scene_to_yaml(scene))
