@@ -1,0 +1,52 @@
+"""``w2s bench``: the project's performance benchmarks.
+
+Each package with benchmarks has a ``benchmarks.py`` whose ``run(quick: bool)`` returns
+a dict of figures whose keys name the figure and its unit (``perception_160x120_ms``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import platform
+
+import os
+
+# group -> module with run(quick) -> dict[str, float | int | str]
+GROUPS = {
+    "perception": "w2s_drake.perception.benchmarks",
+    "station": "w2s_drake.station_benchmarks",
+    "scenes": "w2s_drake.scenes.benchmarks",
+    "planning": "w2s_drake.planning.benchmarks",
+}
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("bench", help="run the performance benchmarks")
+    p.add_argument(
+        "--only", default="", help=f"comma-separated groups of {sorted(GROUPS)}"
+    )
+    p.add_argument("--quick", action="store_true", help="fewer repetitions")
+    p.add_argument("--json", action="store_true", help="JSON on the last line")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    groups = [g for g in args.only.split(",") if g] or list(GROUPS)
+    unknown = sorted(set(groups) - set(GROUPS))
+    if unknown:
+        raise ValueError(f"unknown benchmark groups {unknown}; known: {sorted(GROUPS)}")
+    figures: dict[str, object] = {
+        "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
+        "cpu_count": os.cpu_count(),
+    }
+    for group in groups:
+        module = importlib.import_module(GROUPS[group])
+        results = module.run(quick=args.quick)
+        for key, value in results.items():
+            print(f"{key:48s} {value}")
+        figures.update(results)
+    if args.json:
+        print(json.dumps(figures, sort_keys=True))
+    return 0

@@ -1,0 +1,47 @@
+"""The ``w2s`` console script: one subcommand per module in w2s_drake.cli."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# verb -> module; each module has register(subparsers) that adds its parser and sets
+# ``func`` (called with the parsed args; returns the exit code).
+VERBS = {
+    "demo": "w2s_drake.cli.demo",
+    "scene": "w2s_drake.cli.scene",
+    "plan": "w2s_drake.cli.plan",
+    "bench": "w2s_drake.cli.bench",
+}
+
+
+class UserError(Exception):
+    """An error caused by the user's input; printed without a traceback."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="w2s", description="w2s_drake: where to start a skill in clutter."
+    )
+    subparsers = parser.add_subparsers(dest="verb", required=True)
+    for module in VERBS.values():
+        importlib.import_module(module).register(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (UserError, ValueError, FileNotFoundError) as e:
+        # Bad input: a one-line message naming what was wrong, no traceback.
+        print(f"w2s {args.verb}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"w2s {args.verb}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
