@@ -9,9 +9,8 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
-import platform
-
 import os
+import platform
 
 # group -> module with run(quick) -> dict[str, float | int | str]
 GROUPS = {

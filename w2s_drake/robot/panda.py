@@ -109,7 +109,9 @@ def AddPanda(
     return PandaModel(instance=instance)
 
 
-def arm_joint_indices(plant: MultibodyPlant, instance: ModelInstanceIndex) -> np.ndarray:
+def arm_joint_indices(
+    plant: MultibodyPlant, instance: ModelInstanceIndex
+) -> np.ndarray:
     """Positions (in the plant's q vector) of panda_joint1..7."""
     return np.array(
         [plant.GetJointByName(n, instance).position_start() for n in ARM_JOINTS]

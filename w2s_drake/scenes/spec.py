@@ -142,9 +142,13 @@ class SceneSpec:
         if self.task not in TASKS:
             raise SceneSpecError(f"task: {self.task!r} is not one of {TASKS}")
         if len(self.table.size) != 3 or min(self.table.size) <= 0:
-            raise SceneSpecError(f"table.size: need 3 positive values, got {self.table.size}")
+            raise SceneSpecError(
+                f"table.size: need 3 positive values, got {self.table.size}"
+            )
         if len(self.table.center_xy) != 2:
-            raise SceneSpecError(f"table.center_xy: need 2 values, got {self.table.center_xy}")
+            raise SceneSpecError(
+                f"table.center_xy: need 2 values, got {self.table.center_xy}"
+            )
         if self.task == "place" and self.container is None:
             raise SceneSpecError("container: the place task needs a container")
         names = set()
@@ -164,24 +168,38 @@ class SceneSpec:
 
 def _validate_object(field: str, obj: SceneObject) -> None:
     if not obj.name or not obj.name.replace("_", "").isalnum():
-        raise SceneSpecError(f"{field}.name: {obj.name!r} must be non-empty [A-Za-z0-9_]")
+        raise SceneSpecError(
+            f"{field}.name: {obj.name!r} must be non-empty [A-Za-z0-9_]"
+        )
     shape = obj.shape
     if isinstance(shape, Box):
         if len(shape.size) != 3 or min(shape.size) <= 0:
-            raise SceneSpecError(f"{field}.shape.size: need 3 positive values, got {shape.size}")
+            raise SceneSpecError(
+                f"{field}.shape.size: need 3 positive values, got {shape.size}"
+            )
     elif isinstance(shape, (Cylinder, Sphere)):
         dims = [shape.radius] + ([shape.length] if isinstance(shape, Cylinder) else [])
         if min(dims) <= 0 or not all(math.isfinite(d) for d in dims):
-            raise SceneSpecError(f"{field}.shape: dimensions must be positive, got {shape}")
+            raise SceneSpecError(
+                f"{field}.shape: dimensions must be positive, got {shape}"
+            )
     elif isinstance(shape, Mesh):
         if not shape.path:
-            raise SceneSpecError(f"{field}.shape.path: a Mesh needs a path to an OBJ file")
+            raise SceneSpecError(
+                f"{field}.shape.path: a Mesh needs a path to an OBJ file"
+            )
         if not Path(shape.path).is_file():
-            raise SceneSpecError(f"{field}.shape.path: mesh file {shape.path!r} does not exist")
+            raise SceneSpecError(
+                f"{field}.shape.path: mesh file {shape.path!r} does not exist"
+            )
         if shape.scale <= 0:
-            raise SceneSpecError(f"{field}.shape.scale: must be positive, got {shape.scale}")
+            raise SceneSpecError(
+                f"{field}.shape.scale: must be positive, got {shape.scale}"
+            )
     if not obj.fixed and not obj.mass > 0:
-        raise SceneSpecError(f"{field}.mass: a free body needs a positive mass, got {obj.mass}")
+        raise SceneSpecError(
+            f"{field}.mass: a free body needs a positive mass, got {obj.mass}"
+        )
     if len(obj.rgba) != 4:
         raise SceneSpecError(f"{field}.rgba: need 4 values, got {obj.rgba}")
     p = obj.X_WO.translation
