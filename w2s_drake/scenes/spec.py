@@ -159,6 +159,8 @@ class SceneSpec:
             fields.append(("container", self.container))
         for field, obj in fields:
             _validate_object(field, obj)
+            if obj.name == "table":
+                raise SceneSpecError(f"{field}.name: 'table' is reserved for the table")
             if obj.name in names:
                 raise SceneSpecError(f"{field}.name: {obj.name!r} is used twice")
             names.add(obj.name)
@@ -208,7 +210,7 @@ def _validate_object(field: str, obj: SceneObject) -> None:
 
 
 def load_scene(path: str | Path) -> SceneSpec:
-    """Loads and validates a scene YAML; relative mesh paths resolve against its folder."""
+    """Loads and validates a scene YAML; relative mesh paths resolve against its dir."""
     path = Path(path)
     if not path.is_file():
         raise SceneSpecError(f"scene file {str(path)!r} does not exist")

@@ -1,0 +1,257 @@
+"""Convex decomposition of meshes with coacd, in a subprocess, cached on disk.
+
+Drake collides a Mesh as its convex hull, so a non-convex object (a mug, a bowl) is
+registered as several ``Convex`` pieces. coacd finds them; it runs in a child process
+with a timeout because it can abort or hang its process. Results are cached by the
+content hash of the repaired mesh and the coacd parameters::
+
+    <cache_dir>/meshes/<key>/visual.obj      repaired mesh with vertex normals
+    <cache_dir>/meshes/<key>/piece_000.obj   convex pieces (collision)
+    <cache_dir>/meshes/<key>/info.json       volume, piece count, decomposition time
+    <cache_dir>/files/<file key>.json        source file + scale -> <key> (fast path)
+
+The cache directory is ``DecompositionConfig.cache_dir``, else ``$W2S_DRAKE_CACHE``,
+else ``~/.cache/w2s_drake``.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import hashlib
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from w2s_drake.fileio import atomic_write_json
+from w2s_drake.scenes.mesh import MeshError, load_mesh, mesh_hash, write_obj
+
+
+class DecompositionError(MeshError):
+    """coacd crashed, timed out or produced no usable convex pieces."""
+
+
+@dc.dataclass
+class DecompositionConfig:
+    """coacd parameters (small budgets: objects are small and simple) and the cache."""
+
+    # Concavity threshold; lower gives more, tighter pieces.
+    threshold: float = 0.05
+    # Upper bound on the number of convex pieces.
+    max_convex_hull: int = 16
+    # Voxel resolution of coacd's manifold preprocessing.
+    preprocess_resolution: int = 30
+    # Surface sampling resolution for the concavity metric.
+    resolution: int = 1000
+    # Monte-Carlo tree search budget.
+    mcts_iterations: int = 60
+    mcts_nodes: int = 10
+    # coacd's own seed (its search is randomised).
+    seed: int = 0
+    # Wall-clock limit of one decomposition, s.
+    timeout_s: float = 120.0
+    # Cache root; "" uses $W2S_DRAKE_CACHE or ~/.cache/w2s_drake.
+    cache_dir: str = ""
+    # The module run as the worker process (tests substitute a crashing one).
+    worker_module: str = "w2s_drake.scenes.coacd_worker"
+
+    def coacd_params(self) -> dict:
+        """Keyword arguments for coacd.run_coacd."""
+        return dict(
+            threshold=self.threshold,
+            max_convex_hull=self.max_convex_hull,
+            preprocess_resolution=self.preprocess_resolution,
+            resolution=self.resolution,
+            mcts_iterations=self.mcts_iterations,
+            mcts_nodes=self.mcts_nodes,
+            seed=self.seed,
+        )
+
+    def cache_root(self) -> Path:
+        """The resolved cache directory."""
+        root = self.cache_dir or os.environ.get("W2S_DRAKE_CACHE", "")
+        return Path(root) if root else Path.home() / ".cache" / "w2s_drake"
+
+
+@dc.dataclass(frozen=True)
+class PreparedMesh:
+    """A mesh ready for Drake: visual OBJ, convex collision pieces, mass data."""
+
+    # Cache key (content hash of the repaired mesh and the coacd parameters).
+    key: str
+    # Repaired, scaled mesh with vertex normals, in the object frame O.
+    visual_path: Path
+    # Convex pieces in O, one OBJ each; register each as a Drake Convex.
+    piece_paths: tuple[Path, ...]
+    # Enclosed volume, m^3.
+    volume: float
+    # Whether coacd ran on a miss (False for a convex mesh: one piece, its hull).
+    decomposed: bool
+    # Seconds the decomposition took when it was computed (0 for convex meshes).
+    decomposition_s: float
+
+
+def prepare_mesh_file(
+    path: str | Path,
+    *,
+    scale: float = 1.0,
+    config: DecompositionConfig | None = None,
+    field: str = "mesh",
+) -> PreparedMesh:
+    """Repairs, decomposes and caches a mesh file (a user's OBJ or a library mesh).
+
+    Args:
+        path: The mesh file.
+        scale: Uniform scale baked into the prepared outputs.
+        config: coacd parameters and cache location.
+        field: The spec field naming the mesh, used in error messages.
+
+    Raises:
+        MeshError: the file is missing, unreadable, degenerate or not watertight.
+        DecompositionError: coacd crashed or timed out.
+    """
+    config = config or DecompositionConfig()
+    path = Path(path)
+    if not path.is_file():
+        raise MeshError(f"{field}: mesh file {str(path)!r} does not exist")
+    # Fast path: the same file bytes, scale and parameters were prepared before.
+    file_key = _digest(path.read_bytes(), scale, config.coacd_params())
+    index = config.cache_root() / "files" / f"{file_key}.json"
+    if index.is_file():
+        prepared = _load_entry(config, json.loads(index.read_text())["key"])
+        if prepared is not None:
+            return prepared
+    prepared = prepare_mesh(load_mesh(path, scale=scale, field=field), config=config)
+    atomic_write_json(index, {"key": prepared.key, "source": str(path), "scale": scale})
+    return prepared
+
+
+def prepare_mesh(
+    mesh: trimesh.Trimesh, *, config: DecompositionConfig | None = None
+) -> PreparedMesh:
+    """Decomposes and caches an already repaired, watertight mesh (see load_mesh).
+
+    Args:
+        mesh: A watertight mesh in the object frame, m.
+        config: coacd parameters and cache location.
+    """
+    config = config or DecompositionConfig()
+    key = _digest(mesh_hash(mesh).encode(), 1.0, config.coacd_params())[:24]
+    cached = _load_entry(config, key)
+    if cached is not None:
+        return cached
+    start = time.perf_counter()
+    if mesh.is_convex:
+        pieces, decomposed = [mesh], False
+    else:
+        pieces, decomposed = _run_coacd(mesh, config), True
+    seconds = time.perf_counter() - start if decomposed else 0.0
+    _write_entry(config, key, mesh, pieces, seconds, decomposed)
+    entry = _load_entry(config, key)
+    assert entry is not None
+    return entry
+
+
+def _digest(data: bytes, scale: float, params: dict) -> str:
+    h = hashlib.sha256(data)
+    h.update(json.dumps({"scale": scale, **params}, sort_keys=True).encode())
+    return h.hexdigest()
+
+
+def _entry_dir(config: DecompositionConfig, key: str) -> Path:
+    return config.cache_root() / "meshes" / key
+
+
+def _load_entry(config: DecompositionConfig, key: str) -> PreparedMesh | None:
+    folder = _entry_dir(config, key)
+    info_path = folder / "info.json"
+    if not info_path.is_file():
+        return None
+    info = json.loads(info_path.read_text())
+    pieces = tuple(folder / f"piece_{i:03d}.obj" for i in range(info["pieces"]))
+    if not all(p.is_file() for p in pieces):
+        return None
+    return PreparedMesh(
+        key=key,
+        visual_path=folder / "visual.obj",
+        piece_paths=pieces,
+        volume=float(info["volume"]),
+        decomposed=bool(info["decomposed"]),
+        decomposition_s=float(info["decomposition_s"]),
+    )
+
+
+def _write_entry(config, key, mesh, pieces, seconds, decomposed) -> None:
+    """Writes the entry into a temporary folder, then renames it into place."""
+    folder = _entry_dir(config, key)
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{key}."))
+    try:
+        write_obj(mesh, tmp / "visual.obj")
+        for i, piece in enumerate(pieces):
+            write_obj(piece, tmp / f"piece_{i:03d}.obj")
+        info = dict(
+            pieces=len(pieces),
+            volume=float(mesh.volume),
+            decomposed=decomposed,
+            decomposition_s=seconds,
+        )
+        (tmp / "info.json").write_text(json.dumps(info, indent=2))
+        try:
+            os.rename(tmp, folder)
+        except OSError:
+            pass  # Another process wrote the same entry first; theirs is identical.
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _run_coacd(mesh: trimesh.Trimesh, config: DecompositionConfig) -> list:
+    """Runs the worker process on ``mesh``; returns its convex pieces as Trimeshes."""
+    with tempfile.TemporaryDirectory(prefix="w2s_coacd_") as tmp:
+        in_path, out_path = Path(tmp) / "in.obj", Path(tmp) / "out.npz"
+        mesh.export(in_path)
+        command = [sys.executable, "-m", config.worker_module, str(in_path)]
+        command += [str(out_path), json.dumps(config.coacd_params())]
+        # One thread: the decomposition shares the machine with simulation.
+        env = dict(os.environ, OMP_NUM_THREADS="1")
+        try:
+            result = subprocess.run(
+                command,
+                capture_output=True,
+                text=True,
+                timeout=config.timeout_s,
+                env=env,
+            )
+        except subprocess.TimeoutExpired:
+            raise DecompositionError(
+                f"coacd timed out after {config.timeout_s:g} s on a mesh with "
+                f"{len(mesh.faces)} faces; raise DecompositionConfig.timeout_s or "
+                "simplify the mesh"
+            ) from None
+        if result.returncode != 0:
+            if result.returncode < 0:
+                how = f"was killed by {signal.Signals(-result.returncode).name}"
+            else:
+                how = f"exited with status {result.returncode}"
+            tail = (result.stderr or "").strip().splitlines()[-1:] or [""]
+            raise DecompositionError(f"coacd {how}: {tail[0]}".rstrip(": "))
+        if not out_path.is_file():
+            raise DecompositionError("coacd produced no output")
+        with np.load(out_path) as npz:
+            data = dict(npz)
+    pieces = []
+    for i in range(len(data) // 2):
+        piece = trimesh.Trimesh(data[f"vertices_{i}"], data[f"faces_{i}"])
+        if len(piece.vertices) >= 4 and piece.volume > 1e-12:
+            pieces.append(piece.convex_hull)
+    if not pieces:
+        raise DecompositionError("coacd returned no convex pieces of positive volume")
+    return pieces
