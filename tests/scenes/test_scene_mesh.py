@@ -1,0 +1,110 @@
+"""Mesh repair / rejection and the cached coacd decomposition."""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import textwrap
+
+import numpy as np
+import pytest
+import trimesh
+
+from w2s_drake.scenes.decomposition import (
+    DecompositionError,
+    prepare_mesh,
+    prepare_mesh_file,
+)
+from w2s_drake.scenes.mesh import MeshError, load_mesh, repair_mesh
+
+
+def test_repair_merges_split_vertices_and_fixes_winding(tmp_path):
+    box = trimesh.creation.box([0.04, 0.05, 0.06])
+    # Unshare all vertices and flip half the faces: still closed once merged.
+    faces = box.faces.copy()
+    faces[::2] = faces[::2, ::-1]
+    soup = trimesh.Trimesh(
+        box.vertices[faces].reshape(-1, 3), np.arange(36).reshape(-1, 3), process=False
+    )
+    repaired = repair_mesh(soup)
+    assert repaired.is_watertight and repaired.is_winding_consistent
+    assert repaired.volume == pytest.approx(0.04 * 0.05 * 0.06, rel=1e-6)
+
+
+def test_open_mesh_is_rejected_with_the_field(tmp_path):
+    sphere = trimesh.creation.icosphere(subdivisions=2, radius=0.03)
+    # Remove a band of faces: a hole too large to fill.
+    keep = sphere.triangles_center[:, 2] < 0.01
+    path = tmp_path / "open.obj"
+    trimesh.Trimesh(sphere.vertices, sphere.faces[keep]).export(path)
+    with pytest.raises(MeshError, match=r"target.shape.path: .* not watertight"):
+        load_mesh(path, field="target.shape.path")
+
+
+def test_degenerate_meshes_are_rejected(tmp_path):
+    flat = tmp_path / "flat.obj"
+    flat.write_text(
+        textwrap.dedent(
+            """\
+            v 0 0 0
+            v 0.1 0 0
+            v 0 0.1 0
+            v 0.1 0.1 0
+            f 1 2 3
+            f 2 4 3
+            """
+        )
+    )
+    with pytest.raises(MeshError, match="degenerate"):
+        load_mesh(flat)
+    garbage = tmp_path / "garbage.obj"
+    garbage.write_text("this is not an obj file\n")
+    with pytest.raises(MeshError, match="garbage.obj"):
+        load_mesh(garbage)
+    with pytest.raises(MeshError, match="does not exist"):
+        load_mesh(tmp_path / "missing.obj")
+
+
+def test_convex_mesh_is_one_piece_without_coacd(tmp_path, decomposition):
+    path = tmp_path / "box.obj"
+    trimesh.creation.box([0.04, 0.05, 0.06]).export(path)
+    prepared = prepare_mesh_file(path, scale=2.0, config=decomposition)
+    assert not prepared.decomposed and len(prepared.piece_paths) == 1
+    assert prepared.volume == pytest.approx(8 * 0.04 * 0.05 * 0.06, rel=1e-6)
+    visual = prepared.visual_path.read_text()
+    assert "vn " in visual  # normals for the renderer
+
+
+def test_decomposition_is_cached_by_content(cup_obj, decomposition, tmp_path):
+    first = prepare_mesh_file(cup_obj, config=decomposition)
+    assert first.decomposed and len(first.piece_paths) >= 2
+    pieces = [trimesh.load(p) for p in first.piece_paths]
+    assert all(p.is_convex for p in pieces)
+    # The pieces cover the cup: their total volume is at least the cup's.
+    assert sum(p.volume for p in pieces) >= 0.98 * first.volume
+    # The same mesh under another file name, and loaded in memory, hit the entry.
+    copy = tmp_path / "cup_copy.obj"
+    copy.write_bytes(open(cup_obj, "rb").read())
+    assert prepare_mesh_file(copy, config=decomposition).key == first.key
+    again = prepare_mesh(load_mesh(cup_obj), config=decomposition)
+    assert again.key == first.key and again.piece_paths == first.piece_paths
+
+
+def test_coacd_timeout_is_a_clear_error(cup_obj, tmp_path):
+    config = dc.replace(_fresh(tmp_path), timeout_s=0.05)
+    with pytest.raises(DecompositionError, match="timed out after 0.05 s"):
+        prepare_mesh_file(cup_obj, config=config)
+
+
+def test_coacd_crash_is_a_clear_error(cup_obj, tmp_path, monkeypatch):
+    # A worker that aborts the way coacd can (SIGABRT), on the worker's import path.
+    (tmp_path / "crashing_worker.py").write_text("import os\nos.abort()\n")
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))
+    config = dc.replace(_fresh(tmp_path), worker_module="crashing_worker")
+    with pytest.raises(DecompositionError, match="killed by SIGABRT"):
+        prepare_mesh_file(cup_obj, config=config)
+
+
+def _fresh(tmp_path):
+    from w2s_drake.scenes.decomposition import DecompositionConfig
+
+    return DecompositionConfig(cache_dir=str(tmp_path / "cache"))
