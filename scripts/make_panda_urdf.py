@@ -29,8 +29,15 @@ HALF_PI = math.pi / 2
 # Per link: mass (kg) and collision capsules (xyz, rpy, radius, length) in the link
 # frame. Capsule axes are z of the capsule frame; length is between sphere centres.
 LINKS = {
-    "panda_link0": (2.81, [((-0.075, 0, 0.06), (0, HALF_PI, 0), 0.06, 0.03)]),
-    "panda_link1": (4.97, [((0, 0, -0.1915), (0, 0, 0), 0.06, 0.283)]),
+    "panda_link0": (
+        2.81,
+        [
+            ((0, 0, 0.08), (0, 0, 0), 0.065, 0.06),
+            ((-0.075, 0, 0.06), (0, HALF_PI, 0), 0.06, 0.03),
+        ],
+    ),
+    # The base column below joint 2 (the fixed part up to 0.14 m is link0).
+    "panda_link1": (4.97, [((0, 0, -0.12), (0, 0, 0), 0.06, 0.14)]),
     "panda_link2": (0.65, [((0, 0, 0), (0, 0, 0), 0.06, 0.12)]),
     "panda_link3": (3.23, [((0, 0, -0.145), (0, 0, 0), 0.06, 0.15)]),
     "panda_link4": (3.59, [((0, 0, 0), (0, 0, 0), 0.06, 0.12)]),

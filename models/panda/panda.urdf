@@ -3,10 +3,19 @@
 <robot name="panda" xmlns:drake="http://drake.mit.edu">
   <link name="panda_link0">
     <inertial>
-      <origin xyz="-0.075 0 0.06" rpy="0 0 0"/>
+      <origin xyz="0 0 0.08" rpy="0 0 0"/>
       <mass value="2.81"/>
-      <inertia ixx="0.00779775" ixy="0" ixz="0" iyy="0.00779775" iyz="0" izz="0.005058"/>
+      <inertia ixx="0.0114215" ixy="0" ixz="0" iyy="0.0114215" iyz="0" izz="0.00593613"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0.08" rpy="0 0 0"/>
+      <geometry><capsule radius="0.065" length="0.06"/></geometry>
+      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.08" rpy="0 0 0"/>
+      <geometry><capsule radius="0.065" length="0.06"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.075 0 0.06" rpy="0 1.5708 0"/>
       <geometry><capsule radius="0.06" length="0.03"/></geometry>
@@ -24,13 +33,13 @@
   </link>
   <link name="panda_link1">
     <inertial>
-      <origin xyz="0 0 -0.1915" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.12" rpy="0 0 0"/>
       <mass value="4.97"/>
-      <inertia ixx="0.0717374" ixy="0" ixz="0" iyy="0.0717374" iyz="0" izz="0.008946"/>
+      <inertia ixx="0.0324707" ixy="0" ixz="0" iyy="0.0324707" iyz="0" izz="0.008946"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.1915" rpy="0 0 0"/>
-      <geometry><capsule radius="0.06" length="0.283"/></geometry>
+      <origin xyz="0 0 -0.12" rpy="0 0 0"/>
+      <geometry><capsule radius="0.06" length="0.14"/></geometry>
       <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
     </visual>
     <visual>
@@ -39,8 +48,8 @@
       <material name=""><color rgba="0.25 0.25 0.27 1"/></material>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.1915" rpy="0 0 0"/>
-      <geometry><capsule radius="0.06" length="0.283"/></geometry>
+      <origin xyz="0 0 -0.12" rpy="0 0 0"/>
+      <geometry><capsule radius="0.06" length="0.14"/></geometry>
     </collision>
   </link>
   <link name="panda_link2">

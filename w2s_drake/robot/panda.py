@@ -29,7 +29,8 @@ LINKS = tuple(f"panda_link{i}" for i in range(9)) + (
 )
 
 # Franka's modified (Craig) DH parameters: (a_{i-1}, d_i, alpha_{i-1}) for joints 1-7
-# and the flange (link8), m and rad. T_{i-1,i} = RotX(alpha) TransX(a) RotZ(q) TransZ(d).
+# and the flange (link8), m and rad:
+# T_{i-1,i} = RotX(alpha) TransX(a) RotZ(q) TransZ(d).
 DH_PARAMETERS = (
     (0.0, 0.333, 0.0),
     (0.0, 0.0, -np.pi / 2),
@@ -80,7 +81,7 @@ class PandaModel:
     """What AddPanda added to a plant."""
 
     instance: ModelInstanceIndex
-    # Frame names for convenience; look frames up with plant.GetFrameByName(name, instance).
+    # Frame names; look frames up with plant.GetFrameByName(name, instance).
     base_frame: str = "panda_link0"
     hand_frame: str = "panda_hand"
     tcp_frame: str = "panda_tcp"

@@ -1,0 +1,175 @@
+"""Sensor noise: structured-light depth noise, camera extrinsic error, label noise.
+
+The depth model is the one of Handa et al. 2014 ("A benchmark for RGB-D visual
+odometry, 3D reconstruction and SLAM", ICL-NUIM), after Barron & Malik 2013: each pixel
+reads the depth at a Gaussian-shifted pixel (sigma 1/2 px), then the depth is turned
+into disparity d = bf / z, perturbed with Gaussian noise (sigma 1/6 disparity unit),
+and quantised to integer disparity before being turned back into depth:
+
+    z_noisy = bf / round(bf / z(u + du, v + dv) + N(0, sigma_d^2) + 1/2)
+
+with bf = 35130 when z is in cm (Kinect v1), i.e. 351.30 with z in metres. Every
+function takes an explicit ``rng`` and returns its input unchanged when disabled.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+from scipy import ndimage
+
+
+@dc.dataclass
+class DepthNoiseConfig:
+    """Kinect-like depth noise (Handa et al. 2014)."""
+
+    enabled: bool = True
+    # Std of the pixel shift, px.
+    pixel_shift_sigma_px: float = 0.5
+    # Std of the disparity noise, in disparity units.
+    disparity_sigma: float = 1.0 / 6.0
+    # Baseline times focal length, disparity units times metres (35130 units cm).
+    baseline_focal: float = 351.30
+
+    def __post_init__(self):
+        if self.pixel_shift_sigma_px < 0 or self.disparity_sigma < 0:
+            raise ValueError(f"noise sigmas must be >= 0, got {self}")
+        if self.baseline_focal <= 0:
+            raise ValueError(f"baseline_focal must be > 0, got {self.baseline_focal}")
+
+
+@dc.dataclass
+class ExtrinsicNoiseConfig:
+    """Error of the camera pose used to back-project, drawn once per episode."""
+
+    enabled: bool = True
+    translation_sigma_m: float = 0.002
+    rotation_sigma_deg: float = 0.5
+
+    def __post_init__(self):
+        if self.translation_sigma_m < 0 or self.rotation_sigma_deg < 0:
+            raise ValueError(f"extrinsic noise sigmas must be >= 0, got {self}")
+
+
+@dc.dataclass
+class SegmentationNoiseConfig:
+    """Imperfect segmentation: per-object boundary erosion/dilation, label flips."""
+
+    enabled: bool = True
+    # Each object's mask is eroded or dilated by 0..max px, drawn per object.
+    max_boundary_px: int = 1
+    # Fraction of pixels whose label is replaced by another label seen in the image.
+    flip_fraction: float = 0.002
+
+    def __post_init__(self):
+        if self.max_boundary_px < 0:
+            raise ValueError(
+                f"max_boundary_px must be >= 0, got {self.max_boundary_px}"
+            )
+        if not 0.0 <= self.flip_fraction <= 1.0:
+            raise ValueError(
+                f"flip_fraction must be in [0, 1], got {self.flip_fraction}"
+            )
+
+
+def add_depth_noise(
+    depth: np.ndarray, *, rng: np.random.Generator, config: DepthNoiseConfig
+) -> np.ndarray:
+    """Returns a noisy copy of an (H, W) depth image in metres.
+
+    Pixels without a return (0, inf or NaN) stay without a return (0); a shifted pixel
+    that lands on such a pixel loses its return too, as at real depth edges.
+    """
+    depth = np.asarray(depth, dtype=np.float32)
+    if depth.ndim != 2:
+        raise ValueError(f"depth must be (H, W), got shape {depth.shape}")
+    if not config.enabled:
+        return depth.copy()
+    h, w = depth.shape
+    # Nearest-pixel shift: reads never mix the depths of two surfaces.
+    du = np.rint(rng.normal(0.0, config.pixel_shift_sigma_px, size=(h, w)))
+    dv = np.rint(rng.normal(0.0, config.pixel_shift_sigma_px, size=(h, w)))
+    rows = np.clip(np.arange(h)[:, None] + dv.astype(np.intp), 0, h - 1)
+    cols = np.clip(np.arange(w)[None, :] + du.astype(np.intp), 0, w - 1)
+    z = depth[rows, cols]
+    valid = np.isfinite(z) & (z > 0)
+    out = np.zeros_like(depth)
+    bf = config.baseline_focal
+    disparity = bf / z[valid] + rng.normal(0.0, config.disparity_sigma, valid.sum())
+    disparity = np.round(disparity + 0.5)
+    keep = disparity > 0
+    zv = np.zeros_like(disparity, dtype=np.float32)
+    zv[keep] = bf / disparity[keep]
+    out[valid] = zv
+    return out
+
+
+def sample_extrinsic_error(
+    *, rng: np.random.Generator, config: ExtrinsicNoiseConfig
+) -> RigidTransform:
+    """Draws X_CCn: the pose of the believed camera frame in the true one."""
+    if not config.enabled:
+        return RigidTransform()
+    axis_angle = rng.normal(0.0, np.deg2rad(config.rotation_sigma_deg), 3)
+    angle = float(np.linalg.norm(axis_angle))
+    R = RotationMatrix()
+    if angle > 0:
+        from pydrake.common.eigen_geometry import AngleAxis
+
+        R = RotationMatrix(AngleAxis(angle, axis_angle / angle))
+    return RigidTransform(R, rng.normal(0.0, config.translation_sigma_m, 3))
+
+
+def corrupt_labels(
+    labels: np.ndarray,
+    *,
+    rng: np.random.Generator,
+    config: SegmentationNoiseConfig,
+    object_labels: np.ndarray | None = None,
+) -> np.ndarray:
+    """Returns a copy of an (H, W) integer label image with segmentation errors.
+
+    Args:
+        labels: the true labels.
+        rng: the random generator.
+        config: the noise model.
+        object_labels: labels whose masks get boundary errors (default: all present).
+    """
+    labels = np.asarray(labels)
+    if labels.ndim != 2:
+        raise ValueError(f"labels must be (H, W), got shape {labels.shape}")
+    out = labels.copy()
+    if not config.enabled:
+        return out
+    present = np.unique(labels)
+    if object_labels is None:
+        object_labels = present
+    if config.max_boundary_px > 0:
+        for label in np.intersect1d(object_labels, present):
+            k = int(rng.integers(-config.max_boundary_px, config.max_boundary_px + 1))
+            if k == 0:
+                continue
+            mask = labels == label
+            if k > 0:  # dilate: the object bleeds into its neighbours
+                grown = ndimage.binary_dilation(mask, iterations=k)
+                out[grown & ~mask] = label
+            else:  # erode: its boundary goes to whatever is behind it (background)
+                shrunk = ndimage.binary_erosion(mask, iterations=-k)
+                boundary = mask & ~shrunk
+                out[boundary] = _nearest_other_label(labels, mask, boundary)
+    n_flip = int(round(config.flip_fraction * labels.size))
+    if n_flip > 0 and len(present) > 1:
+        flat = out.reshape(-1)
+        idx = rng.choice(flat.size, size=n_flip, replace=False)
+        flat[idx] = rng.choice(present, size=n_flip)
+    return out
+
+
+def _nearest_other_label(
+    labels: np.ndarray, mask: np.ndarray, where: np.ndarray
+) -> np.ndarray:
+    """For pixels in ``where``, the label of the nearest pixel outside ``mask``."""
+    _, (rows, cols) = ndimage.distance_transform_edt(mask, return_indices=True)
+    return labels[rows[where], cols[where]]

@@ -1,0 +1,177 @@
+"""Depth + labels -> segmented point clouds (target, obstacles, table), resampled by FPS.
+
+Clouds are numpy (N, 3) float32 arrays with the frame in the name (``target_E``). A
+cloud always says how many points the camera really saw (``raw_count``); an empty one
+is flagged (``empty``), never filled with NaN or zeros, and a cloud with fewer raw
+points than asked is resampled with repeats, which ``raw_count < n`` tells.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import fpsample
+import numpy as np
+from pydrake.math import RigidTransform
+
+ROLES = ("target", "obstacle", "table")
+
+
+@dc.dataclass(frozen=True)
+class CameraIntrinsics:
+    """Pinhole intrinsics in pixels."""
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+    @staticmethod
+    def from_camera_info(info) -> CameraIntrinsics:
+        """From a pydrake.systems.sensors.CameraInfo."""
+        return CameraIntrinsics(
+            width=info.width(),
+            height=info.height(),
+            fx=info.focal_x(),
+            fy=info.focal_y(),
+            cx=info.center_x(),
+            cy=info.center_y(),
+        )
+
+    def rays_C(self) -> np.ndarray:
+        """(H, W, 3) ray directions with unit z, in the camera frame C."""
+        u, v = np.meshgrid(np.arange(self.width), np.arange(self.height))
+        rays = np.stack(
+            [(u - self.cx) / self.fx, (v - self.cy) / self.fy, np.ones_like(u, float)],
+            axis=-1,
+        )
+        return rays.astype(np.float32)
+
+
+@dc.dataclass
+class Cloud:
+    """A point cloud resampled to a fixed size."""
+
+    # (n, 3) float32 points; (0, 3) when empty.
+    points: np.ndarray
+    # Points the camera saw before resampling.
+    raw_count: int
+
+    @property
+    def empty(self) -> bool:
+        return self.raw_count == 0
+
+
+@dc.dataclass
+class SegmentedClouds:
+    """The clouds of one wrist-camera frame."""
+
+    target_W: Cloud
+    target_E: Cloud
+    obstacles_W: Cloud
+    table_W: Cloud
+
+
+def farthest_point_sample(
+    points: np.ndarray, n: int, *, rng: np.random.Generator
+) -> np.ndarray:
+    """Indices of n points chosen by farthest point sampling, from a random start.
+
+    Uses fpsample's bucket k-d line FPS (exact FPS, C++); fewer than n points gives
+    every index once plus random repeats.
+    """
+    m = len(points)
+    if n <= 0:
+        raise ValueError(f"n must be positive, got {n}")
+    if m == 0:
+        return np.zeros(0, dtype=np.intp)
+    if m <= n:
+        extra = rng.integers(0, m, size=n - m)
+        return np.concatenate([np.arange(m), extra]).astype(np.intp)
+    start = int(rng.integers(0, m))
+    height = 5 if m > 2000 else 3
+    idx = fpsample.bucket_fps_kdline_sampling(
+        np.ascontiguousarray(points, dtype=np.float32), n, h=height, start_idx=start
+    )
+    return np.asarray(idx, dtype=np.intp)
+
+
+def resample(points: np.ndarray, n: int, *, rng: np.random.Generator) -> Cloud:
+    """A Cloud of exactly n points (or an empty one) from raw points."""
+    if len(points) == 0:
+        return Cloud(points=np.zeros((0, 3), np.float32), raw_count=0)
+    idx = farthest_point_sample(points, n, rng=rng)
+    return Cloud(points=points[idx].astype(np.float32), raw_count=len(points))
+
+
+def transform_points(X_AB: RigidTransform, p_B: np.ndarray) -> np.ndarray:
+    """(N, 3) points in B -> (N, 3) points in A."""
+    R = X_AB.rotation().matrix().astype(np.float32)
+    return p_B @ R.T + X_AB.translation().astype(np.float32)
+
+
+@dc.dataclass(frozen=True)
+class CloudSizes:
+    """Fixed point counts of each cloud."""
+
+    target: int = 512
+    obstacles: int = 2048
+    table: int = 256
+
+    def __post_init__(self):
+        for name in ("target", "obstacles", "table"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"CloudSizes.{name} must be > 0, got {self}")
+
+
+def segment_clouds(
+    *,
+    depth: np.ndarray,
+    labels: np.ndarray,
+    label_roles: dict[int, str],
+    rays_C: np.ndarray,
+    X_WC: RigidTransform,
+    X_WE: RigidTransform,
+    sizes: CloudSizes,
+    rng: np.random.Generator,
+) -> SegmentedClouds:
+    """Back-projects valid depth pixels and splits them by label role.
+
+    Args:
+        depth: (H, W) depth in metres; 0, inf or NaN means no return.
+        labels: (H, W) integer render labels.
+        label_roles: render label -> one of ROLES; other labels (robot, background)
+            are dropped.
+        rays_C: (H, W, 3) from CameraIntrinsics.rays_C().
+        X_WC: the (believed) camera pose in the world.
+        X_WE: the end-effector pose in the world.
+        sizes: fixed output sizes.
+        rng: generator for FPS starts and repeats.
+    """
+    if depth.shape != labels.shape or depth.shape != rays_C.shape[:2]:
+        raise ValueError(
+            f"depth {depth.shape}, labels {labels.shape} and rays {rays_C.shape[:2]}"
+            " must have the same size"
+        )
+    valid = np.isfinite(depth) & (depth > 0)
+    role_of_pixel = np.full(labels.shape, -1, dtype=np.int8)
+    for label, role in label_roles.items():
+        role_of_pixel[labels == label] = ROLES.index(role)
+    clouds = {}
+    for r, role in enumerate(ROLES):
+        mask = valid & (role_of_pixel == r)
+        p_C = rays_C[mask] * depth[mask][:, None]
+        clouds[role] = transform_points(X_WC, p_C)
+    target_W = resample(clouds["target"], sizes.target, rng=rng)
+    target_E = Cloud(
+        points=transform_points(X_WE.inverse(), target_W.points),
+        raw_count=target_W.raw_count,
+    )
+    return SegmentedClouds(
+        target_W=target_W,
+        target_E=target_E,
+        obstacles_W=resample(clouds["obstacle"], sizes.obstacles, rng=rng),
+        table_W=resample(clouds["table"], sizes.table, rng=rng),
+    )
