@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import sys
 
 # verb -> module; each module has register(subparsers) that adds its parser and sets
@@ -26,6 +27,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     subparsers = parser.add_subparsers(dest="verb", required=True)
     for module in VERBS.values():
+        if importlib.util.find_spec(module) is None:
+            continue  # a verb whose module is not installed in this checkout
         importlib.import_module(module).register(subparsers)
     return parser
 

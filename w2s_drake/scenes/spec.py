@@ -18,12 +18,11 @@ so a hand-written YAML with only primitive obstacles loads::
       X_WO: {translation: [0.5, 0.2, 0.075], rotation: !Rpy {deg: [0, 0, 30]}}
 """
 
-from __future__ import annotations
 
 import dataclasses as dc
 import math
 from pathlib import Path
-from typing import Union
+from typing import Optional, Union
 
 from pydrake.common.schema import Transform
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
@@ -124,7 +123,7 @@ class SceneSpec:
     # Fixed structure parts (walls, shelves, cubbies).
     structure: list[SceneObject] = dc.field(default_factory=list)
     # The container for the place task.
-    container: SceneObject | None = None
+    container: Optional[SceneObject] = None  # noqa: UP045 (pydrake yaml needs it)
 
     def all_objects(self) -> list[SceneObject]:
         """Target, obstacles, structure and container, in that order."""
