@@ -65,7 +65,7 @@ RENDERER = "vtk"
 
 
 def _wrist_camera() -> CameraConfig:
-    # A depth camera like a RealSense D435 at 160x120: 58 degrees vertical field of view,
+    # A depth camera like a RealSense D435 at 160x120: 58 degrees vertical view,
     # depth from 7 cm to 2 m.
     return CameraConfig(
         name="wrist",
@@ -186,7 +186,7 @@ class Station:
     config: StationConfig
 
     def set_default_state(self, root_context) -> None:
-        """Arm at config.q0, gripper at config.gripper_width0, objects at their poses."""
+        """Arm at config.q0, gripper at config.gripper_width0, objects as specified."""
         plant_context = self.plant.GetMyMutableContextFromRoot(root_context)
         SetPandaPositions(
             plant=self.plant,
@@ -209,7 +209,7 @@ def SetPandaPositions(
     q = np.asarray(q, dtype=float)
     if q.shape != (7,):
         raise ValueError(f"q must have 7 joint angles, got shape {q.shape}")
-    for name, value in zip(panda.ARM_JOINTS, q):
+    for name, value in zip(panda.ARM_JOINTS, q, strict=True):
         plant.GetJointByName(name, model.instance).set_angle(plant_context, value)
     for name in panda.FINGER_JOINTS:
         joint = plant.GetJointByName(name, model.instance)

@@ -6,7 +6,6 @@ gripper force limit, wrist perception and an offscreen video. The learnt pipelin
 replaces it in ``w2s run`` once the skills exist.
 """
 
-
 import dataclasses as dc
 import time
 from pathlib import Path

@@ -60,8 +60,11 @@ class SegmentationNoiseConfig:
     enabled: bool = True
     # Each object's mask is eroded or dilated by 0..max px, drawn per object.
     max_boundary_px: int = 1
-    # Fraction of pixels whose label is replaced by another label seen in the image.
-    flip_fraction: float = 0.002
+    # Fraction of the pixels within ``flip_band_px`` of a label boundary that take the
+    # label of a random pixel up to that far away (segmenters err at boundaries; a flip
+    # far from any boundary would be an outlier that FPS then always picks).
+    flip_fraction: float = 0.1
+    flip_band_px: int = 2
 
     def __post_init__(self):
         if self.max_boundary_px < 0:
@@ -159,11 +162,19 @@ def corrupt_labels(
                 shrunk = ndimage.binary_erosion(mask, iterations=-k)
                 boundary = mask & ~shrunk
                 out[boundary] = _nearest_other_label(labels, mask, boundary)
-    n_flip = int(round(config.flip_fraction * labels.size))
-    if n_flip > 0 and len(present) > 1:
-        flat = out.reshape(-1)
-        idx = rng.choice(flat.size, size=n_flip, replace=False)
-        flat[idx] = rng.choice(present, size=n_flip)
+    if config.flip_fraction > 0 and len(present) > 1:
+        band = config.flip_band_px
+        edges = np.zeros(labels.shape, bool)
+        edges[:, 1:] |= labels[:, 1:] != labels[:, :-1]
+        edges[1:, :] |= labels[1:, :] != labels[:-1, :]
+        near = ndimage.binary_dilation(edges, iterations=band)
+        rows, cols = np.nonzero(
+            near & (rng.random(labels.shape) < config.flip_fraction)
+        )
+        h, w = labels.shape
+        src_r = np.clip(rows + rng.integers(-band, band + 1, len(rows)), 0, h - 1)
+        src_c = np.clip(cols + rng.integers(-band, band + 1, len(cols)), 0, w - 1)
+        out[rows, cols] = labels[src_r, src_c]
     return out
 
 

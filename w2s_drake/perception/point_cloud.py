@@ -1,4 +1,4 @@
-"""Depth + labels -> segmented point clouds (target, obstacles, table), resampled by FPS.
+"""Depth + labels -> segmented point clouds (target, obstacles, table), FPS-resampled.
 
 Clouds are numpy (N, 3) float32 arrays with the frame in the name (``target_E``). A
 cloud always says how many points the camera really saw (``raw_count``); an empty one
@@ -41,8 +41,14 @@ class CameraIntrinsics:
         )
 
     def rays_C(self) -> np.ndarray:
-        """(H, W, 3) ray directions with unit z, in the camera frame C."""
-        u, v = np.meshgrid(np.arange(self.width), np.arange(self.height))
+        """(H, W, 3) ray directions with unit z, in the camera frame C.
+
+        Drake 1.51's RenderEngineVtk renders pixel (u, v) along the ray through
+        (u + 1/2, v + 1/2) with the principal point (cx, cy) = (w/2 - 1/2, h/2 - 1/2)
+        of CameraInfo: measured by tests/perception/test_render_convention.py, which
+        fails if Drake changes it.
+        """
+        u, v = np.meshgrid(np.arange(self.width) + 0.5, np.arange(self.height) + 0.5)
         rays = np.stack(
             [(u - self.cx) / self.fx, (v - self.cy) / self.fy, np.ones_like(u, float)],
             axis=-1,
