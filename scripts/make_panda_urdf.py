@@ -14,6 +14,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
+import trimesh
+from pydrake.math import RollPitchYaw
+
 from w2s_drake.robot.panda import (
     DH_PARAMETERS,
     FINGER_MAX,
@@ -24,6 +28,7 @@ from w2s_drake.robot.panda import (
 )
 
 OUT = Path(__file__).resolve().parent.parent / "models" / "panda" / "panda.urdf"
+MESH_DIR = OUT.parent / "meshes"
 HALF_PI = math.pi / 2
 
 # Per link: mass (kg) and collision capsules (xyz, rpy, radius, length) in the link
@@ -105,22 +110,50 @@ def capsule(r: float, length: float) -> str:
     return f'<capsule radius="{r:.6g}" length="{length:.6g}"/>'
 
 
+def _pose(xyz, rpy) -> np.ndarray:
+    X = np.eye(4)
+    X[:3, :3] = RollPitchYaw(rpy).ToRotationMatrix().matrix()
+    X[:3, 3] = xyz
+    return X
+
+
+def _write_mesh(parts: list[trimesh.Trimesh], name: str) -> str:
+    """One OBJ of the parts; returns its <mesh> element."""
+    MESH_DIR.mkdir(parents=True, exist_ok=True)
+    mesh = trimesh.util.concatenate(parts)
+    (MESH_DIR / f"{name}.obj").write_text(
+        trimesh.exchange.obj.export_obj(
+            mesh, include_normals=True, include_texture=False
+        )
+    )
+    return f'<mesh filename="package://w2s_drake_models/panda/meshes/{name}.obj"/>'
+
+
 def arm_link(name: str) -> str:
     m, capsules = LINKS[name]
     (xyz, rpy, r, length) = capsules[0]
     out = f'  <link name="{name}">\n'
     out += inertial(m, xyz, capsule_inertia(m, r, length))
+    # Visuals are low-polygon meshes: VTK tessellates primitive capsules so finely
+    # that nine of them cost the wrist camera ~3 ms a frame.
+    white, grey = [], []
     for i, (xyz, rpy, r, length) in enumerate(capsules):
-        out += geometry("visual", xyz, rpy, capsule(r, length), WHITE)
+        shell = trimesh.creation.capsule(height=length, radius=r, count=[20, 10])
+        white.append(shell.apply_transform(_pose(xyz, rpy)))
         if i == 0 and name != "panda_link0":
             # A dark ring around the joint at the link origin, as on the real arm.
-            ring = f'<cylinder radius="{r * 1.01:.6g}" length="0.025"/>'
-            out += geometry("visual", (0, 0, 0), (0, 0, 0), ring, GREY)
+            grey.append(trimesh.creation.cylinder(r * 1.01, 0.025, sections=20))
         out += geometry("collision", xyz, rpy, capsule(r, length))
     if name == "panda_link0":
         # The base plate, visual only: the table holds it.
-        plate = '<box size="0.22 0.18 0.03"/>'
-        out += geometry("visual", (-0.04, 0, 0.015), (0, 0, 0), plate, GREY)
+        plate = trimesh.creation.box([0.22, 0.18, 0.03])
+        grey.append(plate.apply_translation([-0.04, 0, 0.015]))
+    out += geometry(
+        "visual", (0, 0, 0), (0, 0, 0), _write_mesh(white, f"{name}_white"), WHITE
+    )
+    out += geometry(
+        "visual", (0, 0, 0), (0, 0, 0), _write_mesh(grey, f"{name}_grey"), GREY
+    )
     return out + "  </link>\n"
 
 

@@ -67,7 +67,7 @@ def test_wrist_camera_sees_the_target_and_clouds_are_seeded():
     # segmentation errors at its silhouette (table pixels that bled into its label).
     p = clouds.target_W.points
     on_box = (np.abs(p[:, 0] - 0.5) < 0.032) & (np.abs(p[:, 1]) < 0.032)
-    assert on_box.mean() > 0.9
+    assert on_box.mean() > 0.8  # FPS favours the few silhouette outliers
     assert np.all(np.abs(p[:, :2] - [0.5, 0.0]) < 0.07)
     assert not clouds.table_W.empty
     perception_context = station.perception.GetMyMutableContextFromRoot(context)

@@ -7,27 +7,22 @@
       <mass value="2.81"/>
       <inertia ixx="0.0114215" ixy="0" ixz="0" iyy="0.0114215" iyz="0" izz="0.00593613"/>
     </inertial>
-    <visual>
-      <origin xyz="0 0 0.08" rpy="0 0 0"/>
-      <geometry><capsule radius="0.065" length="0.06"/></geometry>
-      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
-    </visual>
     <collision>
       <origin xyz="0 0 0.08" rpy="0 0 0"/>
       <geometry><capsule radius="0.065" length="0.06"/></geometry>
     </collision>
-    <visual>
-      <origin xyz="-0.075 0 0.06" rpy="0 1.5708 0"/>
-      <geometry><capsule radius="0.06" length="0.03"/></geometry>
-      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
-    </visual>
     <collision>
       <origin xyz="-0.075 0 0.06" rpy="0 1.5708 0"/>
       <geometry><capsule radius="0.06" length="0.03"/></geometry>
     </collision>
     <visual>
-      <origin xyz="-0.04 0 0.015" rpy="0 0 0"/>
-      <geometry><box size="0.22 0.18 0.03"/></geometry>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="package://w2s_drake_models/panda/meshes/panda_link0_white.obj"/></geometry>
+      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="package://w2s_drake_models/panda/meshes/panda_link0_grey.obj"/></geometry>
       <material name=""><color rgba="0.25 0.25 0.27 1"/></material>
     </visual>
   </link>
@@ -37,20 +32,20 @@
       <mass value="4.97"/>
       <inertia ixx="0.0324707" ixy="0" ixz="0" iyy="0.0324707" iyz="0" izz="0.008946"/>
     </inertial>
-    <visual>
-      <origin xyz="0 0 -0.12" rpy="0 0 0"/>
-      <geometry><capsule radius="0.06" length="0.14"/></geometry>
-      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
-    </visual>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0606" length="0.025"/></geometry>
-      <material name=""><color rgba="0.25 0.25 0.27 1"/></material>
-    </visual>
     <collision>
       <origin xyz="0 0 -0.12" rpy="0 0 0"/>
       <geometry><capsule radius="0.06" length="0.14"/></geometry>
     </collision>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="package://w2s_drake_models/panda/meshes/panda_link1_white.obj"/></geometry>
+      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="package://w2s_drake_models/panda/meshes/panda_link1_grey.obj"/></geometry>
+      <material name=""><color rgba="0.25 0.25 0.27 1"/></material>
+    </visual>
   </link>
   <link name="panda_link2">
     <inertial>
@@ -58,20 +53,20 @@
       <mass value="0.65"/>
       <inertia ixx="0.003705" ixy="0" ixz="0" iyy="0.003705" iyz="0" izz="0.00117"/>
     </inertial>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><capsule radius="0.06" length="0.12"/></geometry>
-      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
-    </visual>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0606" length="0.025"/></geometry>
-      <material name=""><color rgba="0.25 0.25 0.27 1"/></material>
-    </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><capsule radius="0.06" length="0.12"/></geometry>
     </collision>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="package://w2s_drake_models/panda/meshes/panda_link2_white.obj"/></geometry>
+      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="package://w2s_drake_models/panda/meshes/panda_link2_grey.obj"/></geometry>
+      <material name=""><color rgba="0.25 0.25 0.27 1"/></material>
+    </visual>
   </link>
   <link name="panda_link3">
     <inertial>
@@ -79,20 +74,20 @@
       <mass value="3.23"/>
       <inertia ixx="0.0225293" ixy="0" ixz="0" iyy="0.0225293" iyz="0" izz="0.005814"/>
     </inertial>
-    <visual>
-      <origin xyz="0 0 -0.145" rpy="0 0 0"/>
-      <geometry><capsule radius="0.06" length="0.15"/></geometry>
-      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
-    </visual>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0606" length="0.025"/></geometry>
-      <material name=""><color rgba="0.25 0.25 0.27 1"/></material>
-    </visual>
     <collision>
       <origin xyz="0 0 -0.145" rpy="0 0 0"/>
       <geometry><capsule radius="0.06" length="0.15"/></geometry>
     </collision>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="package://w2s_drake_models/panda/meshes/panda_link3_white.obj"/></geometry>
+      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="package://w2s_drake_models/panda/meshes/panda_link3_grey.obj"/></geometry>
+      <material name=""><color rgba="0.25 0.25 0.27 1"/></material>
+    </visual>
   </link>
   <link name="panda_link4">
     <inertial>
@@ -100,20 +95,20 @@
       <mass value="3.59"/>
       <inertia ixx="0.020463" ixy="0" ixz="0" iyy="0.020463" iyz="0" izz="0.006462"/>
     </inertial>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><capsule radius="0.06" length="0.12"/></geometry>
-      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
-    </visual>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0606" length="0.025"/></geometry>
-      <material name=""><color rgba="0.25 0.25 0.27 1"/></material>
-    </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><capsule radius="0.06" length="0.12"/></geometry>
     </collision>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="package://w2s_drake_models/panda/meshes/panda_link4_white.obj"/></geometry>
+      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="package://w2s_drake_models/panda/meshes/panda_link4_grey.obj"/></geometry>
+      <material name=""><color rgba="0.25 0.25 0.27 1"/></material>
+    </visual>
   </link>
   <link name="panda_link5">
     <inertial>
@@ -121,29 +116,24 @@
       <mass value="1.23"/>
       <inertia ixx="0.006068" ixy="0" ixz="0" iyy="0.006068" iyz="0" izz="0.002214"/>
     </inertial>
-    <visual>
+    <collision>
       <origin xyz="0 0 -0.26" rpy="0 0 0"/>
       <geometry><capsule radius="0.06" length="0.1"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0.08 -0.13" rpy="0 0 0"/>
+      <geometry><capsule radius="0.025" length="0.14"/></geometry>
+    </collision>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="package://w2s_drake_models/panda/meshes/panda_link5_white.obj"/></geometry>
       <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
     </visual>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0606" length="0.025"/></geometry>
+      <geometry><mesh filename="package://w2s_drake_models/panda/meshes/panda_link5_grey.obj"/></geometry>
       <material name=""><color rgba="0.25 0.25 0.27 1"/></material>
     </visual>
-    <collision>
-      <origin xyz="0 0 -0.26" rpy="0 0 0"/>
-      <geometry><capsule radius="0.06" length="0.1"/></geometry>
-    </collision>
-    <visual>
-      <origin xyz="0 0.08 -0.13" rpy="0 0 0"/>
-      <geometry><capsule radius="0.025" length="0.14"/></geometry>
-      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
-    </visual>
-    <collision>
-      <origin xyz="0 0.08 -0.13" rpy="0 0 0"/>
-      <geometry><capsule radius="0.025" length="0.14"/></geometry>
-    </collision>
   </link>
   <link name="panda_link6">
     <inertial>
@@ -151,20 +141,20 @@
       <mass value="1.67"/>
       <inertia ixx="0.00555275" ixy="0" ixz="0" iyy="0.00555275" iyz="0" izz="0.0020875"/>
     </inertial>
-    <visual>
-      <origin xyz="0 0 -0.03" rpy="0 0 0"/>
-      <geometry><capsule radius="0.05" length="0.08"/></geometry>
-      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
-    </visual>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0505" length="0.025"/></geometry>
-      <material name=""><color rgba="0.25 0.25 0.27 1"/></material>
-    </visual>
     <collision>
       <origin xyz="0 0 -0.03" rpy="0 0 0"/>
       <geometry><capsule radius="0.05" length="0.08"/></geometry>
     </collision>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="package://w2s_drake_models/panda/meshes/panda_link6_white.obj"/></geometry>
+      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="package://w2s_drake_models/panda/meshes/panda_link6_grey.obj"/></geometry>
+      <material name=""><color rgba="0.25 0.25 0.27 1"/></material>
+    </visual>
   </link>
   <link name="panda_link7">
     <inertial>
@@ -172,20 +162,20 @@
       <mass value="0.74"/>
       <inertia ixx="0.00328067" ixy="0" ixz="0" iyy="0.00328067" iyz="0" izz="0.000592"/>
     </inertial>
-    <visual>
-      <origin xyz="0 0 0.01" rpy="0 0 0"/>
-      <geometry><capsule radius="0.04" length="0.14"/></geometry>
-      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
-    </visual>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0404" length="0.025"/></geometry>
-      <material name=""><color rgba="0.25 0.25 0.27 1"/></material>
-    </visual>
     <collision>
       <origin xyz="0 0 0.01" rpy="0 0 0"/>
       <geometry><capsule radius="0.04" length="0.14"/></geometry>
     </collision>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="package://w2s_drake_models/panda/meshes/panda_link7_white.obj"/></geometry>
+      <material name=""><color rgba="0.95 0.95 0.95 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="package://w2s_drake_models/panda/meshes/panda_link7_grey.obj"/></geometry>
+      <material name=""><color rgba="0.25 0.25 0.27 1"/></material>
+    </visual>
   </link>
   <link name="panda_link8"/>
   <link name="panda_hand">

@@ -15,6 +15,8 @@ import numpy as np
 from pydrake.math import RigidTransform
 
 ROLES = ("target", "obstacle", "table")
+# FPS runs on at most PRESAMPLE times the requested number of points.
+PRESAMPLE = 4
 
 
 @dc.dataclass(frozen=True)
@@ -104,12 +106,22 @@ def farthest_point_sample(
     return np.asarray(idx, dtype=np.intp)
 
 
-def resample(points: np.ndarray, n: int, *, rng: np.random.Generator) -> Cloud:
-    """A Cloud of exactly n points (or an empty one) from raw points."""
+def resample(
+    points: np.ndarray,
+    n: int,
+    *,
+    rng: np.random.Generator,
+    raw_count: int | None = None,
+) -> Cloud:
+    """A Cloud of exactly n points (or an empty one) from raw points.
+
+    ``raw_count`` is what the camera saw, if ``points`` is already a subset of it.
+    """
+    raw_count = len(points) if raw_count is None else raw_count
     if len(points) == 0:
         return Cloud(points=np.zeros((0, 3), np.float32), raw_count=0)
     idx = farthest_point_sample(points, n, rng=rng)
-    return Cloud(points=points[idx].astype(np.float32), raw_count=len(points))
+    return Cloud(points=points[idx].astype(np.float32), raw_count=raw_count)
 
 
 def transform_points(X_AB: RigidTransform, p_B: np.ndarray) -> np.ndarray:
@@ -130,6 +142,10 @@ class CloudSizes:
         for name in ("target", "obstacles", "table"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"CloudSizes.{name} must be > 0, got {self}")
+
+    def as_tuple(self) -> tuple[int, int, int]:
+        """Sizes in the order of ROLES."""
+        return (self.target, self.obstacles, self.table)
 
 
 def segment_clouds(
@@ -162,15 +178,25 @@ def segment_clouds(
             " must have the same size"
         )
     valid = np.isfinite(depth) & (depth > 0)
-    role_of_pixel = np.full(labels.shape, -1, dtype=np.int8)
+    # Render label -> role index through a lookup table (labels are small ints).
+    lut = np.full(max(max(label_roles, default=0), int(labels.max(initial=0))) + 1, -1)
     for label, role in label_roles.items():
-        role_of_pixel[labels == label] = ROLES.index(role)
+        lut[label] = ROLES.index(role)
+    role_of_pixel = lut[np.clip(labels, 0, None)]
+    role_of_pixel[labels < 0] = -1
     clouds = {}
-    for r, role in enumerate(ROLES):
-        mask = valid & (role_of_pixel == r)
-        p_C = rays_C[mask] * depth[mask][:, None]
-        clouds[role] = transform_points(X_WC, p_C)
-    target_W = resample(clouds["target"], sizes.target, rng=rng)
+    for r, (role, n) in enumerate(zip(ROLES, sizes.as_tuple(), strict=True)):
+        (index,) = np.nonzero((valid & (role_of_pixel == r)).reshape(-1))
+        # FPS on a random subset of at most PRESAMPLE * n pixels: the same coverage
+        # for a fraction of the cost on large clouds (the table).
+        raw_count = int(len(index))
+        if raw_count > PRESAMPLE * n:
+            index = rng.choice(index, size=PRESAMPLE * n, replace=False)
+        p_C = rays_C.reshape(-1, 3)[index] * depth.reshape(-1)[index][:, None]
+        clouds[role] = (transform_points(X_WC, p_C), raw_count)
+    target_W = resample(
+        clouds["target"][0], sizes.target, rng=rng, raw_count=clouds["target"][1]
+    )
     target_E = Cloud(
         points=transform_points(X_WE.inverse(), target_W.points),
         raw_count=target_W.raw_count,
@@ -178,6 +204,13 @@ def segment_clouds(
     return SegmentedClouds(
         target_W=target_W,
         target_E=target_E,
-        obstacles_W=resample(clouds["obstacle"], sizes.obstacles, rng=rng),
-        table_W=resample(clouds["table"], sizes.table, rng=rng),
+        obstacles_W=resample(
+            clouds["obstacle"][0],
+            sizes.obstacles,
+            rng=rng,
+            raw_count=clouds["obstacle"][1],
+        ),
+        table_W=resample(
+            clouds["table"][0], sizes.table, rng=rng, raw_count=clouds["table"][1]
+        ),
     )
