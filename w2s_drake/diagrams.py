@@ -128,9 +128,11 @@ class StationConfig:
     """Everything about the station but the scene."""
 
     # Plant time step and contact model (SAP is required by the coupled fingers).
+    # 2 ms: SAP is stable there and grasps hold as at 1 ms (the station demo lifts the
+    # box by the same 14.7 cm), at twice the speed; see README's benchmark table.
     plant: MultibodyPlantConfig = dc.field(
         default_factory=lambda: MultibodyPlantConfig(
-            time_step=1e-3, discrete_contact_approximation="sap"
+            time_step=2e-3, discrete_contact_approximation="sap"
         )
     )
     # Joint PD gains of the arm, N m / rad and N m s / rad.

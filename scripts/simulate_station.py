@@ -1,0 +1,58 @@
+"""Build the station around a hand-made scene, command the arm, and look at the clouds.
+
+Run: ``python scripts/simulate_station.py``
+"""
+
+import numpy as np
+from pydrake.common.schema import Transform
+from pydrake.math import RigidTransform
+from pydrake.systems.analysis import Simulator
+
+from w2s_drake.diagrams import MakeStation, StationConfig
+from w2s_drake.robot import panda
+from w2s_drake.scenes import spec as sp
+
+
+def main() -> None:
+    # 1. A scene: a box to grasp and a can beside it, on the table (world z = 0).
+    scene = sp.SceneSpec(
+        target=sp.SceneObject(
+            name="target",
+            shape=sp.Box(size=[0.05, 0.05, 0.1]),
+            X_WO=Transform(RigidTransform([0.5, 0.0, 0.05])),
+        ),
+        obstacles=[
+            sp.SceneObject(
+                name="can",
+                shape=sp.Cylinder(radius=0.035, length=0.12),
+                X_WO=Transform(RigidTransform([0.5, 0.15, 0.06])),
+            )
+        ],
+    )
+
+    # 2. The station: plant, PD-controlled arm, gripper, wrist camera, perception.
+    station = MakeStation(scene=scene, config=StationConfig())
+    context = station.diagram.CreateDefaultContext()
+    station.set_default_state(context)
+
+    # 3. Command a joint configuration a little off the home pose, gripper open.
+    q_goal = panda.Q_HOME + np.array([0.2, 0.1, 0.0, 0.1, 0.0, -0.1, 0.0])
+    station.diagram.GetInputPort("panda_q_desired").FixValue(context, q_goal)
+    station.diagram.GetInputPort("panda_v_desired").FixValue(context, np.zeros(7))
+    station.diagram.GetInputPort("gripper_width_desired").FixValue(context, [0.08])
+
+    # 4. Simulate one second and read the arm state and the segmented clouds.
+    Simulator(station.diagram, context).AdvanceTo(1.0)
+    q = station.diagram.GetOutputPort("panda_state").Eval(context)[:7]
+    clouds = station.diagram.GetOutputPort("segmented_clouds").Eval(context)
+    print(f"joint error after 1 s: {np.abs(q - q_goal).max() * 1e3:.2f} mrad")
+    print(
+        f"wrist camera: {clouds.target_W.raw_count} target, "
+        f"{clouds.obstacles_W.raw_count} obstacle, {clouds.table_W.raw_count} table "
+        "pixels"
+    )
+    print(f"target cloud centre in W: {clouds.target_W.points.mean(axis=0).round(3)}")
+
+
+if __name__ == "__main__":
+    main()
