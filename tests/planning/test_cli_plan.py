@@ -1,0 +1,113 @@
+import json
+
+import numpy as np
+import pytest
+
+from w2s_drake.cli.main import main
+from w2s_drake.cli.plan import parse_configuration
+from w2s_drake.planning.planner import MalformedQueryError
+from w2s_drake.robot.panda import Q_HOME
+from w2s_drake.scenes.spec import save_scene
+
+
+def _vec(q) -> str:
+    return ",".join(f"{v:.6f}" for v in q)
+
+
+@pytest.fixture
+def scene_file(tmp_path, wall_scene):
+    path = tmp_path / "scene.yaml"
+    save_scene(wall_scene(), path)
+    return path
+
+
+def _run(capsys, *args):
+    code = main(["plan", *args])
+    out = capsys.readouterr().out.strip().splitlines()
+    return code, out
+
+
+def test_plan_json_around_the_wall(capsys, scene_file, q_left, q_right):
+    code, out = _run(
+        capsys,
+        "--scene", str(scene_file), f"--start={_vec(q_left)}",
+        f"--goal={_vec(q_right)}", "--json",
+    )  # fmt: skip
+    assert code == 0
+    result = json.loads(out[-1])
+    assert result["success"] and result["failure_reason"] == ""
+    assert result["num_waypoints"] >= 3 and result["collision_checks"] > 0
+    np.testing.assert_allclose(result["path"][0], q_left, atol=1e-6)
+    np.testing.assert_allclose(result["path"][-1], q_right, atol=1e-6)
+    assert result["planning_time_s"] < 1.0 and result["duration_s"] > 0
+
+
+def test_plan_human_output(capsys, scene_file, q_left):
+    q_goal = q_left + np.array([0.4, -0.2, 0.0, 0.3, 0.0, 0.0, 0.5])
+    code, out = _run(
+        capsys, "--scene", str(scene_file), f"--start={_vec(q_left)}",
+        f"--goal={_vec(q_goal)}",
+    )  # fmt: skip
+    assert code == 0
+    assert out[0] == "success: True"
+    assert any(line.startswith("planning time:") for line in out)
+    assert any(line.startswith("path length:") for line in out)
+
+
+def test_invalid_start_is_not_planning_failed(capsys, scene_file, q_left, q_right):
+    in_wall = 0.5 * (q_left + q_right)
+    code, out = _run(
+        capsys, "--scene", str(scene_file), f"--start={_vec(in_wall)}",
+        "--goal=home", "--json",
+    )  # fmt: skip
+    assert code == 1
+    result = json.loads(out[-1])
+    assert result["failure_reason"] == "invalid_start" and "wall" in result["message"]
+
+
+def test_out_of_limits_goal(capsys, scene_file):
+    q = Q_HOME.copy()
+    q[0] = 3.5
+    code, out = _run(
+        capsys,
+        "--scene",
+        str(scene_file),
+        "--start=home",
+        f"--goal={_vec(q)}",
+        "--json",
+    )
+    assert code == 1 and json.loads(out[-1])["failure_reason"] == "goal_out_of_limits"
+
+
+@pytest.mark.parametrize(
+    "goal, match",
+    [
+        ("0,0,0,-1,0,1", "need 7"),
+        ("0,0,0,-1,0,1,2,3", "need 7"),
+        ("0,0,0,-1,0,1,nan", "non-finite"),
+        ("0,0,0,-1,x,1,0", "entry 5 'x' is not a number"),
+    ],
+)
+def test_malformed_vectors(capsys, scene_file, goal, match):
+    code, out = _run(
+        capsys, "--scene", str(scene_file), "--start=home", f"--goal={goal}", "--json"
+    )
+    assert code == 2
+    result = json.loads(out[-1])
+    assert result["failure_reason"] == "malformed_input" and match in result["message"]
+
+
+def test_missing_scene_file(capsys, tmp_path):
+    code, out = _run(
+        capsys, "--scene", str(tmp_path / "nope.yaml"), "--start=home", "--goal=home"
+    )
+    assert code == 2 and "does not exist" in out[-1]
+
+
+def test_parse_configuration():
+    np.testing.assert_array_equal(parse_configuration("home", "q"), Q_HOME)
+    np.testing.assert_allclose(
+        parse_configuration(" 1, 2,3,4,5,6,7 ", "q"), np.arange(1.0, 8.0)
+    )
+    with pytest.raises(MalformedQueryError, match="start"):
+        parse_configuration("1,2", "start")

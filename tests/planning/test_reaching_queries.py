@@ -1,0 +1,53 @@
+import numpy as np
+import pytest
+
+from w2s_drake.planning import benchmarks
+from w2s_drake.planning.planner import MakePandaCollisionChecker
+from w2s_drake.planning.planner_config import PlannerConfig
+from w2s_drake.planning.reaching_queries import MakeReachingQueries
+from w2s_drake.robot.panda import Q_HOME
+
+
+def _queries(seed):
+    config = PlannerConfig()
+    return MakeReachingQueries(
+        scenes_per_type=1,
+        goals_per_scene=1,
+        rng=np.random.default_rng(seed),
+        make_checker=lambda s: MakePandaCollisionChecker(scene=s, config=config),
+    )
+
+
+def test_one_free_query_per_env_type_near_the_target():
+    sets = _queries(0)
+    assert [q.scene.env_type for _, qs in sets for q in qs] == [1, 2, 3, 4, 5, 6]
+    for checker, (query,) in sets:
+        np.testing.assert_array_equal(query.q_start, Q_HOME)
+        assert checker.check_configs(np.stack([query.q_start, query.q_goal])).all()
+        X_WTcp, _ = checker.tcp_pose_and_jacobian(query.q_goal)
+        p_target = np.asarray(query.scene.target.X_WO.translation)
+        # The TCP is 6-12 cm from the target's centre (+ half its height from above).
+        assert np.linalg.norm(X_WTcp.translation() - p_target) < 0.22
+        # The hand points at the target (within the IK's 15 degrees + tolerance).
+        z_hand = X_WTcp.rotation().matrix()[:, 2]
+        to_target = p_target - X_WTcp.translation()
+        cos = z_hand @ to_target / np.linalg.norm(to_target)
+        assert cos > np.cos(np.deg2rad(30))
+
+
+def test_queries_are_deterministic():
+    a, b = _queries(5), _queries(5)
+    for (_, qa), (_, qb) in zip(a, b, strict=True):
+        np.testing.assert_array_equal(qa[0].q_goal, qb[0].q_goal)
+
+
+@pytest.mark.slow
+def test_quick_benchmark_figures():
+    figures = benchmarks.run(quick=True)
+    assert figures["plan_queries"] == 36
+    for key in ("plan_median_ms", "plan_p95_ms", "ompl_median_ms"):
+        assert figures[key] > 0
+    assert 0.0 <= figures["plan_success_rate"] <= 1.0
+    assert figures["plan_vs_ompl_median_ratio"] == pytest.approx(
+        figures["plan_median_ms"] / figures["ompl_median_ms"], rel=0.05
+    )

@@ -1,0 +1,170 @@
+"""``w2s plan``: plan a collision-free joint path in a scene.
+
+    w2s plan --scene scene.yaml --start=home --goal=0.3,-0.2,0,-2.2,0,2,0.8 --json
+
+Exit status: 0 solved, 1 no plan (the failure reason says why), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+import numpy as np
+from pydrake.common.yaml import yaml_load_typed
+
+from w2s_drake.planning.planner import (
+    MakePandaCollisionChecker,
+    MalformedQueryError,
+    as_configuration,
+    plan,
+)
+from w2s_drake.planning.planner_config import SMOOTHING, PlannerConfig
+from w2s_drake.robot.panda import Q_HOME
+from w2s_drake.scenes.spec import SceneSpecError, load_scene
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "plan",
+        help="plan a collision-free joint path in a scene",
+        description=(
+            "Plans a collision-free path of the Panda's 7 arm joints from --start to "
+            "--goal in a scene (RRT-Connect on Drake's collision checker, "
+            "shortcutting, Toppra timing). Write negative leading values as "
+            "--start=-0.5,... so they are not read as options."
+        ),
+    )
+    p.add_argument("--scene", required=True, help="scene YAML (SceneSpec)")
+    p.add_argument(
+        "--start", required=True, help="7 joint angles q1,...,q7 in rad, or 'home'"
+    )
+    p.add_argument(
+        "--goal", required=True, help="7 joint angles q1,...,q7 in rad, or 'home'"
+    )
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--config", default="", help="PlannerConfig YAML (optional)")
+    p.add_argument("--time-limit", type=float, help="seconds (default 1)")
+    p.add_argument("--clearance", type=float, help="clearance margin, m (default 0.01)")
+    p.add_argument("--smoothing", choices=SMOOTHING, help="default: spline")
+    p.add_argument("--no-timing", action="store_true", help="skip Toppra timing")
+    p.add_argument("--json", action="store_true", help="JSON on the last line")
+    p.set_defaults(func=run)
+
+
+def parse_configuration(text: str, name: str) -> np.ndarray:
+    """'home' or 7 comma-separated numbers -> (7,) rad.
+
+    Raises:
+        MalformedQueryError: wrong count, not a number, NaN or infinite.
+    """
+    text = text.strip()
+    if text.lower() == "home":
+        return Q_HOME.copy()
+    parts = [p.strip() for p in text.split(",")]
+    values = []
+    for k, part in enumerate(parts):
+        try:
+            values.append(float(part))
+        except ValueError:
+            raise MalformedQueryError(
+                f"{name}: entry {k + 1} {part!r} is not a number (in {text!r})"
+            ) from None
+    if len(values) != 7:
+        raise MalformedQueryError(
+            f"{name}: need 7 comma-separated joint angles, got {len(values)} ({text!r})"
+        )
+    if not all(math.isfinite(v) for v in values):
+        raise MalformedQueryError(f"{name}: has non-finite entries ({text!r})")
+    return as_configuration(values, name)
+
+
+def _config(args: argparse.Namespace) -> PlannerConfig:
+    config = PlannerConfig()
+    if args.config:
+        with open(args.config) as f:
+            config = yaml_load_typed(schema=PlannerConfig, data=f.read())
+    overrides = {
+        "time_limit": args.time_limit,
+        "clearance": args.clearance,
+        "smoothing": args.smoothing,
+    }
+    values = {k: v for k, v in overrides.items() if v is not None}
+    if values:
+        config = PlannerConfig(**{**config.__dict__, **values})
+    return config
+
+
+def _fail_input(args: argparse.Namespace, message: str) -> int:
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "success": False,
+                    "failure_reason": "malformed_input",
+                    "message": message,
+                }
+            )
+        )
+    else:
+        print(f"w2s plan: error: {message}")
+    return 2
+
+
+def run(args: argparse.Namespace) -> int:
+    # 1. Inputs: the query vectors, the planner settings and the scene.
+    try:
+        q_start = parse_configuration(args.start, "start")
+        q_goal = parse_configuration(args.goal, "goal")
+        config = _config(args)
+        scene = load_scene(args.scene)
+    except (MalformedQueryError, SceneSpecError, ValueError, OSError) as e:
+        return _fail_input(args, str(e))
+    # 2. The scene's collision checker, then the plan.
+    checker = MakePandaCollisionChecker(scene=scene, config=config)
+    result = plan(
+        checker=checker,
+        q_start=q_start,
+        q_goal=q_goal,
+        config=config,
+        rng=np.random.default_rng(args.seed),
+        timed=not args.no_timing,
+    )
+    # 3. Report.
+    summary = result.to_json()
+    summary["seed"] = args.seed
+    summary["edge_step_rad"] = checker.edge_step
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        _print_human(summary)
+    return 0 if result.success else 1
+
+
+def _print_human(s: dict) -> None:
+    if s["success"]:
+        print("success: True")
+    else:
+        print(f"success: False ({s['failure_reason']}: {s['message']})")
+    print(
+        f"planning time: {s['planning_time_s'] * 1e3:.1f} ms "
+        f"(search {s['search_time_s'] * 1e3:.1f} ms)"
+    )
+    print(
+        f"collision checks: {s['collision_checks']} "
+        f"({s['config_checks']} configurations, {s['edge_checks']} edges)"
+    )
+    if not s["success"]:
+        return
+    print(
+        f"path length: {s['path_length_rad']:.3f} rad, {s['num_waypoints']} waypoints"
+    )
+    if s["timing_method"]:
+        print(
+            f"trajectory: {s['duration_s']:.3f} s ({s['timing_method']}, "
+            f"timed in {s['timing_time_s'] * 1e3:.1f} ms)"
+        )
+    print("path (rad):")
+    for q in s["path"]:
+        print("  " + ", ".join(f"{v:+.4f}" for v in q))

@@ -1,0 +1,102 @@
+"""PlannerConfig: every setting of the reaching planner, as one typed dataclass."""
+
+# No ``from __future__ import annotations``: Drake's YAML reader needs real types.
+import dataclasses as dc
+import math
+
+from w2s_drake.robot.panda import FINGER_MAX
+
+SMOOTHING = ("none", "spline", "kto")
+
+
+@dc.dataclass
+class PlannerConfig:
+    """Settings of the collision checker, RRT-Connect, shortcutting and timing.
+
+    Round-trips through YAML (``yaml_dump_typed`` / ``yaml_load_typed``).
+    """
+
+    # Clearance margin: robot-environment pairs closer than this count as colliding, m.
+    clearance: float = 0.01
+    # Clearance between robot links (self collision), m.
+    self_clearance: float = 0.0
+    # The thinnest obstacle the edge checks must not step over, m (DESIGN §4 boards
+    # and walls are thicker). Sets the edge step together with the link radii.
+    min_obstacle_thickness: float = 0.01
+    # Finger opening during the motion (the two fingers together), m.
+    finger_width: float = 2 * FINGER_MAX
+    # Wall-clock budget for one query (checks, search and shortcutting), s.
+    time_limit: float = 1.0
+    # Cap on RRT-Connect iterations (a second, clock-independent limit).
+    max_iterations: int = 20_000
+    # Longest joint-space step one RRT extension takes, rad (Euclidean in 7-d).
+    max_step: float = 1.0
+    # Probability of extending towards the other tree's root instead of a sample.
+    goal_bias: float = 0.1
+    # Before RRT-Connect, seed each tree with the hand backing out along its own
+    # axis by up to this far, m (hand_retreat.py; 0 turns it off).
+    retreat_distance: float = 0.25
+    # Random corner cuts after the greedy pass (0 turns the random pass off).
+    shortcut_iterations: int = 3
+    # "none": straight segments with a stop at each waypoint; "spline": a cubic
+    # through the waypoints, kept only if a dense check passes; "kto": Drake's
+    # KinematicTrajectoryOptimization seeded with the path, same acceptance test.
+    smoothing: str = "spline"
+    # Fractions of the Panda's velocity / acceleration limits the timing may use.
+    velocity_scale: float = 1.0
+    acceleration_scale: float = 1.0
+    # Threads for batched collision checks (1 = serial; the two-core machines
+    # here are shared, see docs/planning.md for the measurement).
+    num_threads: int = 1
+
+    def __post_init__(self):
+        positive = {
+            "time_limit": self.time_limit,
+            "max_step": self.max_step,
+            "min_obstacle_thickness": self.min_obstacle_thickness,
+            "velocity_scale": self.velocity_scale,
+            "acceleration_scale": self.acceleration_scale,
+        }
+        for name, value in positive.items():
+            if not (
+                isinstance(value, (int, float)) and math.isfinite(value) and value > 0
+            ):
+                raise ValueError(
+                    f"PlannerConfig.{name}: must be positive, got {value!r}"
+                )
+        for name in ("clearance", "self_clearance", "retreat_distance"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"PlannerConfig.{name}: must be >= 0, got {value!r}")
+        if not 0 <= self.finger_width <= 2 * FINGER_MAX:
+            raise ValueError(
+                f"PlannerConfig.finger_width: must be in [0, {2 * FINGER_MAX}] m, "
+                f"got {self.finger_width!r}"
+            )
+        if not 0 <= self.goal_bias < 1:
+            raise ValueError(
+                f"PlannerConfig.goal_bias: must be in [0, 1), got {self.goal_bias!r}"
+            )
+        if self.max_iterations < 1:
+            raise ValueError(
+                "PlannerConfig.max_iterations: must be >= 1, "
+                f"got {self.max_iterations!r}"
+            )
+        if self.shortcut_iterations < 0:
+            raise ValueError(
+                "PlannerConfig.shortcut_iterations: must be >= 0, "
+                f"got {self.shortcut_iterations!r}"
+            )
+        if self.smoothing not in SMOOTHING:
+            raise ValueError(
+                f"PlannerConfig.smoothing: {self.smoothing!r} is not one of {SMOOTHING}"
+            )
+        if self.velocity_scale > 1 or self.acceleration_scale > 1:
+            raise ValueError(
+                "PlannerConfig.velocity_scale / acceleration_scale: at most 1, got "
+                f"{self.velocity_scale!r} / {self.acceleration_scale!r}"
+            )
+        if self.num_threads < 1:
+            raise ValueError(
+                f"PlannerConfig.num_threads: must be >= 1, got {self.num_threads!r}"
+            )
