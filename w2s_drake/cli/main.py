@@ -13,6 +13,7 @@ VERBS = {
     "demo": "w2s_drake.cli.demo",
     "scene": "w2s_drake.cli.scene",
     "plan": "w2s_drake.cli.plan",
+    "demos": "w2s_drake.cli.demos",
     "bench": "w2s_drake.cli.bench",
 }
 

@@ -1,0 +1,72 @@
+"""``w2s demos``: record expert demonstrations into a resumable HDF5 dataset.
+
+    w2s demos --task grasp --episodes 200 --out out/demos/grasp --workers 2 \
+        --backend ray --json
+
+Runs ``--episodes`` oracle episodes (indices 0..N-1, seeded from ``--seed``); the
+successful ones become demos. Running the same command again after an interruption
+resumes the run. Exit status: 0 done, 2 bad input, 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from w2s_drake.executor import BACKENDS, ExecutorConfig
+from w2s_drake.skills.demo_run import DEFAULT_EPISODE_FN, DemoRunConfig, run_demos
+from w2s_drake.skills.episode import TASKS
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "demos",
+        help="record expert demonstrations (resumable HDF5 shards + manifest)",
+        description=(
+            "Attempts --episodes oracle episodes and writes the successful ones as "
+            "demos to --out (docs/datasets.md describes the layout). Rerun the same "
+            "command to resume an interrupted run."
+        ),
+    )
+    p.add_argument("--task", required=True, help=f"one of {', '.join(TASKS)}")
+    p.add_argument("--episodes", required=True, type=int, help="episodes attempted")
+    p.add_argument("--out", required=True, help="dataset directory")
+    p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    p.add_argument("--split", default="train", help="object split (default train)")
+    p.add_argument("--workers", type=int, default=1, help="parallel episodes")
+    p.add_argument("--backend", default="serial", help=f"one of {', '.join(BACKENDS)}")
+    p.add_argument("--ray-address", default=None, help="existing Ray cluster address")
+    p.add_argument("--shard-size", type=int, default=50, help="demos per shard file")
+    p.add_argument(
+        "--episode-fn", default=DEFAULT_EPISODE_FN, help="module:function to run"
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="JSON summary on the last line")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    config = DemoRunConfig(
+        task=args.task,
+        episodes=args.episodes,
+        seed=args.seed,
+        split=args.split,
+        out=args.out,
+        shard_size=args.shard_size,
+        executor=ExecutorConfig(
+            backend=args.backend, workers=args.workers, ray_address=args.ray_address
+        ),
+        episode_fn=args.episode_fn,
+    )
+    summary = run_demos(config, progress=not args.no_progress)
+    reasons = ", ".join(f"{k} {v}" for k, v in summary["failure_reasons"].items())
+    print(
+        f"{config.task}: {summary['succeeded']}/{summary['attempted']} episodes "
+        f"succeeded ({100 * summary['success_rate']:.1f}%)"
+        + (f"; failures: {reasons}" if reasons else "")
+        + f"; ran {summary['ran']} in {summary['wall_s']:.1f} s "
+        f"({summary['episodes_per_minute']:.1f} episodes/min); dataset: {config.out}"
+    )
+    if args.json:
+        print(json.dumps(summary, sort_keys=True))
+    return 0
