@@ -39,7 +39,7 @@ class DecompositionError(MeshError):
     """coacd crashed, timed out or produced no usable convex pieces."""
 
 
-@dc.dataclass
+@dc.dataclass(frozen=True)
 class DecompositionConfig:
     """coacd parameters (small budgets: objects are small and simple) and the cache."""
 

@@ -35,6 +35,9 @@ LIBRARY_VERSION = 1
 # Density of library objects, kg/m^3 (hollow plastic or wood), and mass bounds, kg.
 DENSITY = 400.0
 MASS_RANGE = (0.05, 0.8)
+# Instances per category the generator draws from (7 train, 1 val, 2 test), so a
+# finite library can be decomposed once (``w2s scene --prepare-library``).
+INSTANCES_PER_CATEGORY = 10
 # Widest a graspable object may be across its narrowest horizontal width, m (the Panda
 # opens 0.08 m). Larger instances are scaled down to it.
 MAX_GRASP_WIDTH = 0.07
@@ -155,9 +158,11 @@ def sample_object(
     kind: str,
     split: str = "train",
     seed: int = 0,
-    max_index: int = 1000,
+    max_index: int = INSTANCES_PER_CATEGORY,
 ) -> LibraryObject:
     """A random instance of ``kind`` in ``split``: uniform category, then index.
+
+    Indices are drawn below ``max_index`` (a multiple of 10).
 
     Args:
         rng: The random source.
@@ -171,7 +176,7 @@ def sample_object(
     names = categories(kind)
     category = names[int(rng.integers(len(names)))]
     allowed = {"train": range(7), "val": range(7, 8), "test": range(8, 10)}[split]
-    decade = int(rng.integers(max_index // 10))
+    decade = int(rng.integers(max(1, max_index // 10)))
     index = 10 * decade + int(rng.choice(list(allowed)))
     return LibraryObject(category=category, index=index, seed=seed)
 

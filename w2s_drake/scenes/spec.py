@@ -18,7 +18,6 @@ so a hand-written YAML with only primitive obstacles loads::
       X_WO: {translation: [0.5, 0.2, 0.075], rotation: !Rpy {deg: [0, 0, 30]}}
 """
 
-
 import dataclasses as dc
 import math
 from pathlib import Path
@@ -163,8 +162,6 @@ class SceneSpec:
             if obj.name in names:
                 raise SceneSpecError(f"{field}.name: {obj.name!r} is used twice")
             names.add(obj.name)
-        if self.target.fixed:
-            raise SceneSpecError("target.fixed: the target must be a free body")
 
 
 def _validate_object(field: str, obj: SceneObject) -> None:

@@ -1,0 +1,183 @@
+"""Collision-free placement with Drake distance queries, then a short physics settle.
+
+PlacementWorld builds one Drake diagram holding the table, the structure (welded) and
+every free object of a scene, parked far apart out of the way. Objects are then moved
+one at a time to candidate poses; a pose is kept when the object clears everything
+already placed by ``clearance`` (signed distance) and penetrates its support by at most
+``support_tolerance``. A short simulation with SAP contact lets them come to rest.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import trimesh
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.math import SpatialVelocity
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from w2s_drake.scenes import spec as sp
+from w2s_drake.scenes.decomposition import DecompositionConfig, prepare_mesh_file
+from w2s_drake.scenes.scene_models import AddScene
+
+# Unplaced objects wait here, 1 m apart, far from the table.
+_PARK = np.array([50.0, 0.0, 10.0])
+
+
+class PlacementWorld:
+    """A scene's objects in one diagram, for trying poses and settling.
+
+    Args:
+        scene: The scene; free objects may have any pose (they start parked).
+        decomposition: coacd parameters and cache for Mesh shapes.
+        time_step: The discrete plant's step for settling, s.
+    """
+
+    def __init__(
+        self,
+        scene: sp.SceneSpec,
+        *,
+        decomposition: DecompositionConfig | None = None,
+        time_step: float = 4e-3,
+    ):
+        self._scene = scene
+        builder = DiagramBuilder()
+        config = MultibodyPlantConfig(
+            time_step=time_step, discrete_contact_approximation="sap"
+        )
+        self._plant, self._scene_graph = AddMultibodyPlant(config, builder)
+        self.bodies = AddScene(
+            scene=scene, plant=self._plant, decomposition=decomposition
+        )
+        self._plant.Finalize()
+        self._diagram = builder.Build()
+        self._context = self._diagram.CreateDefaultContext()
+        self._plant_context = self._plant.GetMyContextFromRoot(self._context)
+        inspector = self._scene_graph.model_inspector()
+        # Geometry id -> object name, for reading distance query results.
+        self._owner = {}
+        for name, index in self.bodies.bodies.items():
+            body = self._plant.get_body(index)
+            for g in self._plant.GetCollisionGeometriesForBody(body):
+                self._owner[g] = name
+        self._inspector = inspector
+        self._free = [o.name for o in scene.all_objects() if not o.fixed]
+        self.placed: set[str] = set()
+        for i, name in enumerate(self._free):
+            self._set_pose(name, RigidTransform(_PARK + [i, 0.0, 0.0]))
+
+    def _set_pose(self, name: str, X_WO: RigidTransform) -> None:
+        body = self._plant.get_body(self.bodies.bodies[name])
+        self._plant.SetFreeBodyPose(self._plant_context, body, X_WO)
+
+    def pose(self, name: str) -> RigidTransform:
+        """The current pose of an object in the world."""
+        body = self._plant.get_body(self.bodies.bodies[name])
+        return self._plant.EvalBodyPoseInWorld(self._plant_context, body)
+
+    def try_pose(
+        self,
+        name: str,
+        X_WO: RigidTransform,
+        *,
+        support: str,
+        clearance: float,
+        support_tolerance: float = 2e-3,
+    ) -> bool:
+        """Moves ``name`` to X_WO and keeps it there if it is collision-free.
+
+        Args:
+            name: A free object of the scene.
+            X_WO: The candidate pose.
+            support: The object it stands on ("table" or a structure part).
+            clearance: Least distance to every other placed object or part, m.
+            support_tolerance: Largest penetration into the support, m.
+
+        Returns:
+            True if kept; otherwise the object is parked again.
+        """
+        self._set_pose(name, X_WO)
+        query = self._plant.get_geometry_query_input_port().Eval(self._plant_context)
+        ok = True
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints(clearance):
+            a, b = self._owner.get(pair.id_A), self._owner.get(pair.id_B)
+            if name not in (a, b):
+                continue
+            other = b if a == name else a
+            if other in self._free and other not in self.placed:
+                continue
+            limit = -support_tolerance if other == support else clearance
+            if pair.distance < limit:
+                ok = False
+                break
+        if ok:
+            self.placed.add(name)
+        else:
+            self._set_pose(name, RigidTransform(_PARK + [self._free.index(name), 0, 0]))
+        return ok
+
+    def settle(self, duration: float) -> dict[str, RigidTransform]:
+        """Simulates ``duration`` seconds; returns the placed objects' resting poses."""
+        for name in self._free:
+            body = self._plant.get_body(self.bodies.bodies[name])
+            self._plant.SetFreeBodySpatialVelocity(
+                self._plant_context, body, _zero_velocity()
+            )
+        simulator = Simulator(self._diagram, self._context)
+        simulator.AdvanceTo(self._context.get_time() + duration)
+        return {name: self.pose(name) for name in self.placed}
+
+
+def _zero_velocity() -> SpatialVelocity:
+    return SpatialVelocity(np.zeros(3), np.zeros(3))
+
+
+def collision_points(shape, decomposition: DecompositionConfig | None) -> np.ndarray:
+    """Points of a shape's collision geometry in O whose hull is that geometry, m.
+
+    Used to rest a rotated object on a support (its lowest point) and to keep its
+    footprint inside a region. Spheres return an exact 6-point set (their extremes
+    along the axes), which suffices for axis-aligned supports.
+    """
+    if isinstance(shape, sp.Box):
+        corners = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+        return corners * np.asarray(shape.size) / 2
+    if isinstance(shape, sp.Cylinder):
+        a = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+        ring = np.stack([np.cos(a), np.sin(a)], axis=1) * shape.radius
+        half = shape.length / 2
+        return np.vstack([np.c_[ring, np.full(48, z)] for z in (-half, half)])
+    if isinstance(shape, sp.Sphere):
+        return np.vstack([np.eye(3), -np.eye(3)]) * shape.radius
+    if isinstance(shape, sp.Mesh):
+        return _mesh_points(shape.path, shape.scale, decomposition)
+    raise sp.SceneSpecError(f"shape: unknown type {type(shape).__name__}")
+
+
+def _mesh_points(path, scale, decomposition) -> np.ndarray:
+    return _mesh_points_cached(
+        str(path), float(scale), decomposition or DecompositionConfig()
+    )
+
+
+@functools.lru_cache(maxsize=512)
+def _mesh_points_cached(path: str, scale: float, config: DecompositionConfig):
+    prepared = prepare_mesh_file(path, scale=scale, config=config)
+    points = [trimesh.load(p, force="mesh").vertices for p in prepared.piece_paths]
+    return np.vstack(points)
+
+
+def rest_pose(
+    points_O: np.ndarray, R_WO: RotationMatrix, p_xy, support_z: float
+) -> RigidTransform:
+    """X_WO with rotation R_WO, O over p_xy, lowest point on z = support_z (+0.5 mm)."""
+    z_min = float((points_O @ R_WO.matrix().T)[:, 2].min())
+    return RigidTransform(R_WO, [p_xy[0], p_xy[1], support_z - z_min + 5e-4])
+
+
+def footprint_radius(points_O: np.ndarray, R_WO: RotationMatrix) -> float:
+    """Horizontal radius of the rotated points about O, m."""
+    return float(np.linalg.norm((points_O @ R_WO.matrix().T)[:, :2], axis=1).max())
