@@ -61,6 +61,13 @@ def test_serial_lets_keyboard_interrupt_through(monkeypatch):
         list(map_unordered("w2s_test_jobs:square", [1]))
 
 
+def test_no_items_start_nothing():
+    config = ExecutorConfig(backend="ray", workers=2)
+    assert list(map_unordered("w2s_test_jobs:square", [], config=config)) == []
+    ray = pytest.importorskip("ray")
+    assert not ray.is_initialized()
+
+
 @pytest.mark.slow
 def test_ray_starts_and_stops_its_own_local_cluster():
     ray = pytest.importorskip("ray")

@@ -24,6 +24,7 @@ Failure semantics (the same for both backends, where they apply):
 
 import dataclasses as dc
 import importlib
+import importlib.util
 import os
 import sys
 import time
@@ -60,6 +61,11 @@ class ExecutorConfig:
         if not isinstance(self.max_retries, int) or self.max_retries < 0:
             raise ValueError(
                 f"ExecutorConfig.max_retries: must be >= 0, got {self.max_retries!r}"
+            )
+        if self.backend == "ray" and importlib.util.find_spec("ray") is None:
+            raise ValueError(
+                "ExecutorConfig.backend: 'ray' needs the ray package "
+                "(pip install 'w2s_drake[scale]')"
             )
         if self.ray_address is not None and (
             not isinstance(self.ray_address, str) or not self.ray_address.strip()
@@ -153,6 +159,8 @@ def map_unordered(
     config = config or ExecutorConfig()
     items = list(items)
     fn = resolve(fn_path)  # fail fast, in this process, on a bad path
+    if not items:
+        return  # (and start no Ray for nothing)
     from tqdm import tqdm
 
     with tqdm(total=len(items), desc=desc or None, disable=not progress) as bar:
@@ -209,12 +217,16 @@ def _map_ray(
     pending = list(enumerate(items))[::-1]  # popped from the end: item order
     attempts = [0] * len(items)
     in_flight: dict[Any, int] = {}  # ObjectRef -> item position
+
+    def submit() -> None:
+        while pending and len(in_flight) < config.workers:
+            k, item = pending.pop()
+            attempts[k] += 1
+            in_flight[remote.remote(fn_path, item, sys_path)] = k
+
     try:
-        while pending or in_flight:
-            while pending and len(in_flight) < config.workers:
-                k, item = pending.pop()
-                attempts[k] += 1
-                in_flight[remote.remote(fn_path, item, sys_path)] = k
+        submit()
+        while in_flight:
             (ref,), _ = ray.wait(list(in_flight), num_returns=1)
             k = in_flight.pop(ref)
             try:
@@ -226,11 +238,15 @@ def _map_ray(
                 # The worker process (or its node) died: only this item is lost.
                 if attempts[k] <= config.max_retries:
                     pending.append((k, items[k]))
+                    submit()
                     continue
                 outcome = Outcome(
                     ok=False,
                     error=f"worker died {attempts[k]} times ({type(e).__name__})",
                 )
+            # Refill before handing the result over, so no worker idles while the
+            # caller processes it (writes a shard, say).
+            submit()
             yield items[k], dc.replace(outcome, attempts=attempts[k])
     finally:
         for ref in in_flight:

@@ -18,6 +18,7 @@ GROUPS = {
     "station": "w2s_drake.station_benchmarks",
     "scenes": "w2s_drake.scenes.benchmarks",
     "planning": "w2s_drake.planning.benchmarks",
+    "skills": "w2s_drake.skills.benchmarks",
 }
 
 
