@@ -131,9 +131,12 @@ def test_resume_after_ctrl_c_loses_and_duplicates_nothing(tmp_path, monkeypatch)
     summary = run_demos(resumed)
     assert summary["ran"] == 9 and summary["attempted"] == 20
     assert contents(cfg.out) == reference
+    # A finished run resumed again has nothing left to do.
+    assert run_demos(resumed)["ran"] == 0
+    assert contents(cfg.out) == reference and read_manifest(cfg.out)["complete"]
 
 
-def run_cli(out, fn, episodes=20, env=None, **popen):
+def run_cli(out, fn, episodes=20, env=None, args=()):
     cmd = [
         sys.executable,
         "-m",
@@ -146,9 +149,10 @@ def run_cli(out, fn, episodes=20, env=None, **popen):
         f"--episode-fn=w2s_test_episodes:{fn}",
         "--no-progress",
         "--json",
+        *args,
     ]
     env = {**os.environ, "PYTHONPATH": str(HERE), **(env or {})}
-    return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, text=True, **popen)
+    return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, text=True)
 
 
 def test_resume_after_the_process_dies_mid_run(tmp_path):
@@ -174,14 +178,21 @@ def attempted(out) -> int:
 
 
 @pytest.mark.slow
-def test_resume_after_kill_9_at_random_moments(tmp_path):
+@pytest.mark.parametrize(
+    "backend, kills", [("serial", 4), pytest.param("ray", 2, id="ray")]
+)
+def test_resume_after_kill_9_at_random_moments(tmp_path, backend, kills):
     """SIGKILL a real run several times at random moments; resume until done."""
+    if backend == "ray":
+        pytest.importorskip("ray")
     reference = contents(run_demos(config(tmp_path, "ref", episodes=40))["out"])
     out = tmp_path / "run"
+    args = [f"--backend={backend}", *(["--workers=2"] if backend == "ray" else [])]
     rng = np.random.default_rng(0)
     seen = [0]
-    for _ in range(4):
-        proc = run_cli(out, "slow_episode", episodes=40, env={"W2S_TEST_SLEEP": "0.1"})
+    for _ in range(kills):
+        env = {"W2S_TEST_SLEEP": "0.1"}
+        proc = run_cli(out, "slow_episode", episodes=40, env=env, args=args)
         # Wait for this run to record something new, then kill it a random moment
         # later (while it writes a shard or the manifest, or between episodes).
         while proc.poll() is None and attempted(out) <= seen[-1]:
@@ -192,7 +203,8 @@ def test_resume_after_kill_9_at_random_moments(tmp_path):
         seen.append(attempted(out))
     print("attempted after each kill:", seen[1:])
     assert any(0 < n < 40 for n in seen[1:]), f"no kill landed mid-run: {seen}"
-    proc = run_cli(out, "slow_episode", episodes=40)
+    # (A local Ray shares the fate of the killed process: nothing is left running.)
+    proc = run_cli(out, "slow_episode", episodes=40, args=args)
     stdout, _ = proc.communicate(timeout=300)
     assert proc.returncode == 0
     assert json.loads(stdout.strip().splitlines()[-1])["attempted"] == 40
