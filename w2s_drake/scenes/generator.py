@@ -22,6 +22,7 @@ from __future__ import annotations
 import collections
 import dataclasses as dc
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 from pydrake.common.schema import Transform
@@ -29,7 +30,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from w2s_drake.scenes import library as lib
 from w2s_drake.scenes import spec as sp
-from w2s_drake.scenes.decomposition import DecompositionConfig
+from w2s_drake.scenes.decomposition import DecompositionConfig, prepare_mesh_file
 from w2s_drake.scenes.placement import (
     PlacementWorld,
     collision_points,
@@ -87,6 +88,11 @@ class GeneratorConfig:
     collision_free_reach: bool = True
     # Skip the robot checks altogether (scenes for other robots).
     check_robot: bool = True
+    # A user's own meshes (OBJ paths): the target / the container instead of library
+    # objects, and extra obstacles placed in every scene.
+    target_mesh: str = ""
+    container_mesh: str = ""
+    obstacle_meshes: list[str] = dc.field(default_factory=list)
     # coacd parameters and cache for library meshes.
     decomposition: DecompositionConfig = dc.field(default_factory=DecompositionConfig)
 
@@ -205,11 +211,13 @@ def _attempt(env_type, seed, task, config, rng) -> sp.SceneSpec:
         for o in obstacles
     ]
     for item in items:
-        if not _place(world, item, site, rng, config):
-            if item.obj is payload or item.obj is target:
-                raise _RejectedError(f"no collision-free pose for the {item.obj.name}")
+        required = item.obj.source == "user" or any(
+            item.obj is o for o in (payload, target)
+        )
+        if not _place(world, item, site, rng, config) and required:
+            raise _RejectedError(f"no collision-free pose for the {item.obj.name}")
     placed = [o for o in obstacles if o.name in world.placed]
-    if len(placed) < lo:
+    if len(placed) < lo + len(config.obstacle_meshes):
         raise _RejectedError(f"placed only {len(placed)} of at least {lo} obstacles")
     # 4. Settle.
     X_before = world.pose(payload.name)
@@ -226,6 +234,19 @@ def _attempt(env_type, seed, task, config, rng) -> sp.SceneSpec:
     if config.check_robot:
         _check_robot(scene, site, payload, rng, config)
     return scene
+
+
+def _object(rng, kind, name, rgba, config, user_mesh: str = "") -> sp.SceneObject:
+    """A library instance of ``kind``, or the user's mesh when one is given."""
+    if not user_mesh:
+        return _library_object(rng, kind, name, rgba, config)
+    path = str(Path(user_mesh).resolve())
+    field = f"{name} mesh"
+    prepared = prepare_mesh_file(path, config=config.decomposition, field=field)
+    mass = float(np.clip(lib.DENSITY * prepared.volume, *lib.MASS_RANGE))
+    return sp.SceneObject(
+        name=name, shape=sp.Mesh(path=path), mass=mass, rgba=list(rgba), source="user"
+    )
 
 
 def _library_object(rng, kind, name, rgba, config) -> sp.SceneObject:

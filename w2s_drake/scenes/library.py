@@ -209,3 +209,39 @@ def parse_source(source: str) -> LibraryObject:
         raise sp.SceneSpecError(
             f"source: {source!r} is not 'category/index/seed'"
         ) from None
+
+
+def prepare_library(
+    *,
+    split: str = "train",
+    kinds: tuple[str, ...] = KINDS,
+    config: DecompositionConfig | None = None,
+    seed: int = 0,
+) -> int:
+    """Writes and decomposes every instance the generator may draw from ``split``.
+
+    Args:
+        split: "train", "val" or "test".
+        kinds: Which kinds to prepare.
+        config: coacd parameters and cache.
+        seed: The library seed.
+
+    Returns:
+        The number of instances prepared.
+    """
+    from tqdm import tqdm
+
+    from w2s_drake.scenes.decomposition import prepare_mesh_file
+
+    if split not in SPLITS:
+        raise sp.SceneSpecError(f"split: {split!r} is not one of {SPLITS}")
+    todo = [
+        LibraryObject(category, index, seed)
+        for kind in kinds
+        for category in categories(kind)
+        for index in range(INSTANCES_PER_CATEGORY)
+        if split_of(index) == split
+    ]
+    for obj in tqdm(todo, desc=f"library {split}", unit="mesh"):
+        prepare_mesh_file(obj.obj_path(config), config=config, field=obj.source)
+    return len(todo)

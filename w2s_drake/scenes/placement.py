@@ -128,7 +128,40 @@ class PlacementWorld:
             )
         simulator = Simulator(self._diagram, self._context)
         simulator.AdvanceTo(self._context.get_time() + duration)
+        self._lift_out_of_contact()
         return {name: self.pose(name) for name in self.placed}
+
+    def _lift_out_of_contact(self, rounds: int = 3) -> None:
+        """Raises resting objects by their (compliant) contact penetration.
+
+        Settled objects sink a millimetre or two into their supports (contact is
+        compliant); lifting the upper object of each penetrating pair leaves a scene
+        without interpenetration, which the station checks before it starts.
+        """
+        for _ in range(rounds):
+            query = self._plant.get_geometry_query_input_port().Eval(
+                self._plant_context
+            )
+            lift: dict[str, float] = {}
+            for pair in query.ComputePointPairPenetration():
+                a, b = self._owner.get(pair.id_A), self._owner.get(pair.id_B)
+                upper = self._upper(a, b)
+                if upper is not None:
+                    lift[upper] = max(lift.get(upper, 0.0), pair.depth + 2e-4)
+            if not lift:
+                return
+            for name, dz in lift.items():
+                X = self.pose(name)
+                self._set_pose(
+                    name, RigidTransform(X.rotation(), X.translation() + [0, 0, dz])
+                )
+
+    def _upper(self, a: str | None, b: str | None) -> str | None:
+        """Of two objects in contact, the placed free one that is higher, if any."""
+        free = [n for n in (a, b) if n in self.placed]
+        if not free:
+            return None
+        return max(free, key=lambda n: self.pose(n).translation()[2])
 
 
 def _zero_velocity() -> SpatialVelocity:

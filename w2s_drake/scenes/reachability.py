@@ -19,7 +19,7 @@ from pydrake.multibody.inverse_kinematics import (
     MinimumDistanceLowerBoundConstraint,
 )
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
-from pydrake.solvers import Solve
+from pydrake.solvers import SnoptSolver, Solve, SolverOptions
 from pydrake.systems.framework import DiagramBuilder
 
 from w2s_drake.robot import panda
@@ -120,22 +120,49 @@ class RobotScene:
         # SceneGraph (and its transient filters); the start positions are restored.
         plant, ik_context = self.plant, self.plant_context
         q0 = plant.GetPositions(ik_context).copy()
+        tcp = plant.GetFrameByName(self.model.tcp_frame, self.model.instance)
         filters = self._apply_filters(allow_touching) if margin is not None else []
+        # Two programs: the kinematic one finds a start for the one with collisions.
+        kinematic = self._ik(p_WT, approach_W, cone, position_tolerance, None, q0)
+        full = self._ik(p_WT, approach_W, cone, position_tolerance, margin, q0)
+        guesses = [panda.Q_HOME] + [
+            rng.uniform(panda.Q_LOWER, panda.Q_UPPER) for _ in range(starts - 1)
+        ]
+        options = SolverOptions()
+        options.SetOption(SnoptSolver.id(), "Major iterations limit", 150)
+        try:
+            for guess in guesses:
+                q_init = q0.copy()
+                q_init[self._arm] = guess
+                result = Solve(kinematic.prog(), q_init, options)
+                if not result.is_success():
+                    continue
+                if margin is not None:
+                    q_init = result.GetSolution(kinematic.q())
+                    result = Solve(full.prog(), q_init, options)
+                    if not result.is_success():
+                        continue
+                q = result.GetSolution((full if margin is not None else kinematic).q())
+                plant.SetPositions(ik_context, q)
+                X_WT = plant.CalcRelativeTransform(ik_context, plant.world_frame(), tcp)
+                error = np.linalg.norm(X_WT.translation() - p_WT)
+                return ReachResult(True, q[self._arm], float(error))
+            return ReachResult(False, None, float("inf"))
+        finally:
+            plant.SetPositions(ik_context, q0)
+            self._remove_filters(filters)
+
+    def _ik(self, p_WT, approach_W, cone, tolerance, margin, q0) -> InverseKinematics:
+        """The IK program: TCP position, approach cone, optional clearance."""
+        plant, ik_context = self.plant, self.plant_context
         ik = InverseKinematics(plant, ik_context)
         tcp = plant.GetFrameByName(self.model.tcp_frame, self.model.instance)
         hand = plant.GetFrameByName(self.model.hand_frame, self.model.instance)
-        tol = np.full(3, position_tolerance)
-        ik.AddPositionConstraint(
-            tcp, np.zeros(3), plant.world_frame(), p_WT - tol, p_WT + tol
-        )
-        ik.AddAngleBetweenVectorsConstraint(
-            plant.world_frame(),
-            np.asarray(approach_W, float),
-            hand,
-            [0, 0, 1],
-            0.0,
-            cone,
-        )
+        tol = np.full(3, tolerance)
+        world = plant.world_frame()
+        ik.AddPositionConstraint(tcp, np.zeros(3), world, p_WT - tol, p_WT + tol)
+        axis = np.asarray(approach_W, float)
+        ik.AddAngleBetweenVectorsConstraint(world, axis, hand, [0, 0, 1], 0.0, cone)
         if margin is not None:
             ik.prog().AddConstraint(
                 MinimumDistanceLowerBoundConstraint(
@@ -143,29 +170,10 @@ class RobotScene:
                 ),
                 ik.q(),
             )
-        # Only the arm moves: pin every other coordinate (fingers, scene objects).
+        # Only the arm moves: pin the fingers.
         others = np.setdiff1d(np.arange(plant.num_positions()), self._arm)
         ik.prog().AddBoundingBoxConstraint(q0[others], q0[others], ik.q()[others])
-        guesses = [panda.Q_HOME] + [
-            rng.uniform(panda.Q_LOWER, panda.Q_UPPER) for _ in range(starts - 1)
-        ]
-        try:
-            for guess in guesses:
-                q_init = q0.copy()
-                q_init[self._arm] = guess
-                result = Solve(ik.prog(), q_init)
-                if result.is_success():
-                    q = result.GetSolution(ik.q())
-                    plant.SetPositions(ik_context, q)
-                    X_WT = plant.CalcRelativeTransform(
-                        ik_context, plant.world_frame(), tcp
-                    )
-                    error = np.linalg.norm(X_WT.translation() - p_WT)
-                    return ReachResult(True, q[self._arm], float(error))
-            return ReachResult(False, None, float("inf"))
-        finally:
-            plant.SetPositions(ik_context, q0)
-            self._remove_filters(filters)
+        return ik
 
     def _apply_filters(self, allow_touching: str | None) -> list:
         """Transient filters: scene objects among themselves (they do not move), and the

@@ -81,6 +81,7 @@ def AddScene(
     scene: sp.SceneSpec,
     plant: MultibodyPlant,
     decomposition: DecompositionConfig | None = None,
+    weld_all: bool = False,
 ) -> SceneBodies:
     """Adds the table and every object of ``scene`` to ``plant`` (before Finalize).
 
@@ -88,6 +89,8 @@ def AddScene(
         scene: The scene; validated first.
         plant: A plant registered with a SceneGraph, not yet finalised.
         decomposition: coacd parameters and cache for Mesh shapes.
+        weld_all: Weld free objects too, at X_WO (for collision checking and planning
+            plants in which nothing but the robot moves).
 
     Raises:
         SceneSpecError: the scene is invalid (naming the field), e.g. a missing mesh.
@@ -105,7 +108,7 @@ def AddScene(
         shape=sp.Box(size=list(scene.table.size)),
         fixed=True,
         mass=10.0,
-        rgba=[0.72, 0.62, 0.5, 1.0],
+        rgba=[0.85, 0.78, 0.66, 1.0],
     )
     cx, cy = scene.table.center_xy
     X_WTable = RigidTransform([cx, cy, -scene.table.size[2] / 2])
@@ -117,9 +120,9 @@ def AddScene(
     roles[table_body.index()] = "table"
 
     for field, obj, role in _objects_with_roles(scene):
-        body = _add_object(
-            plant, obj, obj.X_WO.GetDeterministicValue(), field, decomposition
-        )
+        X_WO = obj.X_WO.GetDeterministicValue()
+        welded = obj if not weld_all or obj.fixed else dc.replace(obj, fixed=True)
+        body = _add_object(plant, welded, X_WO, field, decomposition)
         instances[obj.name], bodies[obj.name] = body.model_instance(), body.index()
         roles[body.index()] = role
     return SceneBodies(

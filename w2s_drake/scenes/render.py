@@ -1,0 +1,159 @@
+"""Pictures of scenes: offscreen RGB renders (RenderEngineVtk) and Meshcat viewing.
+
+The render camera is fixed relative to the payload (the target, or the container when
+placing): it stands 1.1 m from it on the robot's side, raised 32 degrees, at the
+payload's azimuth about the base less 20 degrees, so structures that open towards the
+robot are
+seen through their opening.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+from pathlib import Path
+
+import imageio.v3 as iio
+import numpy as np
+from pydrake.geometry import (
+    ClippingRange,
+    ColorRenderCamera,
+    DepthRange,
+    DepthRenderCamera,
+    MakeRenderEngineVtk,
+    MeshcatVisualizer,
+    RenderCameraCore,
+    RenderEngineVtkParams,
+    StartMeshcat,
+)
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.sensors import CameraInfo, RgbdSensor
+
+from w2s_drake.fileio import atomic_write
+from w2s_drake.robot import panda
+from w2s_drake.scenes import spec as sp
+from w2s_drake.scenes.decomposition import DecompositionConfig
+from w2s_drake.scenes.scene_models import AddScene
+
+RENDERER = "scene_render_vtk"
+
+
+@dc.dataclass
+class RenderConfig:
+    """The render camera and image."""
+
+    width: int = 800
+    height: int = 600
+    # Vertical field of view, degrees.
+    fov_y_deg: float = 45.0
+    # Camera distance from the payload, m, and elevation, degrees.
+    distance: float = 1.1
+    elevation_deg: float = 32.0
+    # Azimuth offset from the robot-to-payload direction, degrees (negative: from the
+    # right of the robot's view).
+    azimuth_offset_deg: float = -20.0
+    # Draw the Panda at its home configuration.
+    robot: bool = False
+
+
+def look_at(p_WE: np.ndarray, p_WT: np.ndarray) -> RigidTransform:
+    """X_WC of a camera at p_WE looking at p_WT (camera +z forward, +y down)."""
+    forward = (p_WT - p_WE) / np.linalg.norm(p_WT - p_WE)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    down = np.cross(forward, right)
+    return RigidTransform(RotationMatrix(np.column_stack([right, down, forward])), p_WE)
+
+
+def camera_pose(scene: sp.SceneSpec, config: RenderConfig) -> RigidTransform:
+    """The fixed render camera's pose X_WC for a scene (see the module docstring)."""
+    payload = scene.container if scene.task == "place" else scene.target
+    p_WT = np.array(payload.X_WO.GetDeterministicValue().translation())
+    azimuth = np.arctan2(p_WT[1], p_WT[0]) + np.deg2rad(config.azimuth_offset_deg)
+    elevation = np.deg2rad(config.elevation_deg)
+    # Behind the payload as seen from the robot: towards the base, then up.
+    offset = -np.array(
+        [np.cos(azimuth) * np.cos(elevation), np.sin(azimuth) * np.cos(elevation)]
+        + [-np.sin(elevation)]
+    )
+    return look_at(p_WT + config.distance * offset, p_WT)
+
+
+def _diagram(scene, decomposition, robot: bool):
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=1e-3, discrete_contact_approximation="sap"),
+        builder,
+    )
+    model = panda.AddPanda(plant=plant) if robot else None
+    AddScene(scene=scene, plant=plant, decomposition=decomposition)
+    plant.Finalize()
+    if model is not None:
+        joints = panda.arm_joint_indices(plant, model.instance)
+        q = plant.GetDefaultPositions()
+        q[joints] = panda.Q_HOME
+        plant.SetDefaultPositions(q)
+    return builder, plant, scene_graph
+
+
+def render_scene(
+    scene: sp.SceneSpec,
+    *,
+    config: RenderConfig | None = None,
+    decomposition: DecompositionConfig | None = None,
+) -> np.ndarray:
+    """An RGB image (height x width x 3, uint8) of the scene from the fixed camera."""
+    config = config or RenderConfig()
+    builder, plant, scene_graph = _diagram(scene, decomposition, config.robot)
+    params = RenderEngineVtkParams()
+    params.default_clear_color = [0.93, 0.94, 0.96]
+    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(params))
+    info = CameraInfo(config.width, config.height, np.deg2rad(config.fov_y_deg))
+    core = RenderCameraCore(RENDERER, info, ClippingRange(0.05, 10.0), RigidTransform())
+    sensor = builder.AddSystem(
+        RgbdSensor(
+            parent_id=scene_graph.world_frame_id(),
+            X_PB=camera_pose(scene, config),
+            color_camera=ColorRenderCamera(core, False),
+            depth_camera=DepthRenderCamera(core, DepthRange(0.06, 9.0)),
+        )
+    )
+    builder.Connect(
+        scene_graph.get_query_output_port(), sensor.query_object_input_port()
+    )
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    image = sensor.color_image_output_port().Eval(sensor.GetMyContextFromRoot(context))
+    return np.array(image.data[:, :, :3], dtype=np.uint8)
+
+
+def save_render(
+    scene: sp.SceneSpec,
+    path: str | Path,
+    *,
+    config: RenderConfig | None = None,
+    decomposition: DecompositionConfig | None = None,
+) -> None:
+    """Renders the scene and writes a PNG atomically."""
+    rgb = render_scene(scene, config=config, decomposition=decomposition)
+    atomic_write(Path(path), lambda tmp: iio.imwrite(tmp, rgb, extension=".png"))
+
+
+def show_meshcat(
+    scene: sp.SceneSpec,
+    *,
+    robot: bool = True,
+    decomposition: DecompositionConfig | None = None,
+):
+    """Shows the scene (and the Panda at home) in Meshcat; returns the Meshcat.
+
+    The caller keeps the process alive while the user looks (the CLI waits for Enter).
+    """
+    builder, plant, scene_graph = _diagram(scene, decomposition, robot)
+    meshcat = StartMeshcat()
+    MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    diagram.ForcedPublish(context)
+    return meshcat
