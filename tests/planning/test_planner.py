@@ -110,7 +110,7 @@ def test_deterministic_under_a_seed(wall_checker, q_left, q_right):
 def test_narrow_passage_into_a_cubby():
     # A cubby (open on the robot's side only) with the goal's hand at its opening,
     # pointing in; from home the straight line hits the cubby.
-    rng = np.random.default_rng(2)
+    rng = np.random.default_rng(1)
     scene = MakeBenchmarkScene(6, rng)
     assert {"cubby_back", "cubby_left", "cubby_right", "shelf_top"} <= {
         o.name for o in scene.structure

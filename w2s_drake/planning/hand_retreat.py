@@ -1,11 +1,12 @@
-"""Hand retreat: a short straight-line escape of the hand along its own axis.
+"""Hand retreat: a short straight-line escape of the hand along its axis (or up).
 
 Reaching goals in shelves, cubbies and boxes put the hand in a narrow space it can
 only have entered along its approach axis (the hand's z axis, which points along the
 fingers). Uniform sampling rarely finds that corridor, so before RRT-Connect the
 planner seeds the goal's (and the start's) tree with a chain of configurations that
 back the TCP out along -z_hand at a fixed orientation (damped least-squares steps on
-the TCP Jacobian), kept up to the first collision. Every link of the chain is
+the TCP Jacobian), kept up to the first collision; when that stops early, straight
+up is tried too and the longer chain kept. Every link of the chain is
 checked with the collision checker like any other tree edge.
 """
 
@@ -22,18 +23,62 @@ def hand_retreat(
     *,
     distance: float,
     step: float = 0.05,
-    damping: float = 1e-3,
-    rotation_weight: float = 0.3,
 ) -> np.ndarray:
-    """Configurations backing the TCP out of q along -z_hand, collision checked.
+    """The longer of two retreats from q: along -z_hand, and straight up.
+
+    The hand may point at its target at an angle (IK tolerances, tilted grasps):
+    between tall walls or in an open-top box, straight up then opens the way when
+    the hand's own axis leads into a wall.
+
+    Args:
+        distance: How far to retreat, m.
+        step: TCP travel between chain configurations, m.
+    Returns:
+        (M, 7) collision-free chain starting at q (M >= 1).
+    """
+    X_WTcp, _ = checker.tcp_pose_and_jacobian(q)
+    best = retreat_along(
+        checker,
+        q,
+        direction_W=-X_WTcp.rotation().matrix()[:, 2],
+        distance=distance,
+        step=step,
+    )
+    if len(best) <= round(distance / step):  # Stopped early.
+        up = retreat_along(
+            checker,
+            q,
+            direction_W=np.array([0.0, 0.0, 1.0]),
+            distance=distance,
+            step=step,
+        )
+        if len(up) > len(best):
+            best = up
+    return best
+
+
+def retreat_along(
+    checker: PandaCollisionChecker,
+    q: np.ndarray,
+    *,
+    direction_W: np.ndarray,
+    distance: float,
+    step: float = 0.05,
+    damping: float = 1e-4,
+    rotation_weight: float = 1.0,
+    newton_steps: int = 2,
+) -> np.ndarray:
+    """Configurations moving the TCP from q along direction_W, orientation held.
 
     Args:
         checker: The scene's checker.
         q: (7,) a collision-free configuration, rad.
+        direction_W: Unit direction of the TCP's travel, world frame.
         distance: How far to retreat, m.
         step: TCP travel per step, m.
         damping: Damped least-squares regularisation.
         rotation_weight: Weight of orientation error against position error (m/rad).
+        newton_steps: Least-squares iterations per retreat step.
     Returns:
         (M, 7): q itself, then each retreat configuration (clipped to the joint
         limits) whose edge from the previous one is free (M >= 1).
@@ -41,30 +86,34 @@ def hand_retreat(
     q = np.asarray(q, dtype=float)
     X_WTcp0, _ = checker.tcp_pose_and_jacobian(q)
     R_W0 = X_WTcp0.rotation().matrix()
-    p_W0, z_W = X_WTcp0.translation(), R_W0[:, 2]
+    p_W0 = X_WTcp0.translation()
+    direction_W = np.asarray(direction_W, dtype=float)
+    direction_W = direction_W / np.linalg.norm(direction_W)
     weights = np.array([rotation_weight] * 3 + [1.0] * 3)
     candidates = [q]
     for k in range(1, int(round(distance / step)) + 1):
-        # One damped least-squares step towards the k-th retreat pose; the targets
-        # are absolute, so the error left by one step is corrected by the next.
-        X_WTcp, J = checker.tcp_pose_and_jacobian(candidates[-1])
-        R_err = R_W0 @ X_WTcp.rotation().matrix().T
-        # Small-angle rotation error (world frame), enough for a loose weight.
-        w = 0.5 * np.array(
-            [
-                R_err[2, 1] - R_err[1, 2],
-                R_err[0, 2] - R_err[2, 0],
-                R_err[1, 0] - R_err[0, 1],
-            ]
-        )
-        error = np.concatenate([w, p_W0 - k * step * z_W - X_WTcp.translation()])
-        # Orientation is held loosely (weight) so the retreat can go on near a joint
-        # limit; the position along -z_hand is what opens the corridor.
-        Jw, ew = J * weights[:, None], error * weights
-        dq = Jw.T @ np.linalg.solve(Jw @ Jw.T + damping * np.eye(6), ew)
-        candidates.append(
-            np.clip(candidates[-1] + dq, checker.q_lower, checker.q_upper)
-        )
+        # Damped least-squares steps towards the k-th retreat pose.
+        p_target = p_W0 + k * step * direction_W
+        q_k = candidates[-1]
+        for _ in range(newton_steps):
+            X_WTcp, J = checker.tcp_pose_and_jacobian(q_k)
+            R_err = R_W0 @ X_WTcp.rotation().matrix().T
+            # Small-angle rotation error (world frame).
+            w = 0.5 * np.array(
+                [
+                    R_err[2, 1] - R_err[1, 2],
+                    R_err[0, 2] - R_err[2, 0],
+                    R_err[1, 0] - R_err[0, 1],
+                ]
+            )
+            error = np.concatenate([w, p_target - X_WTcp.translation()])
+            # Orientation is weighted against position (rotation_weight) so the
+            # retreat can go on near a joint limit; the position along -z_hand is
+            # what opens the corridor.
+            Jw, ew = J * weights[:, None], error * weights
+            dq = Jw.T @ np.linalg.solve(Jw @ Jw.T + damping * np.eye(6), ew)
+            q_k = np.clip(q_k + dq, checker.q_lower, checker.q_upper)
+        candidates.append(q_k)
     candidates = np.array(candidates)
     if len(candidates) == 1:
         return candidates

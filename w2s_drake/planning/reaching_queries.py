@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses as dc
 
 import numpy as np
+import trimesh
 from pydrake.common.schema import Rotation, Transform
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.inverse_kinematics import InverseKinematics
@@ -25,7 +26,7 @@ from w2s_drake.planning.collision_checker import (
     PandaCollisionChecker,
 )
 from w2s_drake.robot.panda import FINGER_JOINTS, FINGER_MAX, Q_HOME, arm_joint_indices
-from w2s_drake.scenes.spec import Box, Cylinder, SceneObject, SceneSpec
+from w2s_drake.scenes.spec import Box, Cylinder, SceneObject, SceneSpec, Sphere
 
 # Structure board thickness, m.
 BOARD = 0.02
@@ -175,6 +176,13 @@ def MakeBenchmarkScene(env_type: int, rng: np.random.Generator) -> SceneSpec:
     return scene
 
 
+def GeneratedScene(env_type: int, rng: np.random.Generator) -> SceneSpec:
+    """A scene from the project's generator (scenes/generator.py), seed from rng."""
+    from w2s_drake.scenes.generator import generate_scene  # Lands after planning.
+
+    return generate_scene(env_type=env_type, seed=int(rng.integers(2**16)))
+
+
 def _clear_of_structure(obj: SceneObject, scene: SceneSpec) -> bool:
     """Crude xy separation of clutter from the target and structure boards."""
     p = np.asarray(obj.X_WO.translation, dtype=float)
@@ -189,13 +197,40 @@ def _clear_of_structure(obj: SceneObject, scene: SceneSpec) -> bool:
     return True
 
 
+# Structure parts whose x axis points into a shelf or cubby (the generator's and ours).
+_OPENING_PARTS = ("shelf_board", "shelf_top", "cubby_top", "cubby_back")
+
+
 def _approach(scene: SceneSpec) -> np.ndarray:
-    """Unit direction the hand travels towards the target (world frame)."""
-    if scene.env_type in (5, 6):
-        p = np.asarray(scene.target.X_WO.translation, dtype=float)
-        d = np.array([p[0], p[1], 0.0])
-        return d / np.linalg.norm(d)
+    """Unit direction the hand travels towards the target (world frame).
+
+    Into a shelf or cubby along its structure frame's x axis (horizontal), else down.
+    """
+    for part in scene.structure:
+        if part.name in _OPENING_PARTS:
+            x = part.X_WO.GetDeterministicValue().rotation().matrix()[:, 0]
+            x = np.array([x[0], x[1], 0.0])
+            return x / np.linalg.norm(x)
     return np.array([0.0, 0.0, -1.0])
+
+
+def _target_box(obj: SceneObject) -> tuple[np.ndarray, float]:
+    """Centre (world) and half height of an object's axis-aligned bounding box, m."""
+    X_WO = obj.X_WO.GetDeterministicValue()
+    shape = obj.shape
+    if isinstance(shape, Box):
+        half = np.asarray(shape.size, dtype=float) / 2
+        corners = np.array(np.meshgrid(*[[-1, 1]] * 3)).reshape(3, -1).T * half
+    elif isinstance(shape, Cylinder):
+        r, h = shape.radius, shape.length / 2
+        corners = np.array(np.meshgrid([-r, r], [-r, r], [-h, h])).reshape(3, -1).T
+    elif isinstance(shape, Sphere):
+        corners = np.array(np.meshgrid(*[[-1, 1]] * 3)).reshape(3, -1).T * shape.radius
+    else:  # A mesh: its vertices.
+        corners = trimesh.load(shape.path, force="mesh").vertices * shape.scale
+    points_W = X_WO @ np.asarray(corners, dtype=float).T
+    lo, hi = points_W.min(axis=1), points_W.max(axis=1)
+    return (lo + hi) / 2, (hi[2] - lo[2]) / 2
 
 
 def SolvePregraspIk(
@@ -223,9 +258,10 @@ def SolvePregraspIk(
     ]
     tcp = plant.GetFrameByName("panda_tcp", panda.instance)
     hand = plant.GetFrameByName("panda_hand", panda.instance)
-    p_WT = np.asarray(scene.target.X_WO.translation, dtype=float)
+    p_WT, half_height = _target_box(scene.target)
     approach = _approach(scene)
-    top = scene.target.shape.size[2] / 2 if scene.env_type not in (5, 6) else 0.0
+    # From above, the hand stops above the target's top; from the side, its centre.
+    top = half_height if approach[2] < -0.5 else 0.0
     for _ in range(tries):
         back = rng.uniform(0.06, 0.12) + top
         p_goal = p_WT - back * approach
@@ -271,19 +307,23 @@ def MakeReachingQueries(
     goals_per_scene: int,
     rng: np.random.Generator,
     make_checker,
+    make_scene=None,
 ) -> list[tuple[PandaCollisionChecker, list[ReachingQuery]]]:
     """Scenes with their checkers and queries; scenes without a free goal are redrawn.
 
     Args:
         make_checker: scene -> PandaCollisionChecker (the benchmark's settings).
+        make_scene: (env_type, rng) -> SceneSpec; MakeBenchmarkScene by default,
+            GeneratedScene for the project's scene generator.
     """
+    make_scene = make_scene or MakeBenchmarkScene
     out = []
     for env_type in env_types:
         made = 0
         for _ in range(10 * scenes_per_type):
             if made == scenes_per_type:
                 break
-            scene = MakeBenchmarkScene(env_type, rng)
+            scene = make_scene(env_type, rng)
             checker = make_checker(scene)
             if not checker.check_config(Q_HOME):
                 continue
