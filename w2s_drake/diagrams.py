@@ -19,6 +19,7 @@ Station ports (names carry frames and units):
 
 from __future__ import annotations
 
+import copy
 import dataclasses as dc
 
 import numpy as np
@@ -234,12 +235,19 @@ def _add_robot_and_scene(*, plant: MultibodyPlant, scene: SceneSpec | None):
 
 
 def MakeRobotDiagram(
-    *, scene: SceneSpec | None, time_step: float = 1e-3
+    *, scene: SceneSpec | None, time_step: float = 1e-3, static_objects: bool = False
 ) -> tuple[RobotDiagram, panda.PandaModel]:
     """A finalised RobotDiagram (plant + scene graph) of the Panda in a scene.
 
-    For collision checking and planning; no controllers, no cameras.
+    For collision checking, IK and planning; no controllers, no cameras. With
+    ``static_objects`` every object is welded where the scene puts it, so the only
+    degrees of freedom are the Panda's and object-object / object-table contacts are
+    filtered (as for any bodies welded to the world).
     """
+    if scene is not None and static_objects:
+        scene = copy.deepcopy(scene)
+        for obj in scene.all_objects():
+            obj.fixed = True
     builder = RobotDiagramBuilder(time_step=time_step)
     plant = builder.plant()
     # SAP, as in the station, so the fingers' coupler constraint is parsed.
@@ -467,20 +475,55 @@ def MakeTrajectoryFollowingDiagram(
         width_source.get_output_port(),
         plant_station.GetInputPort("gripper_width_desired"),
     )
-    recorder = None
-    if video_camera_name is not None:
-        camera = next(
-            (c for c in station.config.scene_cameras if c.name == video_camera_name),
-            None,
-        )
-        if camera is None:
-            raise ValueError(f"the station has no scene camera {video_camera_name!r}")
-        recorder = builder.AddNamedSystem(
-            "video_recorder",
-            VideoRecorder(width=camera.width, height=camera.height, fps=camera.fps),
-        )
-        builder.Connect(
-            plant_station.GetOutputPort(f"{video_camera_name}_rgb_image"),
-            recorder.GetInputPort("rgb_image"),
-        )
+    recorder = _add_recorder(builder, station, plant_station, video_camera_name)
     return builder.Build(), recorder
+
+
+def MakeSkillDiagram(
+    *,
+    station: Station,
+    executor,
+    monitor=None,
+    video_camera_name: str | None = None,
+) -> tuple[Diagram, VideoRecorder | None]:
+    """The station driven by a SkillExecutor (skills/skill_execution.py), with an
+    optional ContactMonitor (evaluation/outcome.py) and video recorder."""
+    builder = DiagramBuilder()
+    plant_station = builder.AddNamedSystem("station", station.diagram)
+    builder.AddNamedSystem("skill_executor", executor)
+    builder.Connect(
+        plant_station.GetOutputPort("panda_state"), executor.GetInputPort("panda_state")
+    )
+    builder.Connect(
+        plant_station.GetOutputPort("segmented_clouds"),
+        executor.GetInputPort("segmented_clouds"),
+    )
+    for port in ("panda_q_desired", "panda_v_desired", "gripper_width_desired"):
+        builder.Connect(executor.GetOutputPort(port), plant_station.GetInputPort(port))
+    if monitor is not None:
+        builder.AddNamedSystem("contact_monitor", monitor)
+        builder.Connect(
+            plant_station.GetOutputPort("contact_results"),
+            monitor.GetInputPort("contact_results"),
+        )
+    recorder = _add_recorder(builder, station, plant_station, video_camera_name)
+    return builder.Build(), recorder
+
+
+def _add_recorder(builder, station, plant_station, video_camera_name):
+    if video_camera_name is None:
+        return None
+    camera = next(
+        (c for c in station.config.scene_cameras if c.name == video_camera_name), None
+    )
+    if camera is None:
+        raise ValueError(f"the station has no scene camera {video_camera_name!r}")
+    recorder = builder.AddNamedSystem(
+        "video_recorder",
+        VideoRecorder(width=camera.width, height=camera.height, fps=camera.fps),
+    )
+    builder.Connect(
+        plant_station.GetOutputPort(f"{video_camera_name}_rgb_image"),
+        recorder.GetInputPort("rgb_image"),
+    )
+    return recorder

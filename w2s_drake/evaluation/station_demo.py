@@ -119,7 +119,7 @@ def grasp_keyframes(scene: sp.SceneSpec, config: StationDemoConfig) -> list[np.n
     for dz in (config.pregrasp_height, 0.0, config.lift_height):
         X_WT = RigidTransform(R_WT, p_grasp + [0, 0, dz])
         keyframes.append(
-            solve_tcp_ik(plant=plant, model=model, X_WTcp=X_WT, q_seed=keyframes[-1])
+            solve_tcp_ik(robot=robot, model=model, X_WTcp=X_WT, q_seed=keyframes[-1])
         )
     return keyframes
 

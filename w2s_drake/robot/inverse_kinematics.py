@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
-from pydrake.multibody.plant import MultibodyPlant
+from pydrake.planning import RobotDiagram
 from pydrake.solvers import Solve
 
 from w2s_drake.robot import panda
@@ -17,7 +17,7 @@ class IkError(RuntimeError):
 
 def solve_tcp_ik(
     *,
-    plant: MultibodyPlant,
+    robot: RobotDiagram,
     model: panda.PandaModel,
     X_WTcp: RigidTransform,
     q_seed: np.ndarray,
@@ -29,7 +29,7 @@ def solve_tcp_ik(
     """The 7 arm joint angles that put panda_tcp at X_WTcp, nearest to q_seed.
 
     Args:
-        plant: a finalised plant holding the Panda (and optionally a scene).
+        robot: a RobotDiagram (diagrams.MakeRobotDiagram) of the Panda and a scene.
         model: the Panda in it.
         X_WTcp: the desired TCP pose in the world.
         q_seed: 7 joint angles to start from and stay close to.
@@ -41,7 +41,10 @@ def solve_tcp_ik(
     Raises:
         IkError: the solver found no configuration within the tolerances.
     """
-    ik = InverseKinematics(plant, with_joint_limits=True)
+    plant = robot.plant()
+    context = robot.CreateDefaultContext()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    ik = InverseKinematics(plant, plant_context, with_joint_limits=True)
     q = ik.q()
     tcp = plant.GetFrameByName(model.tcp_frame, model.instance)
     p = X_WTcp.translation()
@@ -58,8 +61,7 @@ def solve_tcp_ik(
     if min_distance is not None:
         ik.AddMinimumDistanceLowerBoundConstraint(min_distance)
     prog = ik.get_mutable_prog()
-    context = plant.CreateDefaultContext()
-    q_full_seed = plant.GetPositions(context).copy()
+    q_full_seed = plant.GetPositions(plant_context).copy()
     arm = panda.arm_joint_indices(plant, model.instance)
     fingers = [
         plant.GetJointByName(n, model.instance).position_start()

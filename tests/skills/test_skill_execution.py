@@ -1,0 +1,79 @@
+"""Skill execution: twists from relative transforms, the executor in the station."""
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+
+from w2s_drake.evaluation.outcome import (
+    ContainerGeometry,
+    grasp_succeeded,
+    placed_in_container,
+)
+from w2s_drake.skills.episode import relative_actions
+from w2s_drake.skills.skill_execution import (
+    ExecutionConfig,
+    step_towards,
+    twist_from_relative,
+)
+
+
+def test_twist_integrates_to_the_relative_transform():
+    X_WE = RigidTransform(RollPitchYaw(0.3, -0.5, 1.0), [0.4, 0.1, 0.3])
+    a = RigidTransform(RollPitchYaw(0.02, 0.01, -0.03), [0.004, -0.002, 0.003])
+    dt = 1 / 30
+    V = twist_from_relative(X_WE, a, dt)
+    # Constant (w, v) in W for dt: the origin moves by v dt, the frame turns exp(w dt).
+    w, v = V[:3] * dt, V[3:] * dt
+    from pydrake.common.eigen_geometry import AngleAxis
+
+    angle = np.linalg.norm(w)
+    R = RotationMatrix(AngleAxis(angle, w / angle)) @ X_WE.rotation()
+    X_next = RigidTransform(R, X_WE.translation() + v)
+    np.testing.assert_allclose(
+        X_next.GetAsMatrix4(), (X_WE @ a).GetAsMatrix4(), atol=1e-12
+    )
+
+
+def test_step_towards_is_bounded_and_reaches_the_goal():
+    X_WE = RigidTransform([0.5, 0.0, 0.3])
+    X_WG = RigidTransform(RollPitchYaw(0.0, 0.0, 0.5), [0.5, 0.1, 0.2])
+    for _ in range(200):
+        a = step_towards(X_WE, X_WG, max_translation=0.005, max_rotation=0.03)
+        assert np.linalg.norm(a.translation()) <= 0.005 + 1e-12
+        assert a.rotation().ToAngleAxis().angle() <= 0.03 + 1e-12
+        X_WE = X_WE @ a
+    np.testing.assert_allclose(X_WE.GetAsMatrix4(), X_WG.GetAsMatrix4(), atol=1e-9)
+
+
+def test_relative_actions_recompose_the_trajectory():
+    rng = np.random.default_rng(0)
+    X = [
+        RigidTransform(RollPitchYaw(*rng.normal(size=3)), rng.normal(size=3))
+        for _ in range(5)
+    ]
+    M = np.array([x.GetAsMatrix4() for x in X])
+    actions = relative_actions(M)
+    for t in range(4):
+        np.testing.assert_allclose(M[t] @ actions[t], M[t + 1], atol=1e-12)
+    np.testing.assert_allclose(actions[-1], np.eye(4))
+
+
+def test_success_rules():
+    assert grasp_succeeded(np.array([0.16, 0.17]), 0.1)
+    assert not grasp_succeeded(np.array([0.16, 0.14]), 0.1)
+    assert not grasp_succeeded(np.array([]), 0.1)
+    box = ContainerGeometry(inner_half_xy=(0.1, 0.08), rim_z=0.06, floor_z=0.01)
+    assert placed_in_container(np.array([0.0, 0.0, 0.04]), 0.012, box, speed=0.0)[0]
+    ok, why = placed_in_container(np.array([0.12, 0.0, 0.04]), 0.012, box, speed=0.0)
+    assert not ok and "footprint" in why
+    ok, why = placed_in_container(np.array([0.0, 0.0, 0.1]), 0.07, box, speed=0.0)
+    assert not ok and "rim" in why
+    ok, why = placed_in_container(np.array([0.0, 0.0, 0.04]), 0.012, box, speed=0.3)
+    assert not ok and "moving" in why
+
+
+def test_bad_execution_config_is_rejected():
+    with pytest.raises(ValueError, match="task"):
+        ExecutionConfig(task="throw")
+    with pytest.raises(ValueError, match="velocity_scale"):
+        ExecutionConfig(velocity_scale=2.0)

@@ -1,0 +1,189 @@
+"""Grasp annotations: antipodal grasps sampled on an object's mesh (the role ACRONYM's
+annotations played in the seed), filtered for the Panda hand, cached per object.
+
+A grasp is the pose X_OG of the TCP frame G in the object frame O (G's y axis joins
+the two contact points, its z axis is the approach direction) and the width between
+the contacts. Sampling: surface points p1 with outward normals n1; a ray from p1 along
+-n1 leaves the mesh at p2 with normal n2; the pair is antipodal when both normals lie
+within the friction cone of the line p1-p2. Each pair gets several approach directions
+around that line; a grasp is kept when the open hand, swept along its approach from
+the pre-grasp, touches none of the object's surface samples. Physics re-validation in
+the station (close, lift, shake) is done by grasp_validation.py.
+"""
+
+import dataclasses as dc
+import json
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from w2s_drake.fileio import atomic_write_json
+from w2s_drake.robot import panda
+
+# Bump when sampling changes, so cached annotations are not reused.
+ANNOTATION_VERSION = 1
+
+# The hand in the TCP frame G (boxes: centre, half extents), from the URDF: fingers
+# (pads 0.018 thick, 0.02 wide, from z = -0.045 to +0.009 about the TCP) at a given
+# opening, and the palm (z <= -0.045).
+_FINGER_HALF = np.array([0.010, 0.009, 0.027])
+_FINGER_Z = 0.0584 + 0.027 - 0.1034
+_PALM_CENTER = np.array([0.0, 0.0, 0.03 - 0.1034])
+_PALM_HALF = np.array([0.03, 0.10, 0.03])
+
+
+@dc.dataclass(frozen=True)
+class GraspSamplerConfig:
+    """Antipodal sampling parameters."""
+
+    candidates: int = 600
+    # Half-angle of the friction cone, deg.
+    friction_cone_deg: float = 15.0
+    # Contact widths accepted, m (the Panda opens to 0.08).
+    min_width: float = 0.005
+    max_width: float = 0.072
+    # Approach directions tried around each contact line.
+    rolls: int = 8
+    # Pre-grasp distance along -z_G swept by the open hand, m.
+    pregrasp_distance: float = 0.08
+    # Clearance kept between the open hand and the object, m.
+    clearance: float = 0.003
+    # Grasps kept per object at most (best antipodal quality first).
+    max_grasps: int = 64
+
+
+@dc.dataclass(frozen=True)
+class Grasp:
+    """One grasp of an object."""
+
+    X_OG: tuple  # 4x4 as nested tuples (hashable, JSON-able)
+    width: float
+    # Cosine of the worse of the two normals' angles to the contact line.
+    quality: float
+
+    def pose(self) -> np.ndarray:
+        return np.array(self.X_OG, dtype=float)
+
+
+def _hand_boxes(width: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(centre, half extents) of the fingers at opening ``width`` and the palm, in G."""
+    y = width / 2 + _FINGER_HALF[1]
+    return [
+        (np.array([0.0, y, _FINGER_Z]), _FINGER_HALF),
+        (np.array([0.0, -y, _FINGER_Z]), _FINGER_HALF),
+        (_PALM_CENTER, _PALM_HALF),
+    ]
+
+
+def hand_hits_points(points_G: np.ndarray, width: float, sweep: float = 0.0) -> bool:
+    """True if any point lies in the hand at ``width``, swept by ``sweep`` along -z."""
+    for centre, half in _hand_boxes(width):
+        lo = centre - half - [0, 0, sweep]
+        hi = centre + half
+        inside = np.all((points_G >= lo) & (points_G <= hi), axis=1)
+        if inside.any():
+            return True
+    return False
+
+
+def _frame(y: np.ndarray, z_seed: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    z = z_seed - z_seed.dot(y) * y
+    z /= np.linalg.norm(z)
+    X = np.eye(4)
+    X[:3, :3] = np.column_stack([np.cross(y, z), y, z])
+    X[:3, 3] = centre
+    return X
+
+
+def sample_antipodal_grasps(
+    mesh: trimesh.Trimesh, *, rng: np.random.Generator, config: GraspSamplerConfig
+) -> list[Grasp]:
+    """Antipodal grasps of a watertight mesh (in its own frame O), best first."""
+    if not mesh.is_watertight:
+        raise ValueError("grasp sampling needs a watertight mesh")
+    seed = int(rng.integers(2**31))
+    p1, faces = trimesh.sample.sample_surface(mesh, config.candidates, seed=seed)
+    n1 = mesh.face_normals[faces]
+    hits, rays, tri = mesh.ray.intersects_location(
+        p1 - 1e-5 * n1, -n1, multiple_hits=True
+    )
+    # The first exit along each ray: the hit nearest to its origin.
+    best: dict[int, tuple[float, np.ndarray, int]] = {}
+    for hit, ray, face in zip(hits, rays, tri, strict=True):
+        d = float(np.linalg.norm(hit - p1[ray]))
+        if d > 1e-4 and (ray not in best or d < best[ray][0]):
+            best[ray] = (d, hit, face)
+    cos_cone = np.cos(np.deg2rad(config.friction_cone_deg))
+    surface = trimesh.sample.sample_surface(mesh, 3000, seed=seed + 1)[0]
+    grasps = []
+    order = rng.permutation(sorted(best))
+    for ray in order:
+        if len(grasps) >= 2 * config.max_grasps:
+            break  # enough to choose the best from
+        width, p2, face = best[int(ray)]
+        if not config.min_width <= width <= config.max_width:
+            continue
+        axis = (p2 - p1[ray]) / width
+        n2 = mesh.face_normals[face]
+        quality = min(float(-n1[ray] @ axis), float(n2 @ axis))
+        if quality < cos_cone:
+            continue
+        centre = (p1[ray] + p2) / 2
+        # Try approach directions around the contact line, starting from a random one.
+        helper = rng.normal(size=3)
+        base = _frame(axis, helper, centre)
+        for k in range(config.rolls):
+            angle = 2 * np.pi * k / config.rolls
+            z = np.cos(angle) * base[:3, 2] + np.sin(angle) * base[:3, 0]
+            X_OG = _frame(axis, z, centre)
+            points_G = (surface - X_OG[:3, 3]) @ X_OG[:3, :3]
+            open_width = min(width + 2 * config.clearance + 0.01, 2 * panda.FINGER_MAX)
+            # The hand must clear the object all the way from the pre-grasp, except
+            # between the pads, where the object is.
+            pads = np.abs(points_G[:, 1]) < open_width / 2
+            if hand_hits_points(
+                points_G[~pads], open_width, sweep=config.pregrasp_distance
+            ) or hand_hits_points(points_G, open_width, sweep=0.0):
+                continue
+            grasps.append(
+                Grasp(X_OG=tuple(map(tuple, X_OG)), width=float(width), quality=quality)
+            )
+    grasps.sort(key=lambda g: -g.quality)
+    return grasps[: config.max_grasps]
+
+
+def grasp_cache_path(cache_root: Path, source: str) -> Path:
+    """Where the annotations of library object ``category/index/seed`` live."""
+    name = source.replace("/", "_")
+    return cache_root / "grasps" / f"v{ANNOTATION_VERSION}_{name}.json"
+
+
+def load_or_sample_grasps(
+    *,
+    mesh: trimesh.Trimesh,
+    source: str,
+    cache_root: Path,
+    config: GraspSamplerConfig | None = None,
+) -> list[Grasp]:
+    """The annotations from the cache; sampled (seeded by source) if missing."""
+    config = config or GraspSamplerConfig()
+    path = grasp_cache_path(cache_root, source)
+    if path.is_file():
+        data = json.loads(path.read_text())
+        if data.get("config") == dc.asdict(config):
+            return [
+                Grasp(tuple(map(tuple, g["X_OG"])), g["width"], g["quality"])
+                for g in data["grasps"]
+            ]
+    rng = np.random.default_rng(list(source.encode()))
+    grasps = sample_antipodal_grasps(mesh, rng=rng, config=config)
+    atomic_write_json(
+        path,
+        {
+            "source": source,
+            "config": dc.asdict(config),
+            "grasps": [dc.asdict(g) for g in grasps],
+        },
+    )
+    return grasps

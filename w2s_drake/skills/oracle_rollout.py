@@ -1,0 +1,336 @@
+"""One oracle episode from a picklable EpisodeSpec: open tabletop scene, start pose
+close to the target with the camera on it, the scripted expert through the shared
+skill execution, and the outcome (DESIGN §5). Workers call run_oracle_episode; it
+builds its own Drake diagrams, so nothing unpicklable crosses processes.
+"""
+
+import dataclasses as dc
+import time
+
+import numpy as np
+from pydrake.common.schema import Transform
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.systems.analysis import Simulator
+
+from w2s_drake.diagrams import (
+    MakeRobotDiagram,
+    MakeSkillDiagram,
+    MakeStation,
+    StationConfig,
+    video_camera,
+)
+from w2s_drake.evaluation.outcome import ContactMonitor, grasp_succeeded
+from w2s_drake.robot import panda
+from w2s_drake.robot.inverse_kinematics import IkError, solve_tcp_ik
+from w2s_drake.scenes import library as lib
+from w2s_drake.scenes import spec as sp
+from w2s_drake.scenes.decomposition import DecompositionConfig
+from w2s_drake.scenes.placement import collision_points, rest_pose
+from w2s_drake.skills.episode import EpisodeRecord, EpisodeSpec
+from w2s_drake.skills.grasp_annotations import Grasp, load_or_sample_grasps
+from w2s_drake.skills.grasp_validation import (
+    PREGRASP,
+    GraspValidityCache,
+    validate_grasp_in_station,
+)
+from w2s_drake.skills.oracles import OracleConfig, WaypointOracle, grasp_waypoints
+from w2s_drake.skills.skill_execution import ExecutionConfig, SkillExecutor
+
+TARGET_RGBA = [0.15, 0.75, 0.2, 1.0]
+# Where open-scene targets are placed: distance from the base (m), bearing (rad).
+TARGET_RADIUS = (0.42, 0.62)
+TARGET_BEARING = (-0.6, 0.6)
+# Start poses: TCP distance from the target (m), elevation of the view (rad).
+START_DISTANCE = (0.15, 0.40)
+START_ELEVATION = (np.deg2rad(35), np.deg2rad(80))
+# Camera pose in the TCP frame.
+X_TcpCamera = panda.X_HandTcp.inverse() @ panda.X_HandCamera
+
+
+class EpisodeSetupError(RuntimeError):
+    """The episode could not be set up (no grasp, no reachable start)."""
+
+
+def open_grasp_scene(
+    rng: np.random.Generator, *, split: str, decomposition: DecompositionConfig
+) -> tuple[sp.SceneSpec, lib.LibraryObject]:
+    """A target from the library, upright with a random yaw, alone on the table."""
+    instance = lib.sample_object(rng, kind="graspable", split=split)
+    target = instance.scene_object(
+        name="target", rgba=TARGET_RGBA, config=decomposition
+    )
+    points = collision_points(target.shape, decomposition)
+    r, bearing = rng.uniform(*TARGET_RADIUS), rng.uniform(*TARGET_BEARING)
+    R_WO = RotationMatrix.MakeZRotation(rng.uniform(-np.pi, np.pi))
+    X_WO = rest_pose(points, R_WO, (r * np.cos(bearing), r * np.sin(bearing)), 0.0)
+    target.X_WO = Transform(X_WO)
+    scene = sp.SceneSpec(env_type=0, seed=0, task="grasp", target=target)
+    return scene, instance
+
+
+def world_grasps(
+    grasps: list[Grasp], X_WO: RigidTransform
+) -> list[tuple[int, RigidTransform]]:
+    """Grasps usable on the table: from above (within 60 degrees of straight down),
+    fingertips and pre-grasp clear of the table; both finger orderings."""
+    out = []
+    flip = RigidTransform(RotationMatrix.MakeZRotation(np.pi))
+    for i, grasp in enumerate(grasps):
+        X_WG = X_WO @ RigidTransform(grasp.pose())
+        z = X_WG.rotation().col(2)
+        if z[2] > -np.cos(np.deg2rad(60)):
+            continue
+        # Lowest fingertip corner: fingertips are 9 mm past the TCP, pads 2 cm wide.
+        tips = [
+            X_WG @ np.array([sx * 0.01, sy * (grasp.width / 2 + 0.018), 0.009])
+            for sx in (-1, 1)
+            for sy in (-1, 1)
+        ]
+        if min(p[2] for p in tips) < 0.004:
+            continue
+        out.append((i, X_WG))
+        out.append((i, X_WG @ flip))
+    return out
+
+
+def start_pose(rng: np.random.Generator, p_WTarget: np.ndarray) -> RigidTransform:
+    """A TCP pose 15-40 cm from the target with the wrist camera looking at it."""
+    d = rng.uniform(*START_DISTANCE)
+    elevation = rng.uniform(*START_ELEVATION)
+    # Viewed from the robot's side of the target: bearing of the camera around it.
+    bearing_target = np.arctan2(p_WTarget[1], p_WTarget[0])
+    azimuth = bearing_target + np.pi + rng.uniform(-0.9, 0.9)
+    direction = np.array(
+        [
+            np.cos(elevation) * np.cos(azimuth),
+            np.cos(elevation) * np.sin(azimuth),
+            np.sin(elevation),
+        ]
+    )
+    p_WC = p_WTarget + d * direction
+    # Camera z towards the target; camera x horizontal, with a random roll.
+    z = -direction
+    x = np.cross(z, [0, 0, 1.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    R_WC = RotationMatrix(np.column_stack([x, y, z])) @ RotationMatrix(
+        RollPitchYaw(0, 0, rng.uniform(-0.5, 0.5))
+    )
+    X_WC = RigidTransform(R_WC, p_WC)
+    return X_WC @ X_TcpCamera.inverse()
+
+
+@dc.dataclass(frozen=True)
+class RolloutConfig:
+    """Oracle episode settings."""
+
+    oracle: OracleConfig = OracleConfig()
+    max_object_tries: int = 6
+    max_start_tries: int = 12
+    max_grasp_validations: int = 4
+    video: bool = False
+
+
+def run_oracle_episode(
+    spec: EpisodeSpec, config: RolloutConfig | None = None
+) -> EpisodeRecord:
+    """Runs one scripted-expert episode; see the module docstring."""
+    config = config or RolloutConfig()
+    if spec.task != "grasp":
+        from w2s_drake.skills.place_rollout import run_place_oracle_episode
+
+        return run_place_oracle_episode(spec, config)
+    timings: dict[str, float] = {}
+    start = time.perf_counter()
+    rng = np.random.default_rng([spec.seed, 0xD3])
+    decomposition = DecompositionConfig()
+    setup = _grasp_setup(rng, spec, config, decomposition)
+    timings["setup_s"] = time.perf_counter() - start
+    scene, instance, X_WG, q0 = setup
+    record = execute_skill_episode(
+        spec=spec,
+        scene=scene,
+        q0=q0,
+        policy=WaypointOracle(grasp_waypoints(X_WG, PREGRASP), config.oracle),
+        object_source=instance.source,
+        timings=timings,
+    )
+    return record
+
+
+def _grasp_setup(rng, spec, config, decomposition):
+    reasons = []
+    for _ in range(config.max_object_tries):
+        scene, instance = open_grasp_scene(
+            rng, split=spec.split, decomposition=decomposition
+        )
+        mesh = lib.LibraryObject.mesh(instance)
+        cache = decomposition.cache_root()
+        grasps = load_or_sample_grasps(
+            mesh=mesh, source=instance.source, cache_root=cache
+        )
+        X_WO = scene.target.X_WO.GetDeterministicValue()
+        candidates = world_grasps(grasps, X_WO)
+        if not candidates:
+            reasons.append(f"{instance.source}: no grasp from above")
+            continue
+        validity = GraspValidityCache(cache, instance.source)
+        X_WE0, q0 = _reachable_start(rng, scene, config)
+        if q0 is None:
+            reasons.append(f"{instance.source}: no reachable start")
+            continue
+        # Prefer the grasp needing the least rotation from the start pose.
+        candidates.sort(
+            key=lambda c: (
+                (X_WE0.rotation().inverse() @ c[1].rotation()).ToAngleAxis().angle()
+            )
+        )
+        validations = 0
+        for index, X_WG in candidates:
+            known = validity.get(index)
+            if known is None:
+                if validations >= config.max_grasp_validations:
+                    break
+                validations += 1
+                known = validate_grasp_in_station(
+                    scene, X_WG, width=grasps[index].width
+                )
+                validity.put(index, *known)
+            if known[0]:
+                scene.seed = spec.seed
+                return scene, instance, X_WG, q0
+        reasons.append(f"{instance.source}: no grasp survived physics validation")
+    raise EpisodeSetupError("; ".join(reasons))
+
+
+def _reachable_start(rng, scene, config):
+    robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+    p_WT = scene.target.X_WO.GetDeterministicValue().translation()
+    for _ in range(config.max_start_tries):
+        X_WE = start_pose(rng, p_WT)
+        if X_WE.translation()[2] < 0.12:
+            continue
+        try:
+            q = solve_tcp_ik(
+                robot=robot,
+                model=model,
+                X_WTcp=X_WE,
+                q_seed=panda.Q_HOME,
+                position_tolerance=2e-3,
+                angle_tolerance=0.03,
+                min_distance=0.01,
+            )
+        except IkError:
+            continue
+        return X_WE, q
+    return None, None
+
+
+def execute_skill_episode(
+    *,
+    spec: EpisodeSpec,
+    scene: sp.SceneSpec,
+    q0: np.ndarray,
+    policy,
+    object_source: str,
+    timings: dict[str, float],
+    initial_width: float | None = None,
+    execution: ExecutionConfig | None = None,
+    judge=None,
+    video_path: str | None = None,
+) -> EpisodeRecord:
+    """Runs ``policy`` through the skill execution in the station from q0 and judges
+    the outcome. Shared by oracles, learnt skills and baselines. ``judge(station,
+    plant_context) -> (success, reason)`` decides a place episode."""
+    t0 = time.perf_counter()
+    execution = execution or ExecutionConfig(task=spec.task)
+    width0 = 2 * panda.FINGER_MAX if initial_width is None else initial_width
+    station_config = StationConfig(
+        q0=list(q0),
+        gripper_width0=width0,
+        scene_cameras=[video_camera()] if video_path else [],
+    )
+    station = MakeStation(scene=scene, config=station_config)
+    robot, model = MakeRobotDiagram(scene=None)
+    executor = SkillExecutor(
+        policy=policy,
+        plant=robot.plant(),
+        model=model,
+        config=execution,
+        initial_width=0.0 if spec.task == "place" else None,
+    )
+    bodies = station.scene_bodies
+    allowed = {bodies.target}
+    monitor = ContactMonitor(
+        plant=station.plant,
+        robot_instance=station.panda.instance,
+        allowed_bodies=allowed,
+        table_body=bodies.bodies["table"],
+        fingers_may_touch_table=spec.task == "grasp",
+    )
+    diagram, recorder = MakeSkillDiagram(
+        station=station,
+        executor=executor,
+        monitor=monitor,
+        video_camera_name="video" if video_path else None,
+    )
+    context = diagram.CreateDefaultContext()
+    station.set_default_state(context)
+    station.perception.set_seed(
+        station.perception.GetMyMutableContextFromRoot(context), spec.seed
+    )
+    executor_context = executor.GetMyMutableContextFromRoot(context)
+    executor.initialize(executor_context, np.asarray(q0))
+    plant_context = station.plant.GetMyContextFromRoot(context)
+    body = station.plant.get_body(bodies.target)
+    z0 = body.EvalPoseInWorld(plant_context).translation()[2]
+    timings["build_s"] = time.perf_counter() - t0
+
+    t1 = time.perf_counter()
+    simulator = Simulator(diagram, context)
+    limit = execution.settle_s + (execution.max_steps + 2) / execution.rate_hz
+    limit += execution.duration_after_skill() + 0.5
+    z_hold = []
+    dt = 0.1
+    while executor.phase(executor_context) != "done" and context.get_time() < limit:
+        simulator.AdvanceTo(context.get_time() + dt)
+        if executor.phase(executor_context) in ("hold", "done"):
+            z_hold.append(body.EvalPoseInWorld(plant_context).translation()[2])
+        if monitor.collision(monitor.GetMyContextFromRoot(context)):
+            break
+    timings["rollout_s"] = time.perf_counter() - t1
+    timings["sim_s"] = context.get_time()
+
+    collision = monitor.collision(monitor.GetMyContextFromRoot(context))
+    end = executor.end_reason(executor_context)
+    if collision:
+        success, reason = False, f"collision: {collision}"
+    elif end != "gripper":
+        success, reason = False, end or "did not finish"
+    elif spec.task == "grasp":
+        success = grasp_succeeded(np.array(z_hold), z0)
+        reason = "" if success else "object not held after the lift"
+    else:
+        success, reason = judge(station, plant_context)
+    if recorder is not None and recorder.num_frames:
+        recorder.save(video_path)
+    log = executor.log
+    n_points = max((len(s.target_cloud_E) for s in log), default=0)
+    clouds = np.zeros((len(log), n_points, 3), np.float32)
+    for i, s in enumerate(log):
+        clouds[i, : len(s.target_cloud_E)] = s.target_cloud_E
+    return EpisodeRecord(
+        spec=spec,
+        scene_yaml=sp.scene_to_yaml(scene),
+        object_source=object_source,
+        success=bool(success),
+        collision=bool(collision),
+        failure_reason=reason,
+        target_cloud_E=clouds,
+        target_raw_count=np.array([s.target_raw_count for s in log], np.int32),
+        X_WE=np.array([s.X_WE for s in log]).reshape(-1, 4, 4),
+        actions=np.array([s.action for s in log]).reshape(-1, 4, 4),
+        gripper=np.array([s.gripper for s in log], np.uint8),
+        q=np.array([s.q for s in log]).reshape(-1, 7),
+        timings=timings,
+    )

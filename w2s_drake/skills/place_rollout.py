@@ -1,0 +1,226 @@
+"""Place-oracle episodes: a held object is put into a container on the open table.
+
+The object starts in the hand at one of its physics-validated grasps, the gripper
+closed on it with the station's force limit; the scene settles for 0.3 s, then the
+oracle moves above the container (keeping the hand's orientation), lowers the object
+until its bottom is 2 cm above the container floor and opens; the arm retreats 10 cm.
+"""
+
+import time
+
+import numpy as np
+import trimesh
+from pydrake.common.schema import Transform
+from pydrake.math import RotationMatrix
+
+from w2s_drake.diagrams import MakeRobotDiagram
+from w2s_drake.evaluation.outcome import ContainerGeometry, placed_in_container
+from w2s_drake.robot import panda
+from w2s_drake.robot.inverse_kinematics import IkError, solve_tcp_ik
+from w2s_drake.scenes import library as lib
+from w2s_drake.scenes import spec as sp
+from w2s_drake.scenes.decomposition import DecompositionConfig
+from w2s_drake.scenes.placement import collision_points, rest_pose
+from w2s_drake.skills.episode import EpisodeRecord, EpisodeSpec
+from w2s_drake.skills.grasp_annotations import load_or_sample_grasps
+from w2s_drake.skills.grasp_validation import (
+    GraspValidityCache,
+    validate_grasp_in_station,
+)
+from w2s_drake.skills.oracles import WaypointOracle, place_waypoints
+from w2s_drake.skills.skill_execution import ExecutionConfig
+
+CONTAINER_RGBA = [0.2, 0.45, 0.85, 1.0]
+HELD_RGBA = [0.85, 0.55, 0.15, 1.0]
+CONTAINER_RADIUS = (0.45, 0.62)
+CONTAINER_BEARING = (-0.5, 0.5)
+RELEASE_HEIGHT = 0.02
+RIM_CLEARANCE = 0.04
+# The fingers release no lower than this above the container's rim, m.
+FINGER_RIM_CLEARANCE = 0.015
+
+
+def container_geometry(mesh: trimesh.Trimesh) -> ContainerGeometry:
+    """Inner footprint, floor and rim of an upright container mesh, by ray casts from
+    above its centre (floor) and outwards just above the floor (inner walls)."""
+    top = float(mesh.bounds[1, 2])
+    hits, _, _ = mesh.ray.intersects_location([[0, 0, top + 0.05]], [[0, 0, -1.0]])
+    if len(hits) == 0:
+        raise sp.SceneSpecError("container: no floor below its centre")
+    floor = float(hits[:, 2].max())
+    z = floor + 0.01
+    half = []
+    for direction in ([1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]):
+        wall, _, _ = mesh.ray.intersects_location([[0, 0, z]], [direction])
+        reach = np.abs(wall @ np.array(direction, float)) if len(wall) else [0.0]
+        half.append(
+            float(np.min(reach))
+            if len(wall)
+            else float(np.abs(mesh.bounds[:, 0]).max())
+        )
+    hx, hy = min(half[0], half[1]), min(half[2], half[3])
+    return ContainerGeometry(
+        inner_half_xy=(0.85 * hx, 0.85 * hy), rim_z=top, floor_z=floor
+    )
+
+
+def _held_grasp(rng, split, decomposition, config):
+    """A library object and one of its validated top grasps (validated in an open
+    grasp scene, as for the grasp oracle)."""
+    from w2s_drake.skills.oracle_rollout import open_grasp_scene, world_grasps
+
+    for _ in range(config.max_object_tries):
+        scene, instance = open_grasp_scene(
+            rng, split=split, decomposition=decomposition
+        )
+        cache = decomposition.cache_root()
+        grasps = load_or_sample_grasps(
+            mesh=instance.mesh(), source=instance.source, cache_root=cache
+        )
+        X_WO = scene.target.X_WO.GetDeterministicValue()
+        validity = GraspValidityCache(cache, instance.source)
+        tried = 0
+        for index, X_WG in world_grasps(grasps, X_WO):
+            # Near-vertical grasps only: the object then hangs below the hand.
+            if X_WG.rotation().col(2)[2] > -np.cos(np.deg2rad(30)):
+                continue
+            known = validity.get(index)
+            if known is None:
+                if tried >= config.max_grasp_validations:
+                    break
+                tried += 1
+                known = validate_grasp_in_station(
+                    scene, X_WG, width=grasps[index].width
+                )
+                validity.put(index, *known)
+            if known[0]:
+                return (
+                    instance,
+                    scene.target,
+                    X_WO.inverse() @ X_WG,
+                    grasps[index].width,
+                )
+    return None
+
+
+def _place_scene(rng, spec, config, decomposition):
+    from w2s_drake.skills.oracle_rollout import EpisodeSetupError, start_pose
+
+    held = _held_grasp(rng, spec.split, decomposition, config)
+    if held is None:
+        raise EpisodeSetupError("no held object with a validated grasp")
+    held_instance, held_obj, X_OG, width = held
+    box = lib.sample_object(rng, kind="container", split=spec.split)
+    container = box.scene_object(
+        name="container", rgba=CONTAINER_RGBA, config=decomposition
+    )
+    points = collision_points(container.shape, decomposition)
+    r, bearing = rng.uniform(*CONTAINER_RADIUS), rng.uniform(*CONTAINER_BEARING)
+    R_WK = RotationMatrix.MakeZRotation(rng.uniform(-np.pi, np.pi))
+    X_WK = rest_pose(points, R_WK, (r * np.cos(bearing), r * np.sin(bearing)), 0.0)
+    container.X_WO = Transform(X_WK)
+    geometry = container_geometry(box.mesh())
+    held_points = collision_points(held_obj.shape, decomposition)
+    X_GO = X_OG.inverse()
+    for _ in range(config.max_start_tries):
+        X_WE0 = start_pose(rng, X_WK.translation())
+        X_WO = X_WE0 @ X_GO
+        bottom = float(
+            (held_points @ X_WO.rotation().matrix().T + X_WO.translation())[:, 2].min()
+        )
+        rim_W = X_WK.translation()[2] + geometry.rim_z
+        if bottom < rim_W + 0.03:
+            continue
+        held_obj.X_WO = Transform(X_WO)
+        held_obj.rgba = HELD_RGBA
+        scene = sp.SceneSpec(
+            env_type=0,
+            seed=spec.seed,
+            task="place",
+            target=held_obj,
+            container=container,
+        )
+        robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+        try:
+            q0 = solve_tcp_ik(
+                robot=robot,
+                model=model,
+                X_WTcp=X_WE0,
+                q_seed=panda.Q_HOME,
+                position_tolerance=2e-3,
+                angle_tolerance=0.03,
+                gripper_width=min(width + 0.006, 2 * panda.FINGER_MAX),
+            )
+        except IkError:
+            continue
+        return scene, held_instance, box, X_WE0, q0, width, geometry, X_GO, held_points
+    raise EpisodeSetupError(
+        f"{box.source}: no reachable start holding {held_instance.source}"
+    )
+
+
+def run_place_oracle_episode(spec: EpisodeSpec, config) -> EpisodeRecord:
+    """The place oracle's episode (see the module docstring)."""
+    from w2s_drake.skills.oracle_rollout import execute_skill_episode
+
+    timings: dict[str, float] = {}
+    start = time.perf_counter()
+    rng = np.random.default_rng([spec.seed, 0x9A])
+    decomposition = DecompositionConfig()
+    scene, held, box, X_WE0, q0, width, geometry, X_GO, held_points = _place_scene(
+        rng, spec, config, decomposition
+    )
+    timings["setup_s"] = time.perf_counter() - start
+    X_WK = scene.container.X_WO.GetDeterministicValue()
+    X_WO0 = X_WE0 @ X_GO
+    p_W = held_points @ X_WO0.rotation().matrix().T + X_WO0.translation()
+    below = float(X_WE0.translation()[2] - p_W[:, 2].min())
+    # Put the object's centre, not the TCP, over the container's centre.
+    offset_xy = X_WO0.translation()[:2] - X_WE0.translation()[:2]
+    p_floor = X_WK @ np.array([0.0, 0.0, geometry.floor_z])
+    p_floor[:2] -= offset_xy
+    # The fingers' lowest corner below the TCP, at the start orientation (kept).
+    corners_E = np.array(
+        [
+            [sx * 0.01, sy * (width / 2 + 0.018), 0.009]
+            for sx in (-1, 1)
+            for sy in (-1, 1)
+        ]
+    )
+    hand_below = float(-(corners_E @ X_WE0.rotation().matrix().T)[:, 2].min())
+    rim_W = X_WK.translation()[2] + geometry.rim_z
+    waypoints = place_waypoints(
+        X_WE0=X_WE0,
+        p_WK_floor=p_floor,
+        object_bottom_below_tcp=below,
+        rim_clearance_z=rim_W + RIM_CLEARANCE,
+        release_height=RELEASE_HEIGHT,
+        min_tcp_z=rim_W + FINGER_RIM_CLEARANCE + hand_below,
+    )
+
+    def judge(station, plant_context):
+        body = station.plant.get_body(station.scene_bodies.target)
+        X_KO = X_WK.inverse() @ body.EvalPoseInWorld(plant_context)
+        V = body.EvalSpatialVelocityInWorld(plant_context)
+        bottom = float((held_points @ X_KO.rotation().matrix().T)[:, 2].min())
+        return placed_in_container(
+            X_KO @ body.default_com(),
+            bottom + X_KO.translation()[2],
+            geometry,
+            speed=float(np.linalg.norm(V.translational())),
+        )
+
+    return execute_skill_episode(
+        spec=spec,
+        scene=scene,
+        q0=q0,
+        policy=WaypointOracle(waypoints, config.oracle),
+        object_source=f"{held.source}->{box.source}",
+        timings=timings,
+        # A little wider than the contacts: the mesh is wider than the antipodal
+        # pair elsewhere on the pads; the closed command grips it at the start.
+        initial_width=min(width + 0.006, 2 * panda.FINGER_MAX),
+        execution=ExecutionConfig(task="place", settle_s=0.3),
+        judge=judge,
+        video_path=None,
+    )

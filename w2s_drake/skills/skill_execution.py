@@ -1,0 +1,348 @@
+"""Skill execution, shared by the oracles, the learnt skills and the baselines.
+
+A skill policy sees the segmented target cloud in its end-effector frame E_t and the
+pose X_WE_t, and returns the relative transform to the next frame,
+a_t = X_WE_t^-1 X_WE_t+1, and a gripper logit. The executor applies a_t as the
+end-effector spatial velocity that reaches X_WE_t a_t in one period (1/30 s),
+through differential inverse kinematics (Drake's DoDifferentialInverseKinematics, with
+the Panda's joint position and velocity limits) on the commanded joint positions.
+When the gripper logit says so, the skill ends: the gripper closes (grasp) or opens
+(place), then the arm lifts (grasp) or retreats (place) 10 cm and holds still, and
+the episode is over.
+"""
+
+import dataclasses as dc
+from typing import Any, Protocol
+
+import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.common.value import Value
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.inverse_kinematics import (
+    DifferentialInverseKinematicsParameters,
+    DifferentialInverseKinematicsStatus,
+    DoDifferentialInverseKinematics,
+)
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+
+from w2s_drake.perception.point_cloud import SegmentedClouds
+from w2s_drake.robot import panda
+from w2s_drake.skills.episode import TASKS
+
+PHASES = ("wait", "skill", "gripper", "post", "hold", "done")
+
+
+@dc.dataclass
+class Observation:
+    """What a skill policy sees at one step."""
+
+    # (N, 3) float32 target cloud in E_t; (0, 3) when nothing was seen.
+    target_cloud_E: np.ndarray
+    # Target pixels seen before resampling.
+    target_raw_count: int
+    # Pose of the end-effector (TCP) frame in the world.
+    X_WE: RigidTransform
+    # Steps since the skill started.
+    step: int
+
+
+class SkillPolicy(Protocol):
+    """A closed-loop skill. Its memory (e.g. an LSTM state) is passed in and out, so
+    it lives in the executor's Context and a new context starts a fresh episode.
+    """
+
+    def initial_memory(self) -> Any:
+        """Memory at the start of an episode."""
+
+    def act(self, obs: Observation, memory: Any) -> tuple[RigidTransform, float, Any]:
+        """Returns (a_t = X_EtEt+1, gripper logit, next memory)."""
+
+
+@dc.dataclass
+class ExecutionConfig:
+    """Timing and limits of skill execution."""
+
+    task: str = "grasp"
+    # Seconds to let the scene settle (e.g. a held object in the hand) before the skill.
+    settle_s: float = 0.0
+    # Skill rate, Hz.
+    rate_hz: float = 30.0
+    # A gripper logit above this ends the skill (0 is probability 1/2).
+    gripper_logit_threshold: float = 0.0
+    # The skill gives up after this many steps.
+    max_steps: int = 240
+    # Seconds given to the gripper to close / open before the arm moves on, and the
+    # speed of the opening command, m/s.
+    gripper_s: float = 0.8
+    gripper_speed: float = 0.15
+    # Lift (grasp) or retreat (place) distance along world +z, m, and its duration, s.
+    post_distance: float = 0.10
+    post_s: float = 1.0
+    # Holding still after the lift / retreat, s (the success window).
+    hold_s: float = 1.0
+    # Fraction of the Panda's joint velocity limits diff IK may use.
+    velocity_scale: float = 0.5
+    # Gripper opening while the skill runs (grasp) and after release (place), m.
+    open_width: float = 2 * panda.FINGER_MAX
+
+    def __post_init__(self):
+        if self.task not in TASKS:
+            raise ValueError(f"ExecutionConfig.task {self.task!r} not in {TASKS}")
+        if self.rate_hz <= 0 or self.max_steps <= 0:
+            raise ValueError(f"rate_hz and max_steps must be positive: {self}")
+        if not 0 < self.velocity_scale <= 1:
+            raise ValueError(
+                f"velocity_scale must be in (0, 1], got {self.velocity_scale}"
+            )
+
+    def duration_after_skill(self) -> float:
+        """Seconds from the gripper action to the end of the episode."""
+        return self.gripper_s + self.post_s + self.hold_s
+
+
+@dc.dataclass
+class StepRecord:
+    """One skill step, as logged for datasets and evaluation."""
+
+    t: float
+    target_cloud_E: np.ndarray
+    target_raw_count: int
+    X_WE: np.ndarray  # 4x4
+    action: np.ndarray  # 4x4, a_t
+    gripper: int
+    q: np.ndarray  # 7
+
+
+@dc.dataclass
+class _ExecState:
+    phase: str = "wait"
+    phase_start: float = 0.0
+    step: int = 0
+    memory: Any = None
+    # "" while running; why the skill ended otherwise ("gripper", "timeout", ...).
+    end_reason: str = ""
+
+
+def twist_from_relative(
+    X_WE: RigidTransform, a: RigidTransform, dt: float
+) -> np.ndarray:
+    """Spatial velocity V_WE (w, v in W) that moves E to X_WE a in dt seconds.
+
+    Drake's spatial velocity is that of E's origin, so the origin moves on the straight
+    line R_WE p_a while the frame turns by R_a: no SE(3) log coupling is needed.
+    """
+    R_WE = X_WE.rotation().matrix()
+    w_E = a.rotation().ToAngleAxis()
+    w = R_WE @ (w_E.axis() * w_E.angle())
+    v = R_WE @ a.translation()
+    return np.concatenate([w, v]) / dt
+
+
+class SkillExecutor(LeafSystem):
+    """Runs a SkillPolicy at ``rate_hz`` and drives the station's command ports.
+
+    .. pydrake_system::
+
+        name: SkillExecutor
+        input_ports:
+        - panda_state
+        - segmented_clouds
+        output_ports:
+        - panda_q_desired
+        - panda_v_desired
+        - gripper_width_desired
+
+    The commanded joint positions (discrete state) start at the measured ones when
+    the context is initialised (``initialize``). Each step is appended to ``log`` (a
+    sink, like a logger; ``initialize`` clears it).
+    """
+
+    def __init__(
+        self,
+        *,
+        policy: SkillPolicy,
+        plant,
+        model: panda.PandaModel,
+        config: ExecutionConfig,
+        initial_width: float | None = None,
+    ):
+        super().__init__()
+        self._policy = policy
+        self._config = config
+        self._dt = 1.0 / config.rate_hz
+        # A Panda-only plant for kinematics; its context is scratch space for the
+        # Jacobian, not state.
+        self._plant = plant
+        self._model = model
+        self._plant_context = plant.CreateDefaultContext()
+        self._tcp = plant.GetFrameByName(model.tcp_frame, model.instance)
+        self._arm = panda.arm_joint_indices(plant, model.instance)
+        self._params = DifferentialInverseKinematicsParameters(7, 7)
+        self._params.set_time_step(self._dt)
+        self._params.set_joint_position_limits((panda.Q_LOWER, panda.Q_UPPER))
+        v_max = config.velocity_scale * panda.V_MAX
+        self._params.set_joint_velocity_limits((-v_max, v_max))
+        self._skill_width = (
+            config.open_width
+            if initial_width is None
+            else float(np.clip(initial_width, 0.0, 2 * panda.FINGER_MAX))
+        )
+        self.log: list[StepRecord] = []
+
+        self._state_port = self.DeclareVectorInputPort("panda_state", 14)
+        self._clouds_port = self.DeclareAbstractInputPort(
+            "segmented_clouds", Value(SegmentedClouds(*[None] * 4))
+        )
+        self._q_cmd = self.DeclareDiscreteState(np.r_[panda.Q_HOME, np.zeros(7), 0.0])
+        self._exec = self.DeclareAbstractState(Value(_ExecState()))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self._dt, 0.0, self._update)
+        self.DeclareVectorOutputPort("panda_q_desired", BasicVector(7), self._calc_q)
+        self.DeclareVectorOutputPort("panda_v_desired", BasicVector(7), self._calc_v)
+        self.DeclareVectorOutputPort(
+            "gripper_width_desired", BasicVector(1), self._calc_width
+        )
+
+    # --- context set-up -------------------------------------------------------------
+    def initialize(self, context, q0: np.ndarray) -> None:
+        """Starts a fresh episode in this system's ``context`` from joint angles q0."""
+        state = context.get_mutable_discrete_state(self._q_cmd)
+        state.SetFromVector(np.r_[q0, np.zeros(7), self._skill_width])
+        context.get_mutable_abstract_state(self._exec).set_value(
+            _ExecState(
+                memory=self._policy.initial_memory(), phase_start=context.get_time()
+            )
+        )
+        self.log = []
+
+    def phase(self, context) -> str:
+        return context.get_abstract_state(self._exec).get_value().phase
+
+    def end_reason(self, context) -> str:
+        return context.get_abstract_state(self._exec).get_value().end_reason
+
+    # --- outputs ----------------------------------------------------------------------
+    def _calc_q(self, context, output):
+        output.SetFromVector(context.get_discrete_state(self._q_cmd).value()[:7])
+
+    def _calc_v(self, context, output):
+        output.SetFromVector(context.get_discrete_state(self._q_cmd).value()[7:14])
+
+    def _calc_width(self, context, output):
+        output.SetFromVector(context.get_discrete_state(self._q_cmd).value()[14:])
+
+    # --- kinematics -----------------------------------------------------------------
+    def _set_q(self, q: np.ndarray) -> None:
+        q_full = self._plant.GetPositions(self._plant_context)
+        q_full[self._arm] = q
+        self._plant.SetPositions(self._plant_context, q_full)
+
+    def tcp_pose(self, q: np.ndarray) -> RigidTransform:
+        """X_WE for arm joints q."""
+        self._set_q(q)
+        return self._tcp.CalcPoseInWorld(self._plant_context)
+
+    def _diff_ik(self, q_cmd: np.ndarray, v_cmd: np.ndarray, V_WE: np.ndarray):
+        self._set_q(q_cmd)
+        J = self._plant.CalcJacobianSpatialVelocity(
+            self._plant_context,
+            JacobianWrtVariable.kV,
+            self._tcp,
+            np.zeros(3),
+            self._plant.world_frame(),
+            self._plant.world_frame(),
+        )[:, self._arm]
+        result = DoDifferentialInverseKinematics(q_cmd, v_cmd, V_WE, J, self._params)
+        if result.status == DifferentialInverseKinematicsStatus.kNoSolutionFound:
+            return np.zeros(7)
+        return result.joint_velocities
+
+    # --- the periodic step ------------------------------------------------------------
+    def _update(self, context, state) -> EventStatus:
+        config = self._config
+        t = context.get_time()
+        exe = dc.replace(context.get_abstract_state(self._exec).get_value())
+        cmd = context.get_discrete_state(self._q_cmd).value().copy()
+        q_cmd, width = cmd[:7], cmd[14]
+        v_next = np.zeros(7)
+        if exe.phase == "wait" and t - exe.phase_start >= config.settle_s - 1e-9:
+            exe.phase = "skill"
+        if exe.phase == "skill":
+            q_meas = self._state_port.Eval(context)[:7]
+            X_WE = self.tcp_pose(q_meas)
+            clouds = self._clouds_port.Eval(context)
+            obs = Observation(
+                target_cloud_E=clouds.target_E.points,
+                target_raw_count=clouds.target_E.raw_count,
+                X_WE=X_WE,
+                step=exe.step,
+            )
+            a, logit, exe.memory = self._policy.act(obs, exe.memory)
+            grip = int(logit > config.gripper_logit_threshold)
+            self.log.append(
+                StepRecord(
+                    t=t,
+                    target_cloud_E=obs.target_cloud_E,
+                    target_raw_count=obs.target_raw_count,
+                    X_WE=X_WE.GetAsMatrix4(),
+                    action=np.eye(4) if grip else a.GetAsMatrix4(),
+                    gripper=grip,
+                    q=q_meas.copy(),
+                )
+            )
+            exe.step += 1
+            if grip:
+                exe.phase, exe.phase_start, exe.end_reason = "gripper", t, "gripper"
+            elif exe.step >= config.max_steps:
+                exe.phase, exe.end_reason = "done", "timeout"
+            else:
+                V_WE = twist_from_relative(X_WE, a, self._dt)
+                v_next = self._diff_ik(q_cmd, cmd[7:14], V_WE)
+        elif exe.phase == "gripper":
+            # The fingers move at a bounded speed, as a real hand's do.
+            goal = 0.0 if config.task == "grasp" else config.open_width
+            step = config.gripper_speed * self._dt
+            width = float(np.clip(goal, width - step, width + step))
+            if t - exe.phase_start >= config.gripper_s - 1e-9:
+                exe.phase, exe.phase_start = "post", t
+        elif exe.phase == "post":
+            if t - exe.phase_start >= config.post_s - 1e-9:
+                exe.phase, exe.phase_start = "hold", t
+            else:
+                up = config.post_distance / config.post_s
+                v_next = self._diff_ik(q_cmd, cmd[7:14], np.r_[0, 0, 0, 0, 0, up])
+        elif exe.phase == "hold":
+            if t - exe.phase_start >= config.hold_s - 1e-9:
+                exe.phase = "done"
+        q_next = q_cmd + self._dt * v_next
+        state.get_mutable_discrete_state(self._q_cmd).SetFromVector(
+            np.r_[q_next, v_next, width]
+        )
+        state.get_mutable_abstract_state(self._exec).set_value(exe)
+        return EventStatus.Succeeded()
+
+
+def relative_transform(X_WA: RigidTransform, X_WB: RigidTransform) -> RigidTransform:
+    """X_AB."""
+    return X_WA.inverse() @ X_WB
+
+
+def step_towards(
+    X_WE: RigidTransform,
+    X_WG: RigidTransform,
+    *,
+    max_translation: float,
+    max_rotation: float,
+) -> RigidTransform:
+    """a = X_EE' moving E towards G by at most the given step (m, rad), in E."""
+    X_EG = X_WE.inverse() @ X_WG
+    p = X_EG.translation()
+    angle_axis = X_EG.rotation().ToAngleAxis()
+    dist, angle = float(np.linalg.norm(p)), float(angle_axis.angle())
+    scale = min(
+        1.0,
+        max_translation / dist if dist > 0 else 1.0,
+        max_rotation / angle if angle > 0 else 1.0,
+    )
+    R = RotationMatrix(AngleAxis(angle * scale, angle_axis.axis()))
+    return RigidTransform(R, p * scale)
