@@ -26,3 +26,26 @@ def cup_obj(tmp_path_factory) -> str:
     path = tmp_path_factory.mktemp("meshes") / "cup.obj"
     outer.difference(inner).export(path)
     return str(path)
+
+
+# Library categories whose instances are convex: no coacd, so generation tests are fast.
+CONVEX_CATEGORIES = ["box", "cube", "cylinder", "sphere", "cone", "frustum", "pyramid"]
+
+
+@pytest.fixture(scope="session")
+def tray_obj(tmp_path_factory) -> str:
+    """A user's open-top container (0.2 x 0.16 x 0.05 m) as an OBJ file."""
+    outer = trimesh.creation.box([0.2, 0.16, 0.05])
+    inner = trimesh.creation.box([0.186, 0.146, 0.05])
+    inner.apply_translation([0.0, 0.0, 0.008])
+    path = tmp_path_factory.mktemp("meshes") / "tray.obj"
+    outer.difference(inner).export(path)
+    return str(path)
+
+
+@pytest.fixture(scope="session")
+def generator_config(decomposition):
+    """Generator settings for tests: convex library objects, the session cache."""
+    from w2s_drake.scenes.generator import GeneratorConfig
+
+    return GeneratorConfig(categories=CONVEX_CATEGORIES, decomposition=decomposition)

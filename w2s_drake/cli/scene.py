@@ -39,6 +39,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="report interpenetration, robot overlap and unreachable targets",
     )
     p.add_argument("--split", default="train", help="library split: train|val|test")
+    p.add_argument(
+        "--categories", default="", help="comma-separated library categories to use"
+    )
     p.add_argument("--target-mesh", default="", help="your OBJ as the target")
     p.add_argument("--container-mesh", default="", help="your OBJ as the container")
     p.add_argument(
@@ -74,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
         config = GeneratorConfig(
             max_attempts=args.max_attempts,
             split=args.split,
+            categories=[c for c in args.categories.split(",") if c],
             target_mesh=args.target_mesh,
             container_mesh=args.container_mesh,
             obstacle_meshes=list(args.obstacle_mesh),

@@ -77,6 +77,9 @@ class GeneratorConfig:
     mesh_obstacle_fraction: float = 0.5
     # Library split the payload and mesh obstacles come from.
     split: str = "train"
+    # Restrict library objects to these categories (empty: all); a kind with none of
+    # them listed (e.g. only graspable ones given) uses all of its own.
+    categories: list[str] = dc.field(default_factory=list)
     # Library seed of the instances.
     library_seed: int = 0
     # Physics settle: duration and step, s; the payload may move / tilt this much.
@@ -107,6 +110,10 @@ class GeneratorConfig:
                 "obstacle_count: need [lo, hi] with 0 <= lo <= hi, got "
                 f"{self.obstacle_count}"
             )
+        known = set(lib.categories("graspable")) | set(lib.categories("container"))
+        unknown = sorted(set(self.categories) - known)
+        if unknown:
+            raise sp.SceneSpecError(f"categories: unknown library categories {unknown}")
         if self.max_attempts < 1 or self.placement_tries < 1:
             raise sp.SceneSpecError("max_attempts and placement_tries must be >= 1")
 
@@ -167,11 +174,13 @@ class _Item:
 def _attempt(env_type, seed, task, config, rng) -> sp.SceneSpec:
     decomposition = config.decomposition
     # 1. The payload.
-    target = _library_object(rng, "graspable", "target", TARGET_RGBA, config)
+    target = _object(
+        rng, "graspable", "target", TARGET_RGBA, config, config.target_mesh
+    )
     container = None
     if task == "place":
-        container = _library_object(
-            rng, "container", "container", CONTAINER_RGBA, config
+        container = _object(
+            rng, "container", "container", CONTAINER_RGBA, config, config.container_mesh
         )
         payload = container
     else:
@@ -187,10 +196,12 @@ def _attempt(env_type, seed, task, config, rng) -> sp.SceneSpec:
     )
     # 3. Obstacles, then placement.
     lo, hi = config.obstacle_count or OBSTACLE_COUNTS[env_type]
+    count = int(rng.integers(lo, hi + 1))
     obstacles = [
-        _obstacle(rng, f"obstacle_{i}", config)
-        for i in range(int(rng.integers(lo, hi + 1)))
+        _object(rng, "graspable", f"user_obstacle_{i}", OBSTACLE_RGBA, config, path)
+        for i, path in enumerate(config.obstacle_meshes)
     ]
+    obstacles += [_obstacle(rng, f"obstacle_{i}", config) for i in range(count)]
     scene = sp.SceneSpec(
         env_type=env_type,
         seed=seed,
@@ -251,7 +262,11 @@ def _object(rng, kind, name, rgba, config, user_mesh: str = "") -> sp.SceneObjec
 
 def _library_object(rng, kind, name, rgba, config) -> sp.SceneObject:
     instance = lib.sample_object(
-        rng, kind=kind, split=config.split, seed=config.library_seed
+        rng,
+        kind=kind,
+        split=config.split,
+        seed=config.library_seed,
+        only=config.categories,
     )
     return instance.scene_object(name=name, rgba=rgba, config=config.decomposition)
 

@@ -159,6 +159,7 @@ def sample_object(
     split: str = "train",
     seed: int = 0,
     max_index: int = INSTANCES_PER_CATEGORY,
+    only: list[str] | None = None,
 ) -> LibraryObject:
     """A random instance of ``kind`` in ``split``: uniform category, then index.
 
@@ -170,10 +171,16 @@ def sample_object(
         split: "train", "val" or "test".
         seed: The library seed of the instance.
         max_index: Indices are drawn below this.
+        only: Restrict to these categories (those of other kinds are ignored).
     """
     if split not in SPLITS:
         raise sp.SceneSpecError(f"split: {split!r} is not one of {SPLITS}")
     names = categories(kind)
+    if only:
+        unknown = sorted(set(only) - set(GRASPABLE) - set(CONTAINERS))
+        if unknown:
+            raise sp.SceneSpecError(f"categories: unknown {unknown}")
+        names = [n for n in names if n in only] or names
     category = names[int(rng.integers(len(names)))]
     allowed = {"train": range(7), "val": range(7, 8), "test": range(8, 10)}[split]
     decade = int(rng.integers(max(1, max_index // 10)))

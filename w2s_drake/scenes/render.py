@@ -19,6 +19,7 @@ from pydrake.geometry import (
     ColorRenderCamera,
     DepthRange,
     DepthRenderCamera,
+    LightParameter,
     MakeRenderEngineVtk,
     MeshcatVisualizer,
     RenderCameraCore,
@@ -108,6 +109,14 @@ def render_scene(
     builder, plant, scene_graph = _diagram(scene, decomposition, config.robot)
     params = RenderEngineVtkParams()
     params.default_clear_color = [0.93, 0.94, 0.96]
+    # A soft camera light plus a sun from above (VTK's shadow maps show acne on thin
+    # boards, so no shadows).
+    params.lights = [
+        LightParameter(type="directional", frame="camera", intensity=0.55),
+        LightParameter(
+            type="directional", frame="world", direction=[0.3, 0.2, -1.0], intensity=0.7
+        ),
+    ]
     scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(params))
     info = CameraInfo(config.width, config.height, np.deg2rad(config.fov_y_deg))
     core = RenderCameraCore(RENDERER, info, ClippingRange(0.05, 10.0), RigidTransform())

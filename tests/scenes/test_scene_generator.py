@@ -1,0 +1,112 @@
+"""The scene generator: env types, determinism, place task, user meshes, bad input."""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import numpy as np
+import pytest
+
+from w2s_drake.scenes import spec as sp
+from w2s_drake.scenes.generator import (
+    OBSTACLE_COUNTS,
+    GenerationError,
+    generate_scene,
+)
+from w2s_drake.scenes.validation import validate_scene
+
+STRUCTURE_PARTS = {1: (0, 0), 2: (0, 0), 3: (1, 2), 4: (4, 4), 5: (4, 5), 6: (4, 5)}
+
+
+@pytest.mark.parametrize("env_type", [1, 2, 3, 4, 5, 6])
+def test_each_env_type_gives_a_valid_scene(env_type, generator_config):
+    scene = generate_scene(env_type=env_type, seed=1, config=generator_config)
+    assert scene.env_type == env_type and scene.task == "grasp"
+    lo, hi = OBSTACLE_COUNTS[env_type]
+    assert lo <= len(scene.obstacles) <= hi
+    p_lo, p_hi = STRUCTURE_PARTS[env_type]
+    assert p_lo <= len(scene.structure) <= p_hi
+    assert all(part.fixed for part in scene.structure)
+    p_WT = np.array(scene.target.X_WO.translation)
+    assert 0.3 < np.linalg.norm(p_WT[:2]) < 0.75  # in the reachable band
+    report = validate_scene(scene, decomposition=generator_config.decomposition)
+    assert report.ok, report.problems()
+    if env_type == 2:  # dense: obstacles close around the target
+        gaps = [
+            np.linalg.norm(np.array(o.X_WO.translation)[:2] - p_WT[:2])
+            for o in scene.obstacles
+        ]
+        assert max(gaps) < 0.35
+    if env_type in (5, 6):  # the target sits under a board
+        tops = [
+            np.array(p.X_WO.translation)[2] for p in scene.structure if "top" in p.name
+        ]
+        assert tops and min(tops) > p_WT[2]
+
+
+def test_same_seed_same_scene_and_yaml_round_trip(generator_config):
+    a = generate_scene(env_type=3, seed=7, config=generator_config)
+    b = generate_scene(env_type=3, seed=7, config=generator_config)
+    text = sp.scene_to_yaml(a)
+    assert text == sp.scene_to_yaml(b)
+    assert sp.scene_to_yaml(sp.scene_from_yaml(text)) == text
+    c = generate_scene(env_type=3, seed=8, config=generator_config)
+    assert sp.scene_to_yaml(c) != text
+
+
+def test_place_task_puts_the_container_in_the_structure(generator_config, tray_obj):
+    config = dc.replace(generator_config, container_mesh=tray_obj)
+    scene = generate_scene(env_type=6, seed=0, task="place", config=config)
+    assert scene.container is not None and scene.container.shape.path == tray_obj
+    assert scene.target.source.split("/")[0] in generator_config.categories
+    # The container stands inside the cubby, under its top board.
+    p_WC = np.array(scene.container.X_WO.translation)
+    top = next(p for p in scene.structure if p.name == "cubby_top")
+    p_top = np.array(top.X_WO.translation)
+    assert p_top[2] > p_WC[2] and np.linalg.norm(p_top[:2] - p_WC[:2]) < 0.2
+    assert validate_scene(scene, decomposition=config.decomposition).ok
+
+
+def test_user_obj_as_target_and_as_obstacle(generator_config, cup_obj):
+    config = dc.replace(
+        generator_config, target_mesh=cup_obj, obstacle_meshes=[cup_obj]
+    )
+    scene = generate_scene(env_type=1, seed=2, config=config)
+    assert scene.target.shape.path == cup_obj and scene.target.source == "user"
+    users = [o for o in scene.obstacles if o.name == "user_obstacle_0"]
+    assert len(users) == 1 and users[0].shape.path == cup_obj
+    assert validate_scene(scene, decomposition=config.decomposition).ok
+
+
+def test_oracle_hook_rejects_scenes(generator_config):
+    calls = []
+
+    def picky(scene: sp.SceneSpec) -> bool:
+        calls.append(sp.scene_to_yaml(scene))
+        return len(calls) >= 3
+
+    scene = generate_scene(env_type=1, seed=0, config=generator_config, oracle=picky)
+    assert len(calls) == 3 and sp.scene_to_yaml(scene) == calls[-1]
+    assert len(set(calls)) == 3  # each attempt is a new scene
+    config = dc.replace(generator_config, max_attempts=2)
+    with pytest.raises(GenerationError, match="the oracle failed"):
+        generate_scene(env_type=1, seed=0, config=config, oracle=lambda s: False)
+
+
+def test_impossible_placement_gives_up_with_a_clear_message(generator_config):
+    config = dc.replace(
+        generator_config, obstacle_count=[60, 60], max_attempts=2, placement_tries=3
+    )
+    with pytest.raises(
+        GenerationError, match=r"no valid scene after 2 attempts: placed only"
+    ):
+        generate_scene(env_type=2, seed=0, config=config)
+
+
+def test_bad_requests(generator_config):
+    with pytest.raises(sp.SceneSpecError, match="env_type: 7"):
+        generate_scene(env_type=7, seed=0, config=generator_config)
+    with pytest.raises(sp.SceneSpecError, match="task: 'push'"):
+        generate_scene(env_type=1, seed=0, task="push", config=generator_config)
+    with pytest.raises(sp.SceneSpecError, match="categories: unknown"):
+        dc.replace(generator_config, categories=["spaceship"])
