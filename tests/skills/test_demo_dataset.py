@@ -159,10 +159,10 @@ def test_reopening_removes_a_kills_debris_and_keeps_what_is_listed(tmp_path):
     assert DemoDataset(root).indices == before  # the reader ignores them
     DemoDataset(root).check_layout()
 
-    writer = DemoWriter(root, task="grasp", shard_size=3, config={})
-    assert not orphan.exists() and not list(root.glob(".*tmp*"))
-    assert writer.recorded == {r.spec.index for r in records}
-    assert DemoDataset(root).indices == before
+    with DemoWriter(root, task="grasp", shard_size=3, config={}) as writer:
+        assert not orphan.exists() and not list(root.glob(".*tmp*"))
+        assert writer.recorded == {r.spec.index for r in records}
+        assert DemoDataset(root).indices == before
     with pytest.raises(DatasetLayoutError, match="holds 'grasp' demos, not 'place'"):
         DemoWriter(root, task="place", shard_size=3, config={})
 
@@ -173,3 +173,11 @@ def test_an_inconsistent_success_is_refused(tmp_path):
     record.q = record.q[:, :6]
     with pytest.raises(ValueError, match=r"EpisodeRecord.q has shape"):
         writer.add(record)
+
+
+def test_one_writer_per_directory(tmp_path):
+    with DemoWriter(tmp_path, task="grasp", shard_size=2, config={}):
+        with pytest.raises(ValueError, match="another run is writing"):
+            DemoWriter(tmp_path, task="grasp", shard_size=2, config={})
+    # Closed (or its process gone, however it ended): the next run may write.
+    DemoWriter(tmp_path, task="grasp", shard_size=2, config={}).close()

@@ -81,6 +81,7 @@ def run(quick: bool, *, episode_fn: str = DEFAULT_EPISODE_FN) -> dict:
         "demos_episodes_per_min_serial": round(per_min(serial), 2),
         "demos_episodes_per_min_1worker": round(per_min(one), 2),
         "demos_episodes_per_min_2workers": round(per_min(two), 2),
+        "demos_episodes_per_min_per_worker_2workers": round(per_min(two) / 2, 2),
         "demos_ray_speedup_2workers": round(per_min(two) / per_min(one), 3),
         "demos_bench_success_rate": round(serial["success_rate"], 3),
     }

@@ -28,7 +28,9 @@ removed by the writer when a run resumes.
 from __future__ import annotations
 
 import collections
+import fcntl
 import json
+import os
 import re
 from collections.abc import Iterator
 from pathlib import Path
@@ -42,6 +44,7 @@ from w2s_drake.skills.episode import EpisodeRecord, EpisodeSpec
 FORMAT = "w2s_drake.demos"
 FORMAT_VERSION = 1
 MANIFEST = "manifest.json"
+LOCK = ".writer.lock"
 SHARD_PATTERN = re.compile(r"^shard_(\d{5})\.hdf5$")
 
 # Per-step arrays: HDF5 path inside demo_<index> -> (record field, dtype, shape
@@ -177,8 +180,23 @@ class DemoWriter:
             raise ValueError(f"shard_size must be >= 1, got {shard_size}")
         self.out_dir = Path(out_dir)
         self.out_dir.mkdir(parents=True, exist_ok=True)
+        # One writer per directory: an exclusive lock the OS drops when this
+        # process ends, however it ends (so a kill -9 leaves no stale lock).
+        fd = os.open(self.out_dir / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise ValueError(
+                f"{self.out_dir}: another run is writing this dataset"
+            ) from None
+        self._lock = fd
         self.task, self.shard_size = task, shard_size
-        manifest = read_manifest(self.out_dir)
+        try:
+            manifest = read_manifest(self.out_dir)
+        except DatasetLayoutError:
+            self.close()
+            raise
         if manifest is None:
             manifest = {
                 "format": FORMAT,
@@ -189,6 +207,7 @@ class DemoWriter:
                 "failed": [],
             }
         elif manifest["task"] != task:
+            self.close()
             raise DatasetLayoutError(
                 f"{self.out_dir}: holds {manifest['task']!r} demos, not {task!r}"
             )
@@ -198,6 +217,21 @@ class DemoWriter:
         self._unsaved_failures = 0
         self._remove_unlisted_files()
         self._save_manifest()
+
+    def close(self) -> None:
+        """Releases the directory (buffered demos are not written: flush first)."""
+        if getattr(self, "_lock", -1) >= 0:
+            os.close(self._lock)
+            self._lock = -1
+
+    def __enter__(self) -> DemoWriter:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self):
+        self.close()
 
     @property
     def recorded(self) -> set[int]:

@@ -163,39 +163,40 @@ def run_demos(config: DemoRunConfig, *, progress: bool = False) -> dict:
     manifest = read_manifest(out)
     if manifest is not None:
         check_resumable(config, manifest)
-    writer = DemoWriter(
+    with DemoWriter(
         out, task=config.task, shard_size=config.shard_size, config=dc.asdict(config)
-    )
-    atomic_write_text(out / RUN_CONFIG, dump_config(config))
-    recorded = writer.recorded
-    todo = [s for s in episode_specs(config) if s.index not in recorded]
-    ran = 0
-    try:
-        results = map_unordered(
-            config.episode_fn,
-            todo,
-            config=config.executor,
-            progress=progress,
-            desc=f"{config.task} demos",
-        )
-        for spec, outcome in results:
-            ran += 1
-            if not outcome.ok:
-                writer.add_failure(spec, f"error: {outcome.error}")
-                continue
-            problem = _check_result(spec, outcome.value)
-            if problem:
-                writer.add_failure(spec, f"error: {problem}")
-            else:
-                writer.add(outcome.value)
-    finally:
-        # On an orderly stop (Ctrl-C) keep what is done; a kill -9 loses only the
-        # buffered demos, which a resumed run makes again.
-        done = len(writer.recorded) + writer.buffered
-        writer.flush(complete=done == config.episodes)
+    ) as writer:
+        atomic_write_text(out / RUN_CONFIG, dump_config(config))
+        recorded = writer.recorded
+        todo = [s for s in episode_specs(config) if s.index not in recorded]
+        ran = 0
+        try:
+            results = map_unordered(
+                config.episode_fn,
+                todo,
+                config=config.executor,
+                progress=progress,
+                desc=f"{config.task} demos",
+            )
+            for spec, outcome in results:
+                ran += 1
+                if not outcome.ok:
+                    writer.add_failure(spec, f"error: {outcome.error}")
+                    continue
+                problem = _check_result(spec, outcome.value)
+                if problem:
+                    writer.add_failure(spec, f"error: {problem}")
+                else:
+                    writer.add(outcome.value)
+        finally:
+            # On an orderly stop (Ctrl-C) keep what is done; a kill -9 loses only
+            # the buffered demos, which a resumed run makes again.
+            done = len(writer.recorded) + writer.buffered
+            writer.flush(complete=done == config.episodes)
+        counts = writer.counts()
     wall_s = time.perf_counter() - t0
     return {
-        **writer.counts(),
+        **counts,
         "ran": ran,
         "wall_s": wall_s,
         "episodes_per_minute": 60.0 * ran / wall_s if wall_s > 0 else 0.0,
