@@ -1,0 +1,87 @@
+"""Scene YAML from other tools: hand-written primitive scenes, malformed input."""
+
+from __future__ import annotations
+
+import textwrap
+
+import pytest
+
+from w2s_drake.scenes import spec as sp
+from w2s_drake.scenes.validation import validate_scene
+
+HAND_WRITTEN = textwrap.dedent(
+    """\
+    env_type: 1
+    seed: 0
+    task: grasp
+    target:
+      name: target
+      shape: !Box {size: [0.05, 0.05, 0.12]}
+      X_WO: {translation: [0.55, 0.0, 0.06]}
+    obstacles:
+    - name: can
+      shape: !Cylinder {radius: 0.04, length: 0.15}
+      X_WO: {translation: [0.5, 0.2, 0.075], rotation: !Rpy {deg: [0, 0, 30]}}
+    - name: ball
+      shape: !Sphere {radius: 0.03}
+      X_WO: {translation: [0.6, -0.2, 0.03]}
+    structure:
+    - name: wall
+      shape: !Box {size: [0.02, 0.5, 0.3]}
+      X_WO: {translation: [0.75, 0.0, 0.15]}
+      fixed: true
+    """
+)
+
+
+def test_hand_written_primitive_yaml_loads_and_is_valid(tmp_path):
+    path = tmp_path / "scene.yaml"
+    path.write_text(HAND_WRITTEN)
+    scene = sp.load_scene(path)
+    assert [o.name for o in scene.all_objects()] == ["target", "can", "ball", "wall"]
+    assert isinstance(scene.obstacles[0].shape, sp.Cylinder)
+    report = validate_scene(scene)
+    assert report.ok, report.problems()
+    # Round trip through our own writer.
+    sp.save_scene(scene, tmp_path / "again.yaml")
+    assert sp.scene_to_yaml(sp.load_scene(tmp_path / "again.yaml")) == sp.scene_to_yaml(
+        scene
+    )
+
+
+def test_validation_reports_overlap_and_unreachable_targets():
+    scene = sp.scene_from_yaml(HAND_WRITTEN)
+    scene.obstacles[1].X_WO.translation = [0.55, 0.04, 0.06]  # into the target
+    scene.target.X_WO.translation = [1.05, 0.0, 0.06]  # beyond the arm's reach
+    scene.obstacles[1].X_WO.translation = [1.05, 0.04, 0.06]
+    report = validate_scene(scene)
+    assert not report.ok and not report.reachable
+    assert any("ball and target interpenetrate" in line for line in report.problems())
+    assert any("unreachable" in line for line in report.problems())
+
+
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("env_type: 1\ntarget:\n  nmae: target\n", "nmae"),
+        (
+            "env_type: 1\ntarget:\n  shape: !Box {size: [0.05, 0.05]}\n",
+            "target.shape.size",
+        ),
+        ("env_type: 9\n", "env_type"),
+        ("task: push\n", "task"),
+        ("obstacles:\n- name: a\n  mass: 0\n", r"obstacles\[0\].mass"),
+        ("obstacles:\n- name: target\n", r"obstacles\[0\].name"),
+        ("target:\n  shape: !Mesh {path: /no/such.obj}\n", "target.shape.path"),
+        ("task: place\n", "container"),
+        ("target:\n  shape: !Pyramid {size: 1}\n", "Pyramid"),
+    ],
+)
+def test_malformed_yaml_names_the_field(text, field):
+    with pytest.raises(sp.SceneSpecError, match=field):
+        sp.scene_from_yaml(text)
+
+
+def test_missing_scene_file(tmp_path):
+    with pytest.raises(sp.SceneSpecError, match="does not exist"):
+        sp.load_scene(tmp_path / "nope.yaml")
