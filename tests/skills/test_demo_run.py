@@ -227,7 +227,7 @@ def test_cli_json_summary_and_bad_input(tmp_path, capsys):
     args = ["demos", "--task=place", "--episodes=6", f"--out={out}"]
     assert main([*args, f"--episode-fn={FN}", "--no-progress", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    for key in ("attempted", "succeeded", "failed", "success_rate", "wall_s"):
+    for key in ("attempted", "succeeded", "failed", "success_rate", "wall_s", "busy_s"):
         assert key in summary
     assert summary["attempted"] == 6 and "episodes_per_minute" in summary
     assert isinstance(summary["failure_reasons"], dict)

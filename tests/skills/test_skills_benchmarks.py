@@ -20,6 +20,7 @@ def test_figures_with_a_synthetic_episode_function():
         "demos_episodes_per_min_1worker",
         "demos_episodes_per_min_2workers",
         "demos_ray_speedup_2workers",
+        "demos_ray_utilisation_2workers",
     ):
         assert figures[key] > 0, key
     assert 0 <= figures["demos_bench_success_rate"] <= 1

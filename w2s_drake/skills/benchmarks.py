@@ -83,5 +83,8 @@ def run(quick: bool, *, episode_fn: str = DEFAULT_EPISODE_FN) -> dict:
         "demos_episodes_per_min_2workers": round(per_min(two), 2),
         "demos_episodes_per_min_per_worker_2workers": round(per_min(two) / 2, 2),
         "demos_ray_speedup_2workers": round(per_min(two) / per_min(one), 3),
+        # Share of the 2 workers' wall time spent inside episodes: near 1 means the
+        # executor keeps both busy and any shortfall in speed-up is the machine's.
+        "demos_ray_utilisation_2workers": round(two["busy_s"] / (2 * two["wall_s"]), 3),
         "demos_bench_success_rate": round(serial["success_rate"], 3),
     }

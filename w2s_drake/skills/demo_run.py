@@ -169,7 +169,7 @@ def run_demos(config: DemoRunConfig, *, progress: bool = False) -> dict:
         atomic_write_text(out / RUN_CONFIG, dump_config(config))
         recorded = writer.recorded
         todo = [s for s in episode_specs(config) if s.index not in recorded]
-        ran = 0
+        ran, busy_s = 0, 0.0
         try:
             results = map_unordered(
                 config.episode_fn,
@@ -180,6 +180,7 @@ def run_demos(config: DemoRunConfig, *, progress: bool = False) -> dict:
             )
             for spec, outcome in results:
                 ran += 1
+                busy_s += outcome.seconds
                 if not outcome.ok:
                     writer.add_failure(spec, f"error: {outcome.error}")
                     continue
@@ -199,6 +200,7 @@ def run_demos(config: DemoRunConfig, *, progress: bool = False) -> dict:
         **counts,
         "ran": ran,
         "wall_s": wall_s,
+        "busy_s": busy_s,
         "episodes_per_minute": 60.0 * ran / wall_s if wall_s > 0 else 0.0,
         "out": str(out),
     }
