@@ -1,9 +1,9 @@
 """Skill benchmarks: demonstration throughput, serial and with 1 and 2 Ray workers.
 
 Every timed run is a real ``run_demos`` (episodes, HDF5 shards, manifest) into a
-temporary directory, on the same seeded episodes, so the runs do the same work. Ray
-workers are warmed up first (imports, first diagram build), so the speed-up measures
-scaling, not start-up.
+temporary directory, on the same seeded episodes, so the runs do the same work. The
+processes are warmed up first (imports, caches, first diagram build), so the figures
+measure steady-state throughput and the speed-up measures scaling, not start-up.
 """
 
 import tempfile
@@ -62,8 +62,10 @@ def run(quick: bool, *, episode_fn: str = DEFAULT_EPISODE_FN) -> dict:
         with tempfile.TemporaryDirectory(prefix="w2s_bench_demos_") as tmp:
             root = Path(tmp)
             ray2 = ExecutorConfig(backend="ray", workers=2)
-            # Warm-up: one episode in each of the two worker processes.
+            # Warm-up: one episode in each of the two worker processes, and one in
+            # this process (imports, caches, first diagram build).
             _timed_run(root, "warmup", 2, episode_fn, ray2)
+            _timed_run(root, "warmup_serial", 1, episode_fn, ExecutorConfig())
             serial = _timed_run(root, "serial", episodes, episode_fn, ExecutorConfig())
             one = _timed_run(
                 root, "ray1", episodes, episode_fn, ExecutorConfig("ray", workers=1)
