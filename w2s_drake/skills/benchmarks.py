@@ -18,11 +18,13 @@ BENCH_SEED = 20221
 BENCH_TASK = "grasp"
 
 
-def _timed_run(root: Path, name: str, episodes: int, fn: str, executor) -> dict:
+def _timed_run(
+    root: Path, name: str, episodes: int, fn: str, executor, seed: int = BENCH_SEED
+) -> dict:
     config = DemoRunConfig(
         task=BENCH_TASK,
         episodes=episodes,
-        seed=BENCH_SEED,
+        seed=seed,
         split="train",
         out=str(root / name),
         shard_size=max(1, episodes // 2),
@@ -63,9 +65,11 @@ def run(quick: bool, *, episode_fn: str = DEFAULT_EPISODE_FN) -> dict:
             root = Path(tmp)
             ray2 = ExecutorConfig(backend="ray", workers=2)
             # Warm-up: one episode in each of the two worker processes, and one in
-            # this process (imports, caches, first diagram build).
-            _timed_run(root, "warmup", 2, episode_fn, ray2)
-            _timed_run(root, "warmup_serial", 1, episode_fn, ExecutorConfig())
+            # this process (imports, caches, first diagram build), on other episodes
+            # than the timed ones so no per-object cache is warm for those.
+            warm = BENCH_SEED + 1
+            _timed_run(root, "warmup", 2, episode_fn, ray2, seed=warm)
+            _timed_run(root, "warmup_serial", 1, episode_fn, ExecutorConfig(), warm)
             serial = _timed_run(root, "serial", episodes, episode_fn, ExecutorConfig())
             one = _timed_run(
                 root, "ray1", episodes, episode_fn, ExecutorConfig("ray", workers=1)
