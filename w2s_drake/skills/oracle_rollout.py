@@ -47,6 +47,16 @@ START_ELEVATION = (np.deg2rad(35), np.deg2rad(80))
 X_TcpCamera = panda.X_HandTcp.inverse() @ panda.X_HandCamera
 
 
+# An object slower than this is at rest, m/s.
+REST_SPEED = 0.01
+
+
+def _speed(body, plant_context) -> float:
+    return float(
+        np.linalg.norm(body.EvalSpatialVelocityInWorld(plant_context).translational())
+    )
+
+
 class EpisodeSetupError(RuntimeError):
     """The episode could not be set up (no grasp, no reachable start)."""
 
@@ -298,6 +308,13 @@ def execute_skill_episode(
             z_hold.append(body.EvalPoseInWorld(plant_context).translation()[2])
         if monitor.collision(monitor.GetMyContextFromRoot(context)):
             break
+    if spec.task == "place" and not monitor.collision(
+        monitor.GetMyContextFromRoot(context)
+    ):
+        # "Comes to rest": give a rocking or rolling object up to 2 s more to stop.
+        t_end = context.get_time() + 2.0
+        while context.get_time() < t_end and _speed(body, plant_context) > REST_SPEED:
+            simulator.AdvanceTo(context.get_time() + dt)
     timings["rollout_s"] = time.perf_counter() - t1
     timings["sim_s"] = context.get_time()
 

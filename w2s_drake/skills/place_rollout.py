@@ -104,11 +104,23 @@ def _held_grasp(rng, split, decomposition, config):
 
 
 def _place_scene(rng, spec, config, decomposition):
+    from w2s_drake.skills.oracle_rollout import EpisodeSetupError
+
+    reasons = []
+    for _ in range(config.max_object_tries):
+        held = _held_grasp(rng, spec.split, decomposition, config)
+        if held is None:
+            raise EpisodeSetupError("no held object with a validated grasp")
+        try:
+            return _place_start(rng, spec, config, decomposition, held)
+        except EpisodeSetupError as e:
+            reasons.append(str(e))
+    raise EpisodeSetupError("; ".join(reasons))
+
+
+def _place_start(rng, spec, config, decomposition, held):
     from w2s_drake.skills.oracle_rollout import EpisodeSetupError, start_pose
 
-    held = _held_grasp(rng, spec.split, decomposition, config)
-    if held is None:
-        raise EpisodeSetupError("no held object with a validated grasp")
     held_instance, held_obj, X_OG, width = held
     box = lib.sample_object(rng, kind="container", split=spec.split)
     container = box.scene_object(
