@@ -176,7 +176,8 @@ def run_demos(config: DemoRunConfig, *, progress: bool = False) -> dict:
                 todo,
                 config=config.executor,
                 progress=progress,
-                desc=f"{config.task} demos",
+                desc=f"{config.task} demos"
+                + (f" (resumed; {len(recorded)} recorded)" if recorded else ""),
             )
             for spec, outcome in results:
                 ran += 1
