@@ -43,7 +43,7 @@ def test_queries_are_deterministic():
 
 @pytest.mark.slow
 def test_quick_benchmark_figures():
-    figures = benchmarks.run(quick=True)
+    figures = benchmarks.run(quick=True, scenes="primitives")
     assert figures["plan_queries"] == 36
     for key in ("plan_median_ms", "plan_p95_ms", "ompl_median_ms"):
         assert figures[key] > 0
@@ -51,3 +51,35 @@ def test_quick_benchmark_figures():
     assert figures["plan_vs_ompl_median_ratio"] == pytest.approx(
         figures["plan_median_ms"] / figures["ompl_median_ms"], rel=0.05
     )
+    with pytest.raises(ValueError, match="scenes"):
+        benchmarks.run(quick=True, scenes="nope")
+
+
+@pytest.mark.slow
+def test_generated_scene_queries_are_planned():
+    # The generator's scenes (library meshes as convex pieces, structures) go through
+    # the same planner; an open-top box is quick to generate.
+    from w2s_drake.planning.planner import plan
+    from w2s_drake.planning.reaching_queries import GeneratedScene
+
+    config = PlannerConfig()
+    ((checker, queries),) = MakeReachingQueries(
+        env_types=(4,),
+        scenes_per_type=1,
+        goals_per_scene=2,
+        rng=np.random.default_rng(0),
+        make_checker=lambda s: MakePandaCollisionChecker(scene=s, config=config),
+        make_scene=GeneratedScene,
+    )
+    assert queries[0].scene.env_type == 4 and queries[0].scene.structure
+    for k, query in enumerate(queries):
+        result = plan(
+            checker=checker,
+            q_start=query.q_start,
+            q_goal=query.q_goal,
+            config=config,
+            rng=np.random.default_rng(k),
+            timed=False,
+        )
+        assert result.success, result.message
+        assert checker.check_edges(result.path[:-1], result.path[1:]).all()

@@ -16,12 +16,22 @@ import numpy as np
 from w2s_drake.planning.ompl_baseline import OmplRrtConnect
 from w2s_drake.planning.planner import MakePandaCollisionChecker, plan
 from w2s_drake.planning.planner_config import PlannerConfig
-from w2s_drake.planning.reaching_queries import MakeReachingQueries
+from w2s_drake.planning.reaching_queries import (
+    GeneratedScene,
+    MakeBenchmarkScene,
+    MakeReachingQueries,
+)
 from w2s_drake.planning.shortcutting import path_length
 from w2s_drake.planning.time_parameterisation import TimePath
 
 SEED = 0
 TIME_LIMIT = 1.0  # s, per query
+# scenes= choice -> (scene maker, description).
+SCENE_SOURCES = {
+    "generator": (GeneratedScene, "scenes.generator (env types 1-6, seeded)"),
+    "primitives": (MakeBenchmarkScene, "hand-made primitive scenes (reaching_queries)"),
+}
+SCENES = "generator"
 
 
 def _stats(prefix: str, times_s: list[float]) -> dict:
@@ -33,8 +43,16 @@ def _stats(prefix: str, times_s: list[float]) -> dict:
     }
 
 
-def run(quick: bool = False) -> dict:
-    """Plans the benchmark queries with both planners; figures keyed with units."""
+def run(quick: bool = False, scenes: str = SCENES) -> dict:
+    """Plans the benchmark queries with both planners; figures keyed with units.
+
+    Args:
+        quick: 3 scenes per env type instead of 10 (2 goals each).
+        scenes: "generator" (the project's scene generator, library meshes and
+            primitives) or "primitives" (reaching_queries.MakeBenchmarkScene).
+    """
+    if scenes not in SCENE_SOURCES:
+        raise ValueError(f"scenes: {scenes!r} is not one of {sorted(SCENE_SOURCES)}")
     config = PlannerConfig(time_limit=TIME_LIMIT)
     rng = np.random.default_rng(SEED)
     sets = MakeReachingQueries(
@@ -44,6 +62,7 @@ def run(quick: bool = False) -> dict:
         make_checker=lambda scene: MakePandaCollisionChecker(
             scene=scene, config=config
         ),
+        make_scene=SCENE_SOURCES[scenes][0],
     )
     ours, search, ompl, timing, durations, by_type = [], [], [], [], [], {}
     ompl_solved, solved, lengths, checks, ompl_lengths = [], [], [], [], []
@@ -87,7 +106,7 @@ def run(quick: bool = False) -> dict:
             if baseline.success:
                 ompl_lengths.append(path_length(baseline.path))
     figures = {
-        "plan_scene_source": "hand-made primitive scenes (reaching_queries.py)",
+        "plan_scene_source": SCENE_SOURCES[scenes][1],
         "plan_queries": len(ours),
         "plan_success_rate": round(float(np.mean(solved)), 4),
         **_stats("plan", ours),

@@ -1,18 +1,19 @@
 """Reaching queries for the planning benchmark: scenes of the six env types and goals.
 
-Until the scene generator (scenes/) can be used here, the scenes are hand-made from
-primitives to mimic DESIGN §4's environment types: (1) open table, (2) dense clutter,
-(3) walls beside the target, (4) open-top box, (5) shelf with a board above,
-(6) cubby open on one side. Each query starts at Q_HOME; its goal is an IK solution
-that puts the tool centre point near the target with the hand pointing at it (from
-above in types 1-4, through the opening in types 5-6), collision free with the
-planner's clearance. Everything is drawn from one numpy Generator, so a seed fixes
-the whole set.
+Scenes come from the project's generator (GeneratedScene) or are hand-made from
+primitives (MakeBenchmarkScene) to mimic DESIGN §4's environment types: (1) open
+table, (2) dense clutter, (3) walls beside the target, (4) open-top box, (5) shelf
+with a board above, (6) cubby open on one side. Each query starts at Q_HOME; its
+goal is an IK solution that puts the tool centre point near the target with the hand
+pointing at it (from above, or through the opening of shelves and cubbies),
+collision free with the planner's clearance. Everything is drawn from one numpy
+Generator, so a seed fixes the whole set.
 """
 
 from __future__ import annotations
 
 import dataclasses as dc
+import warnings
 
 import numpy as np
 import trimesh
@@ -26,7 +27,15 @@ from w2s_drake.planning.collision_checker import (
     PandaCollisionChecker,
 )
 from w2s_drake.robot.panda import FINGER_JOINTS, FINGER_MAX, Q_HOME, arm_joint_indices
-from w2s_drake.scenes.spec import Box, Cylinder, SceneObject, SceneSpec, Sphere
+from w2s_drake.scenes.generator import generate_scene
+from w2s_drake.scenes.spec import (
+    Box,
+    Cylinder,
+    SceneObject,
+    SceneSpec,
+    SceneSpecError,
+    Sphere,
+)
 
 # Structure board thickness, m.
 BOARD = 0.02
@@ -176,11 +185,18 @@ def MakeBenchmarkScene(env_type: int, rng: np.random.Generator) -> SceneSpec:
     return scene
 
 
-def GeneratedScene(env_type: int, rng: np.random.Generator) -> SceneSpec:
-    """A scene from the project's generator (scenes/generator.py), seed from rng."""
-    from w2s_drake.scenes.generator import generate_scene  # Lands after planning.
+def GeneratedScene(env_type: int, rng: np.random.Generator) -> SceneSpec | None:
+    """A scene from the project's generator (scenes/generator.py), seed from rng.
 
-    return generate_scene(env_type=env_type, seed=int(rng.integers(2**16)))
+    Returns None (the caller draws another) when the generator gives up or rejects a
+    library mesh.
+    """
+    seed = int(rng.integers(2**16))
+    try:
+        return generate_scene(env_type=env_type, seed=seed)
+    except SceneSpecError as e:  # GenerationError, MeshError, DecompositionError.
+        warnings.warn(f"generator, env type {env_type}, seed {seed}: {e}", stacklevel=2)
+        return None
 
 
 def _clear_of_structure(obj: SceneObject, scene: SceneSpec) -> bool:
@@ -313,8 +329,8 @@ def MakeReachingQueries(
 
     Args:
         make_checker: scene -> PandaCollisionChecker (the benchmark's settings).
-        make_scene: (env_type, rng) -> SceneSpec; MakeBenchmarkScene by default,
-            GeneratedScene for the project's scene generator.
+        make_scene: (env_type, rng) -> SceneSpec or None (draw again);
+            MakeBenchmarkScene by default, GeneratedScene for the scene generator.
     """
     make_scene = make_scene or MakeBenchmarkScene
     out = []
@@ -324,6 +340,8 @@ def MakeReachingQueries(
             if made == scenes_per_type:
                 break
             scene = make_scene(env_type, rng)
+            if scene is None:
+                continue
             checker = make_checker(scene)
             if not checker.check_config(Q_HOME):
                 continue
