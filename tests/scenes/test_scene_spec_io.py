@@ -85,3 +85,16 @@ def test_malformed_yaml_names_the_field(text, field):
 def test_missing_scene_file(tmp_path):
     with pytest.raises(sp.SceneSpecError, match="does not exist"):
         sp.load_scene(tmp_path / "nope.yaml")
+
+
+def test_library_mesh_is_rebuilt_from_its_source(tmp_path, monkeypatch):
+    """A scene from another machine names a library OBJ that is not here."""
+    monkeypatch.setenv("W2S_DRAKE_CACHE", str(tmp_path / "cache"))
+    text = HAND_WRITTEN.replace(
+        "  shape: !Box {size: [0.05, 0.05, 0.12]}\n",
+        "  shape: !Mesh {path: /elsewhere/v1_bottle_2_5.obj}\n  source: bottle/2/5\n",
+        1,
+    )
+    scene = sp.scene_from_yaml(text)
+    assert scene.target.shape.path.startswith(str(tmp_path / "cache"))
+    assert scene.target.shape.path.endswith("v1_bottle_2_5.obj")

@@ -46,13 +46,14 @@ class DecompositionConfig:
     # Concavity threshold; lower gives more, tighter pieces.
     threshold: float = 0.05
     # Upper bound on the number of convex pieces.
-    max_convex_hull: int = 16
+    max_convex_hull: int = 12
     # Voxel resolution of coacd's manifold preprocessing.
     preprocess_resolution: int = 30
     # Surface sampling resolution for the concavity metric.
-    resolution: int = 1000
-    # Monte-Carlo tree search budget.
-    mcts_iterations: int = 60
+    resolution: int = 500
+    # Monte-Carlo tree search budget (coacd's defaults: 150 iterations, 20 nodes;
+    # these take a third of the time on our small objects).
+    mcts_iterations: int = 20
     mcts_nodes: int = 10
     # coacd's own seed (its search is randomised).
     seed: int = 0

@@ -1,10 +1,10 @@
 """Pictures of scenes: offscreen RGB renders (RenderEngineVtk) and Meshcat viewing.
 
 The render camera is fixed relative to the payload (the target, or the container when
-placing): it stands 1.1 m from it on the robot's side, raised 32 degrees, at the
-payload's azimuth about the base less 20 degrees, so structures that open towards the
-robot are
-seen through their opening.
+placing): it looks at it from 1 m away on the robot's side, at the payload's azimuth
+about the base less 20 degrees, raised 55 degrees to look into open boxes and over
+walls, or 30 degrees for shelves and cubbies (env types 5, 6) to look through their
+opening.
 """
 
 from __future__ import annotations
@@ -49,8 +49,9 @@ class RenderConfig:
     # Vertical field of view, degrees.
     fov_y_deg: float = 45.0
     # Camera distance from the payload, m, and elevation, degrees.
-    distance: float = 1.1
-    elevation_deg: float = 32.0
+    distance: float = 1.0
+    # None: 30 degrees for shelves and cubbies, 55 otherwise.
+    elevation_deg: float | None = None
     # Azimuth offset from the robot-to-payload direction, degrees (negative: from the
     # right of the robot's view).
     azimuth_offset_deg: float = -20.0
@@ -72,7 +73,10 @@ def camera_pose(scene: sp.SceneSpec, config: RenderConfig) -> RigidTransform:
     payload = scene.container if scene.task == "place" else scene.target
     p_WT = np.array(payload.X_WO.GetDeterministicValue().translation())
     azimuth = np.arctan2(p_WT[1], p_WT[0]) + np.deg2rad(config.azimuth_offset_deg)
-    elevation = np.deg2rad(config.elevation_deg)
+    elevation_deg = config.elevation_deg
+    if elevation_deg is None:
+        elevation_deg = 30.0 if scene.env_type in (5, 6) else 55.0
+    elevation = np.deg2rad(elevation_deg)
     # Behind the payload as seen from the robot: towards the base, then up.
     offset = -np.array(
         [np.cos(azimuth) * np.cos(elevation), np.sin(azimuth) * np.cos(elevation)]

@@ -223,8 +223,23 @@ def scene_from_yaml(text: str, *, base_dir: Path | None = None) -> SceneSpec:
         for obj in scene.all_objects():
             if isinstance(obj.shape, Mesh) and not Path(obj.shape.path).is_absolute():
                 obj.shape.path = str((base_dir / obj.shape.path).resolve())
+    _restore_library_meshes(scene)
     scene.validate()
     return scene
+
+
+def _restore_library_meshes(scene: SceneSpec) -> None:
+    """Regenerates missing library meshes from their provenance (``source``).
+
+    A scene written on another machine names library meshes in that machine's cache;
+    ``source: category/index/seed`` rebuilds the same mesh in the local cache.
+    """
+    for obj in scene.all_objects():
+        missing = isinstance(obj.shape, Mesh) and not Path(obj.shape.path).is_file()
+        if missing and obj.source.count("/") == 2:
+            from w2s_drake.scenes.library import parse_source
+
+            obj.shape.path = str(parse_source(obj.source).obj_path())
 
 
 def scene_to_yaml(scene: SceneSpec) -> str:

@@ -1,0 +1,55 @@
+env_type: 3
+seed: 0
+task: grasp
+table:
+  size: [1.4, 1.6, 0.05]
+  center_xy: [0.45, 0.0]
+target:
+  name: target
+  shape: !Mesh
+    path: /root/.cache/w2s_drake/library/v1_l_profile_6_0.obj
+    scale: 1.0
+  X_WO:
+    translation: [0.5655433884088626, -0.14859810506082932, 0.01389089818822557]
+    rotation: !Rpy
+      deg: [0.03671888991805201, 0.15625619277092026, -129.6542081469491]
+  mass: 0.05
+  fixed: false
+  rgba: [0.15, 0.75, 0.2, 1.0]
+  source: l_profile/6/0
+obstacles:
+- name: obstacle_0
+  shape: !Mesh
+    path: /root/.cache/w2s_drake/library/v1_cup_4_0.obj
+    scale: 1.0
+  X_WO:
+    translation: [0.4631771149362985, 0.05906831770073766, 0.052718426281678776]
+    rotation: !Rpy
+      deg: [-0.003487829685228652, -0.00273031513438188, 155.76657789228742]
+  mass: 0.05
+  fixed: false
+  rgba: [0.22732845928812698, 0.22732845928812698, 0.247328459288127, 1.0]
+  source: cup/4/0
+structure:
+- name: wall_0
+  shape:
+    size: [0.37478350191261167, 0.02, 0.38769799539071415]
+  X_WO:
+    translation: [0.7270472394020823, -0.12682441063673866, 0.19384899769535707]
+    rotation: !Rpy
+      deg: [0.0, -0.0, -65.92514092823575]
+  mass: 1.0
+  fixed: true
+  rgba: [0.82, 0.78, 0.7, 1.0]
+  source: ''
+- name: wall_1
+  shape:
+    size: [0.02, 0.2911970899372611, 0.4316527368468492]
+  X_WO:
+    translation: [0.6543904852819566, -0.2966133103094393, 0.2158263684234246]
+    rotation: !Rpy
+      deg: [0.0, -0.0, -65.92514092823575]
+  mass: 1.0
+  fixed: true
+  rgba: [0.82, 0.78, 0.7, 1.0]
+  source: ''

@@ -1,0 +1,100 @@
+env_type: 6
+seed: 0
+task: grasp
+table:
+  size: [1.4, 1.6, 0.05]
+  center_xy: [0.45, 0.0]
+target:
+  name: target
+  shape: !Mesh
+    path: /root/.cache/w2s_drake/library/v1_handle_bar_2_0.obj
+    scale: 1.0
+  X_WO:
+    translation: [0.4467755295414775, 0.10744783979633474, 0.11473806412369394]
+    rotation: !Rpy
+      deg: [-0.48524221704453213, -0.0006827279992205212, -36.80740463409309]
+  mass: 0.05
+  fixed: false
+  rgba: [0.15, 0.75, 0.2, 1.0]
+  source: handle_bar/2/0
+obstacles:
+- name: obstacle_0
+  shape: !Mesh
+    path: /root/.cache/w2s_drake/library/v1_cone_2_0.obj
+    scale: 1.0
+  X_WO:
+    translation: [0.5205640673679902, 0.27784666427652227, 0.11626132588905408]
+    rotation: !Rpy
+      deg: [0.0922148779655183, -0.1381924573578533, 2.1214207229432875]
+  mass: 0.05
+  fixed: false
+  rgba: [0.1302187797748214, 0.1302187797748214, 0.15021877977482143, 1.0]
+  source: cone/2/0
+- name: obstacle_1
+  shape: !Mesh
+    path: /root/.cache/w2s_drake/library/v1_mallet_6_0.obj
+    scale: 1.0
+  X_WO:
+    translation: [0.4347992274382279, 0.10911146617947268, 0.10044987973616001]
+    rotation: !Rpy
+      deg: [-0.15897342784682306, -3.6756617014895148, 46.51840987140971]
+  mass: 0.07895933894648219
+  fixed: false
+  rgba: [0.1813331134318285, 0.1813331134318285, 0.20133311343182853, 1.0]
+  source: mallet/6/0
+structure:
+- name: cubby_top
+  shape:
+    size: [0.3424958583094567, 0.4117667212338118, 0.02]
+  X_WO:
+    translation: [0.4932733402798635, 0.1640928329452525, 0.26463526719335073]
+    rotation: !Rpy
+      deg: [0.0, -0.0, 20.980260703696906]
+  mass: 1.0
+  fixed: true
+  rgba: [0.82, 0.78, 0.7, 1.0]
+  source: ''
+- name: cubby_back
+  shape:
+    size: [0.02, 0.4117667212338118, 0.2546352671933507]
+  X_WO:
+    translation: [0.6438311500336585, 0.2218270565810508, 0.12731763359667536]
+    rotation: !Rpy
+      deg: [0.0, -0.0, 20.980260703696906]
+  mass: 1.0
+  fixed: true
+  rgba: [0.82, 0.78, 0.7, 1.0]
+  source: ''
+- name: cubby_side_0
+  shape:
+    size: [0.3224958583094567, 0.02, 0.2546352671933507]
+  X_WO:
+    translation: [0.41380099038301926, 0.34340941491258303, 0.12731763359667536]
+    rotation: !Rpy
+      deg: [0.0, -0.0, 20.980260703696906]
+  mass: 1.0
+  fixed: true
+  rgba: [0.82, 0.78, 0.7, 1.0]
+  source: ''
+- name: cubby_side_1
+  shape:
+    size: [0.3224958583094567, 0.02, 0.2546352671933507]
+  X_WO:
+    translation: [0.5540716134870995, -0.022384674925244, 0.12731763359667536]
+    rotation: !Rpy
+      deg: [0.0, -0.0, 20.980260703696906]
+  mass: 1.0
+  fixed: true
+  rgba: [0.82, 0.78, 0.7, 1.0]
+  source: ''
+- name: cubby_bottom
+  shape:
+    size: [0.3224958583094567, 0.3717667212338118, 0.07996387392896169]
+  X_WO:
+    translation: [0.48393630193505943, 0.16051236999366952, 0.039981936964480845]
+    rotation: !Rpy
+      deg: [0.0, -0.0, 20.980260703696906]
+  mass: 1.0
+  fixed: true
+  rgba: [0.82, 0.78, 0.7, 1.0]
+  source: ''
