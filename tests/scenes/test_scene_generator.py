@@ -110,3 +110,16 @@ def test_bad_requests(generator_config):
         generate_scene(env_type=1, seed=0, task="push", config=generator_config)
     with pytest.raises(sp.SceneSpecError, match="categories: unknown"):
         dc.replace(generator_config, categories=["spaceship"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", ["grasp", "place"])
+def test_many_seeds_of_every_type_are_valid(task, generator_config, tray_obj):
+    config = dc.replace(generator_config, container_mesh=tray_obj)
+    for env_type in range(1, 7):
+        for seed in range(5):
+            scene = generate_scene(
+                env_type=env_type, seed=seed, task=task, config=config
+            )
+            report = validate_scene(scene, decomposition=config.decomposition)
+            assert report.ok, (env_type, seed, report.problems())

@@ -189,6 +189,7 @@ def _attempt(env_type, seed, task, config, rng) -> sp.SceneSpec:
     radius = float(np.linalg.norm(points[:, :2], axis=1).max())
     height = float(np.ptp(points[:, 2]))
     if task == "place":
+        target = _fitting_held_object(rng, target, points, config)
         height += float(np.ptp(collision_points(target.shape, decomposition)[:, 2]))
     # 2. The site.
     site = build_site(
@@ -227,9 +228,15 @@ def _attempt(env_type, seed, task, config, rng) -> sp.SceneSpec:
         )
         if not _place(world, item, site, rng, config) and required:
             raise _RejectedError(f"no collision-free pose for the {item.obj.name}")
+        if item.obj is payload and config.check_robot:
+            # Reject unreachable sites early, before clutter and physics.
+            _check_robot(_payload_only(scene, world, payload), site, rng, config)
     placed = [o for o in obstacles if o.name in world.placed]
     if len(placed) < lo + len(config.obstacle_meshes):
-        raise _RejectedError(f"placed only {len(placed)} of at least {lo} obstacles")
+        wanted = lo + len(config.obstacle_meshes)
+        raise _RejectedError(
+            f"placed only {len(placed)} of at least {wanted} obstacles"
+        )
     # 4. Settle.
     X_before = world.pose(payload.name)
     poses = world.settle(config.settle_s)
@@ -243,8 +250,37 @@ def _attempt(env_type, seed, task, config, rng) -> sp.SceneSpec:
     scene.validate()
     # 5. The robot.
     if config.check_robot:
-        _check_robot(scene, site, payload, rng, config)
+        _check_robot(scene, site, rng, config)
     return scene
+
+
+def _payload_only(scene, world: PlacementWorld, payload) -> sp.SceneSpec:
+    """The scene with the structure and the placed payload only (held object away)."""
+    placed = dc.replace(payload, X_WO=Transform(world.pose(payload.name)))
+    if scene.task == "grasp":
+        return dc.replace(scene, target=placed, obstacles=[])
+    away = Transform(RigidTransform([0.0, 0.0, -5.0]))  # under the table, out of reach
+    target = dc.replace(scene.target, X_WO=away)
+    return dc.replace(scene, target=target, container=placed, obstacles=[])
+
+
+def _fitting_held_object(rng, target, container_points, config, draws: int = 10):
+    """A held object whose widest width fits the container's opening (resampled).
+
+    The opening is taken as the container's narrowest outer width less 3 cm of walls;
+    the held object's widest horizontal width must be at most 80% of it.
+    """
+    opening = lib.horizontal_widths(container_points)[0] - 0.03
+    for _ in range(draws):
+        widest = lib.horizontal_widths(
+            collision_points(target.shape, config.decomposition)
+        )
+        if widest[1] <= 0.8 * opening:
+            return target
+        if config.target_mesh:
+            break
+        target = _object(rng, "graspable", "target", TARGET_RGBA, config)
+    raise _RejectedError("no held object fits the container's opening")
 
 
 def _object(rng, kind, name, rgba, config, user_mesh: str = "") -> sp.SceneObject:
@@ -363,7 +399,8 @@ def _check_settled(X_before: RigidTransform, X_after: RigidTransform, config) ->
         )
 
 
-def _check_robot(scene, site: Site, payload: sp.SceneObject, rng, config) -> None:
+def _check_robot(scene: sp.SceneSpec, site: Site, rng, config) -> None:
+    """Rejects scenes the robot at home overlaps, or whose payload it cannot reach."""
     robot = RobotScene(scene, decomposition=config.decomposition)
     hits = robot.robot_interpenetrations()
     if hits:
@@ -375,7 +412,7 @@ def _check_robot(scene, site: Site, payload: sp.SceneObject, rng, config) -> Non
         cone=site.approach_cone,
         rng=rng,
         margin=0.005 if config.collision_free_reach else None,
-        allow_touching=payload.name if scene.task == "grasp" else None,
+        allow_touching=scene.target.name if scene.task == "grasp" else None,
     )
     if not result.reachable:
         raise _RejectedError("the Panda cannot reach the payload from the open side")

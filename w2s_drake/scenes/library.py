@@ -130,13 +130,23 @@ class LibraryObject:
         )
 
 
-def min_horizontal_width(mesh: trimesh.Trimesh, steps: int = 90) -> float:
-    """The narrowest width of the mesh's xy-projection over directions, m."""
-    xy = mesh.vertices[:, :2]
+def horizontal_widths(points: np.ndarray, steps: int = 90) -> tuple[float, float]:
+    """The narrowest and widest widths of the points' xy-projection over directions, m.
+
+    Args:
+        points: (N, 3) points, e.g. mesh vertices.
+        steps: How many directions in [0, pi) to try.
+    """
     angles = np.linspace(0.0, np.pi, steps, endpoint=False)
     directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    projected = xy @ directions.T
-    return float((projected.max(axis=0) - projected.min(axis=0)).min())
+    projected = np.asarray(points)[:, :2] @ directions.T
+    widths = projected.max(axis=0) - projected.min(axis=0)
+    return float(widths.min()), float(widths.max())
+
+
+def min_horizontal_width(mesh: trimesh.Trimesh) -> float:
+    """The narrowest width of the mesh's xy-projection over directions, m."""
+    return horizontal_widths(mesh.vertices)[0]
 
 
 def split_of(index: int) -> str:
