@@ -143,10 +143,11 @@ class StationConfig:
     arm_kd: list[float] = dc.field(
         default_factory=lambda: [80.0, 80.0, 80.0, 80.0, 25.0, 25.0, 12.0]
     )
-    # Finger PD gains (N/m, N s/m) and the grip force limit (N, per finger actuator).
+    # Finger PD gains (N/m, N s/m) and the grip force limit (N): the Franka Hand's
+    # continuous grasp force.
     gripper_kp: float = 2000.0
     gripper_kd: float = 30.0
-    gripper_force_limit: float = 40.0
+    gripper_force_limit: float = 70.0
     # Initial arm configuration (rad) and gripper opening (m).
     q0: list[float] = dc.field(default_factory=lambda: list(panda.Q_HOME))
     gripper_width0: float = 2 * panda.FINGER_MAX

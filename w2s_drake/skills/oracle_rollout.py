@@ -189,14 +189,20 @@ def _grasp_setup(rng, spec, config, decomposition):
         if q0 is None:
             reasons.append(f"{instance.source}: no reachable start")
             continue
-        # Prefer the grasp needing the least rotation from the start pose.
+        # Prefer grasps close to the centre of mass (an off-centre grasp lets the
+        # object pivot and slip when lifted), then the least rotation from the start.
+        p_WCom = X_WO @ mesh.center_mass
         candidates.sort(
             key=lambda c: (
-                (X_WE0.rotation().inverse() @ c[1].rotation()).ToAngleAxis().angle()
+                round(float(np.linalg.norm(c[1].translation() - p_WCom)) / 0.02),
+                (X_WE0.rotation().inverse() @ c[1].rotation()).ToAngleAxis().angle(),
             )
         )
         validations = 0
+        robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
         for index, X_WG in candidates:
+            if not _wrist_can_reach(robot, model, X_WG, q0):
+                continue
             known = validity.get(index)
             if known is None:
                 if validations >= config.max_grasp_validations:
@@ -211,6 +217,19 @@ def _grasp_setup(rng, spec, config, decomposition):
                 return scene, instance, X_WG, q0
         reasons.append(f"{instance.source}: no grasp survived physics validation")
     raise EpisodeSetupError("; ".join(reasons))
+
+
+def _wrist_can_reach(robot, model, X_WG, q0, margin: float = 0.2) -> bool:
+    """True if IK near q0 reaches the grasp with every joint ``margin`` (rad) inside
+    its limits: the closed-loop approach from q0 then does not run into a limit (the
+    wrist, joint 7, is the usual one)."""
+    try:
+        q = solve_tcp_ik(robot=robot, model=model, X_WTcp=X_WG, q_seed=q0)
+    except IkError:
+        return False
+    return bool(
+        np.all(q > panda.Q_LOWER + margin) and np.all(q < panda.Q_UPPER - margin)
+    )
 
 
 def _reachable_start(rng, scene, config):
@@ -232,6 +251,8 @@ def _reachable_start(rng, scene, config):
             )
         except IkError:
             continue
+        if np.any(q < panda.Q_LOWER + 0.2) or np.any(q > panda.Q_UPPER - 0.2):
+            continue  # too close to a joint limit to move freely from
         return X_WE, q
     return None, None
 
