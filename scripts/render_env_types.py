@@ -4,7 +4,8 @@
     python scripts/render_env_types.py --tasks grasp --seed 3 --out /tmp/pictures
 
 Writes ``env{K}_{task}.png`` (640 x 480) and the scene YAML beside it, so the picture
-can be regenerated or inspected (``w2s scene --in docs/images/env3_grasp.yaml``).
+can be regenerated or inspected (``w2s scene --in docs/images/env3_grasp.yaml``), and
+``overview.png``: the first task's type-5 scene with the Panda, from a wide camera.
 Meshes are decomposed into the default cache on first use (minutes when cold).
 """
 
@@ -38,6 +39,9 @@ def main() -> None:
             save_render(scene, stem.with_suffix(".png"), config=config)
             seconds = time.perf_counter() - start
             print(f"{stem.with_suffix('.png')}  ({seconds:.1f} s)", flush=True)
+            if env_type == 5 and task == args.tasks.split(",")[0]:
+                wide = RenderConfig(width=640, height=480, robot=True)
+                save_render(scene, out / "overview.png", config=wide)
 
 
 if __name__ == "__main__":

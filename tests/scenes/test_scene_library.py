@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from w2s_drake.scenes import library as lib
+from w2s_drake.scenes.mesh import load_mesh, write_obj
 from w2s_drake.scenes.spec import SceneSpecError
 
 
@@ -25,6 +26,17 @@ def test_graspable_instances_are_watertight_and_graspable(category):
         else:
             assert lib.min_horizontal_width(mesh) <= lib.MAX_GRASP_WIDTH + 1e-9
         assert max(mesh.extents) < 0.3
+
+
+@pytest.mark.parametrize("kind", lib.KINDS)
+def test_instances_survive_the_obj_round_trip(kind, tmp_path):
+    """Written to OBJ and read back, every instance is still closed (same volume)."""
+    for category in lib.categories(kind):
+        for index in (0, 9):
+            mesh = lib.LibraryObject(category, index).mesh()
+            write_obj(mesh, tmp_path / "m.obj")
+            again = load_mesh(tmp_path / "m.obj")
+            assert again.volume == pytest.approx(mesh.volume, rel=1e-6), category
 
 
 @pytest.mark.parametrize("category", lib.categories("container"))
@@ -85,3 +97,12 @@ def test_bad_library_requests():
         lib.instances("graspable", "holdout", 3)
     with pytest.raises(SceneSpecError, match="source"):
         lib.parse_source("mug-3")
+
+
+def test_prepare_library_warms_the_cache(decomposition):
+    count = lib.prepare_library(
+        split="test", config=decomposition, only=["cone", "cube"]
+    )
+    assert count == 4  # two categories, test indices 8 and 9
+    paths = sorted((decomposition.cache_root() / "library").glob("v1_cone_*"))
+    assert [p.name for p in paths] == ["v1_cone_8_0.obj", "v1_cone_9_0.obj"]

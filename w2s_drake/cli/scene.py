@@ -38,7 +38,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         action="store_true",
         help="report interpenetration, robot overlap and unreachable targets",
     )
-    p.add_argument("--split", default="train", help="library split: train|val|test")
+    p.add_argument(
+        "--split",
+        default="train",
+        choices=("train", "val", "test"),
+        help="library split",
+    )
     p.add_argument(
         "--categories", default="", help="comma-separated library categories to use"
     )
@@ -67,7 +72,8 @@ def run(args: argparse.Namespace) -> int:
     if args.prepare_library:
         from w2s_drake.scenes.library import prepare_library
 
-        count = prepare_library(split=args.split, config=decomposition)
+        only = [c for c in args.categories.split(",") if c]
+        count = prepare_library(split=args.split, config=decomposition, only=only)
         print(f"prepared {count} library instances in {decomposition.cache_root()}")
         return 0
     start = time.perf_counter()

@@ -234,6 +234,7 @@ def prepare_library(
     kinds: tuple[str, ...] = KINDS,
     config: DecompositionConfig | None = None,
     seed: int = 0,
+    only: list[str] | None = None,
 ) -> int:
     """Writes and decomposes every instance the generator may draw from ``split``.
 
@@ -242,6 +243,7 @@ def prepare_library(
         kinds: Which kinds to prepare.
         config: coacd parameters and cache.
         seed: The library seed.
+        only: Restrict to these categories.
 
     Returns:
         The number of instances prepared.
@@ -256,6 +258,7 @@ def prepare_library(
         LibraryObject(category, index, seed)
         for kind in kinds
         for category in categories(kind)
+        if not only or category in only
         for index in range(INSTANCES_PER_CATEGORY)
         if split_of(index) == split
     ]

@@ -45,7 +45,8 @@ def load_mesh(
     if not path.is_file():
         raise MeshError(f"{field}: mesh file {str(path)!r} does not exist")
     try:
-        mesh = trimesh.load(path, force="mesh", process=True)
+        # No processing on load: repair_mesh merges vertices only if needed.
+        mesh = trimesh.load(path, force="mesh", process=False)
     except Exception as e:  # trimesh raises many types for unreadable files.
         raise MeshError(f"{field}: cannot read mesh {str(path)!r}: {e}") from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
@@ -66,10 +67,13 @@ def repair_mesh(
     mesh = mesh.copy()
     if not np.isfinite(mesh.vertices).all():
         raise MeshError(f"{field}: {name} has non-finite vertex coordinates")
-    mesh.merge_vertices()
-    mesh.update_faces(mesh.nondegenerate_faces())
-    mesh.update_faces(mesh.unique_faces())
-    mesh.remove_unreferenced_vertices()
+    if not (mesh.is_watertight and mesh.is_winding_consistent):
+        # Only repair what is broken: merging the near-duplicate vertices of a closed
+        # CSG result can make it non-manifold.
+        mesh.merge_vertices()
+        mesh.update_faces(mesh.nondegenerate_faces())
+        mesh.update_faces(mesh.unique_faces())
+        mesh.remove_unreferenced_vertices()
     if len(mesh.faces) < 4:
         raise MeshError(f"{field}: {name} is degenerate ({len(mesh.faces)} faces)")
     if min(mesh.extents) < MIN_EXTENT:
@@ -107,6 +111,6 @@ def mesh_hash(mesh: trimesh.Trimesh) -> str:
 def write_obj(mesh: trimesh.Trimesh, path: str | Path) -> None:
     """Writes an OBJ with vertex normals (Drake's renderers shade with them)."""
     text = trimesh.exchange.obj.export_obj(
-        mesh, include_normals=True, include_texture=False
+        mesh, include_normals=True, include_texture=False, digits=12
     )
     Path(path).write_text(text)

@@ -4,7 +4,8 @@ The render camera is fixed relative to the payload (the target, or the container
 placing): it looks at it from 1 m away on the robot's side, at the payload's azimuth
 about the base less 20 degrees, raised 55 degrees to look into open boxes and over
 walls, or 30 degrees for shelves and cubbies (env types 5, 6) to look through their
-opening.
+opening. With the robot drawn, a wide camera looks at the whole workspace from the
+table's far right corner instead (the arm would hide the payload from the robot's side).
 """
 
 from __future__ import annotations
@@ -70,6 +71,8 @@ def look_at(p_WE: np.ndarray, p_WT: np.ndarray) -> RigidTransform:
 
 def camera_pose(scene: sp.SceneSpec, config: RenderConfig) -> RigidTransform:
     """The fixed render camera's pose X_WC for a scene (see the module docstring)."""
+    if config.robot:
+        return look_at(np.array([1.5, -1.25, 1.15]), np.array([0.4, 0.0, 0.25]))
     payload = scene.container if scene.task == "place" else scene.target
     p_WT = np.array(payload.X_WO.GetDeterministicValue().translation())
     azimuth = np.arctan2(p_WT[1], p_WT[0]) + np.deg2rad(config.azimuth_offset_deg)
