@@ -25,6 +25,7 @@ import dataclasses as dc
 import numpy as np
 from pydrake.common.schema import Transform
 from pydrake.geometry import (
+    LightParameter,
     MakeRenderEngineVtk,
     RenderEngineVtkParams,
     Rgba,
@@ -102,8 +103,8 @@ def look_at(p_WC: np.ndarray, p_WT: np.ndarray) -> RigidTransform:
 def video_camera(
     name: str = "video",
     *,
-    p_WC: tuple[float, float, float] = (1.3, -0.85, 0.8),
-    p_WT: tuple[float, float, float] = (0.4, 0.0, 0.25),
+    p_WC: tuple[float, float, float] = (1.45, -0.95, 1.0),
+    p_WT: tuple[float, float, float] = (0.35, 0.0, 0.35),
     width: int = 640,
     height: int = 480,
 ) -> CameraConfig:
@@ -258,6 +259,20 @@ def MakeRobotDiagram(
     return builder.Build(), model
 
 
+def _render_params() -> RenderEngineVtkParams:
+    """A soft camera light plus a sun from above, as scenes/render.py uses (lights
+    change colour images only, not depth or labels)."""
+    params = RenderEngineVtkParams()
+    params.default_clear_color = [0.93, 0.94, 0.96]
+    params.lights = [
+        LightParameter(type="directional", frame="camera", intensity=0.55),
+        LightParameter(
+            type="directional", frame="world", direction=[0.3, 0.2, -1.0], intensity=0.7
+        ),
+    ]
+    return params
+
+
 def _set_panda_gains(plant: MultibodyPlant, model, config: StationConfig) -> None:
     for i, joint in enumerate(panda.ARM_JOINTS):
         actuator = plant.GetJointActuatorByName(f"{joint}_motor", model.instance)
@@ -328,7 +343,7 @@ def MakeStation(*, scene: SceneSpec, config: StationConfig | None = None) -> Sta
     plant.set_gravity_enabled(model.instance, False)
     _set_panda_gains(plant, model, config)
     plant.Finalize()
-    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
+    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(_render_params()))
 
     # Commands: desired state of the 8 actuated joints, [q_arm, q_finger, v_arm, v_f].
     half = builder.AddNamedSystem("finger_from_width", Gain(0.5, 1))
