@@ -1,0 +1,78 @@
+"""Oracle episodes through the shared skill execution in the station."""
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform, RotationMatrix
+
+from w2s_drake.diagrams import MakeRobotDiagram
+from w2s_drake.evaluation.station_demo import StationDemoConfig, demo_scene
+from w2s_drake.robot import panda
+from w2s_drake.robot.inverse_kinematics import solve_tcp_ik
+from w2s_drake.skills.episode import EpisodeSpec
+from w2s_drake.skills.oracle_rollout import (
+    execute_skill_episode,
+    run_oracle_episode,
+    start_pose,
+)
+from w2s_drake.skills.oracles import OracleConfig, WaypointOracle, grasp_waypoints
+
+
+def _box_episode(seed=0):
+    scene = demo_scene(StationDemoConfig(box_yaw_deg=0.0))
+    X_WO = scene.target.X_WO.GetDeterministicValue()
+    # Top-down grasp across the box's x, 2 cm below its top.
+    R_WG = RotationMatrix(np.array([[0, 1, 0], [1, 0, 0], [0, 0, -1.0]]))
+    X_WG = RigidTransform(R_WG, X_WO.translation() + [0, 0, 0.03])
+    rng = np.random.default_rng(seed)
+    robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+    while True:
+        X_WE0 = start_pose(rng, X_WO.translation())
+        try:
+            q0 = solve_tcp_ik(
+                robot=robot, model=model, X_WTcp=X_WE0, q_seed=panda.Q_HOME
+            )
+            break
+        except Exception:
+            continue
+    spec = EpisodeSpec(task="grasp", index=0, seed=seed)
+    policy = WaypointOracle(grasp_waypoints(X_WG, 0.08), OracleConfig())
+    return execute_skill_episode(
+        spec=spec, scene=scene, q0=q0, policy=policy, object_source="box", timings={}
+    )
+
+
+def test_grasp_oracle_lifts_a_box_and_records_a_consistent_episode():
+    record = _box_episode()
+    assert record.success, record.failure_reason
+    assert not record.collision
+    record.validate()
+    T = record.num_steps
+    assert 10 < T < 200
+    # The gripper label is 1 exactly once, at the last step; the cloud is seen.
+    assert record.gripper.tolist() == [0] * (T - 1) + [1]
+    assert (record.target_raw_count > 0).mean() > 0.8
+    # Actions are small relative motions (<= 5 mm, <= 1/30 rad per step)...
+    steps = np.linalg.norm(record.actions[:, :3, 3], axis=1)
+    assert steps.max() <= 0.15 / 30 + 1e-9
+    # ... and the robot follows them: the measured next frame is near X_WE a.
+    predicted = record.X_WE[:-2] @ record.actions[:-2]
+    err = np.linalg.norm(predicted[:, :3, 3] - record.X_WE[1:-1, :3, 3], axis=1)
+    assert np.median(err) < 3e-3
+
+
+def test_episodes_are_deterministic():
+    a, b = _box_episode(seed=3), _box_episode(seed=3)
+    np.testing.assert_array_equal(a.X_WE, b.X_WE)
+    np.testing.assert_array_equal(a.target_cloud_E, b.target_cloud_E)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", ["grasp", "place"])
+def test_library_oracle_episode_runs_end_to_end(task):
+    # Cold caches: grasp sampling and physics validation of new objects included.
+    record = run_oracle_episode(EpisodeSpec(task=task, index=0, seed=11, split="val"))
+    record.validate()
+    assert record.num_steps > 5
+    assert record.object_source
+    if record.success:
+        assert record.gripper[-1] == 1
