@@ -99,7 +99,10 @@ def test_bad_library_requests():
         lib.parse_source("mug-3")
 
 
-def test_prepare_library_warms_the_cache(decomposition):
+def test_prepare_library_warms_the_cache(tmp_path):
+    from w2s_drake.scenes.decomposition import DecompositionConfig
+
+    decomposition = DecompositionConfig(cache_dir=str(tmp_path))
     count = lib.prepare_library(
         split="test", config=decomposition, only=["cone", "cube"]
     )
