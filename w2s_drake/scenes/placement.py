@@ -43,7 +43,6 @@ class PlacementWorld:
         decomposition: DecompositionConfig | None = None,
         time_step: float = 4e-3,
     ):
-        self._scene = scene
         builder = DiagramBuilder()
         config = MultibodyPlantConfig(
             time_step=time_step, discrete_contact_approximation="sap"
@@ -56,14 +55,12 @@ class PlacementWorld:
         self._diagram = builder.Build()
         self._context = self._diagram.CreateDefaultContext()
         self._plant_context = self._plant.GetMyContextFromRoot(self._context)
-        inspector = self._scene_graph.model_inspector()
         # Geometry id -> object name, for reading distance query results.
         self._owner = {}
         for name, index in self.bodies.bodies.items():
             body = self._plant.get_body(index)
             for g in self._plant.GetCollisionGeometriesForBody(body):
                 self._owner[g] = name
-        self._inspector = inspector
         self._free = [o.name for o in scene.all_objects() if not o.fixed]
         self.placed: set[str] = set()
         for i, name in enumerate(self._free):
