@@ -34,7 +34,12 @@ from w2s_drake.skills.grasp_validation import (
     validate_grasp_in_station,
 )
 from w2s_drake.skills.oracles import OracleConfig, WaypointOracle, grasp_waypoints
-from w2s_drake.skills.skill_execution import ExecutionConfig, SkillExecutor
+from w2s_drake.skills.skill_execution import (
+    ExecutionConfig,
+    SkillExecutor,
+    TcpDiffIk,
+    kinematic_dry_run,
+)
 
 TARGET_RGBA = [0.15, 0.75, 0.2, 1.0]
 # Where open-scene targets are placed: distance from the base (m), bearing (rad).
@@ -135,7 +140,7 @@ class RolloutConfig:
     """Oracle episode settings."""
 
     oracle: OracleConfig = OracleConfig()
-    max_object_tries: int = 6
+    max_object_tries: int = 12
     max_start_tries: int = 12
     max_grasp_validations: int = 4
     video: bool = False
@@ -199,9 +204,12 @@ def _grasp_setup(rng, spec, config, decomposition):
             )
         )
         validations = 0
-        robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+        robot, model = MakeRobotDiagram(scene=None)
+        diff_ik = TcpDiffIk(
+            plant=robot.plant(), model=model, dt=1 / 30, velocity_scale=0.5
+        )
         for index, X_WG in candidates:
-            if not _wrist_can_reach(robot, model, X_WG, q0):
+            if not _oracle_reaches(diff_ik, X_WG, q0, config):
                 continue
             known = validity.get(index)
             if known is None:
@@ -219,15 +227,14 @@ def _grasp_setup(rng, spec, config, decomposition):
     raise EpisodeSetupError("; ".join(reasons))
 
 
-def _wrist_can_reach(robot, model, X_WG, q0, margin: float = 0.2) -> bool:
-    """True if IK near q0 reaches the grasp with every joint ``margin`` (rad) inside
-    its limits: the closed-loop approach from q0 then does not run into a limit (the
-    wrist, joint 7, is the usual one)."""
-    try:
-        q = solve_tcp_ik(robot=robot, model=model, X_WTcp=X_WG, q_seed=q0)
-    except IkError:
-        return False
-    return bool(
+def _oracle_reaches(diff_ik, X_WG, q0, config) -> bool:
+    """True if the grasp oracle, run kinematically from q0, gets to its gripper action
+    (its straight-line approach does not run into a joint limit)."""
+    policy = WaypointOracle(grasp_waypoints(X_WG, PREGRASP), config.oracle)
+    reached, q = kinematic_dry_run(diff_ik=diff_ik, policy=policy, q0=q0, max_steps=200)
+    # Arriving pressed against a limit leaves no room to correct for tracking error.
+    margin = 0.1
+    return reached and bool(
         np.all(q > panda.Q_LOWER + margin) and np.all(q < panda.Q_UPPER - margin)
     )
 

@@ -139,6 +139,69 @@ def twist_from_relative(
     return np.concatenate([w, v]) / dt
 
 
+class TcpDiffIk:
+    """Kinematics of the Panda's TCP and one differential-IK step (Drake's
+    DoDifferentialInverseKinematics within the joint position and velocity limits).
+
+    Holds a scratch plant context for the Jacobian (workspace, not state).
+    """
+
+    def __init__(
+        self, *, plant, model: panda.PandaModel, dt: float, velocity_scale: float
+    ):
+        self._plant = plant
+        self._context = plant.CreateDefaultContext()
+        self._tcp = plant.GetFrameByName(model.tcp_frame, model.instance)
+        self._arm = panda.arm_joint_indices(plant, model.instance)
+        self.dt = dt
+        self._params = DifferentialInverseKinematicsParameters(7, 7)
+        self._params.set_time_step(dt)
+        self._params.set_joint_position_limits((panda.Q_LOWER, panda.Q_UPPER))
+        v_max = velocity_scale * panda.V_MAX
+        self._params.set_joint_velocity_limits((-v_max, v_max))
+
+    def _set_q(self, q: np.ndarray) -> None:
+        q_full = self._plant.GetPositions(self._context)
+        q_full[self._arm] = q
+        self._plant.SetPositions(self._context, q_full)
+
+    def tcp_pose(self, q: np.ndarray) -> RigidTransform:
+        """X_WE for arm joints q."""
+        self._set_q(q)
+        return self._tcp.CalcPoseInWorld(self._context)
+
+    def velocities(self, q: np.ndarray, v: np.ndarray, V_WE: np.ndarray) -> np.ndarray:
+        """Joint velocities that best realise the TCP spatial velocity V_WE from q."""
+        self._set_q(q)
+        W = self._plant.world_frame()
+        J = self._plant.CalcJacobianSpatialVelocity(
+            self._context, JacobianWrtVariable.kV, self._tcp, np.zeros(3), W, W
+        )[:, self._arm]
+        result = DoDifferentialInverseKinematics(q, v, V_WE, J, self._params)
+        if result.status == DifferentialInverseKinematicsStatus.kNoSolutionFound:
+            return np.zeros(7)
+        return result.joint_velocities
+
+
+def kinematic_dry_run(
+    *, diff_ik: TcpDiffIk, policy: SkillPolicy, q0: np.ndarray, max_steps: int
+) -> tuple[bool, np.ndarray]:
+    """Runs a policy that ignores the clouds (an oracle) with perfect joint tracking
+    and no physics; (reached its gripper action, final q). Tens of milliseconds: used
+    to pick oracle goals the arm can reach from q0 without running into a limit."""
+    q, v = np.asarray(q0, float).copy(), np.zeros(7)
+    memory = policy.initial_memory()
+    empty = np.zeros((0, 3), np.float32)
+    for step in range(max_steps):
+        X_WE = diff_ik.tcp_pose(q)
+        a, logit, memory = policy.act(Observation(empty, 0, X_WE, step), memory)
+        if logit > 0:
+            return True, q
+        v = diff_ik.velocities(q, v, twist_from_relative(X_WE, a, diff_ik.dt))
+        q = q + diff_ik.dt * v
+    return False, q
+
+
 class SkillExecutor(LeafSystem):
     """Runs a SkillPolicy at ``rate_hz`` and drives the station's command ports.
 
@@ -171,18 +234,10 @@ class SkillExecutor(LeafSystem):
         self._policy = policy
         self._config = config
         self._dt = 1.0 / config.rate_hz
-        # A Panda-only plant for kinematics; its context is scratch space for the
-        # Jacobian, not state.
-        self._plant = plant
-        self._model = model
-        self._plant_context = plant.CreateDefaultContext()
-        self._tcp = plant.GetFrameByName(model.tcp_frame, model.instance)
-        self._arm = panda.arm_joint_indices(plant, model.instance)
-        self._params = DifferentialInverseKinematicsParameters(7, 7)
-        self._params.set_time_step(self._dt)
-        self._params.set_joint_position_limits((panda.Q_LOWER, panda.Q_UPPER))
-        v_max = config.velocity_scale * panda.V_MAX
-        self._params.set_joint_velocity_limits((-v_max, v_max))
+        # Kinematics and diff IK on a Panda-only plant.
+        self._ik = TcpDiffIk(
+            plant=plant, model=model, dt=self._dt, velocity_scale=config.velocity_scale
+        )
         self._skill_width = (
             config.open_width
             if initial_width is None
@@ -231,31 +286,9 @@ class SkillExecutor(LeafSystem):
     def _calc_width(self, context, output):
         output.SetFromVector(context.get_discrete_state(self._q_cmd).value()[14:])
 
-    # --- kinematics -----------------------------------------------------------------
-    def _set_q(self, q: np.ndarray) -> None:
-        q_full = self._plant.GetPositions(self._plant_context)
-        q_full[self._arm] = q
-        self._plant.SetPositions(self._plant_context, q_full)
-
     def tcp_pose(self, q: np.ndarray) -> RigidTransform:
         """X_WE for arm joints q."""
-        self._set_q(q)
-        return self._tcp.CalcPoseInWorld(self._plant_context)
-
-    def _diff_ik(self, q_cmd: np.ndarray, v_cmd: np.ndarray, V_WE: np.ndarray):
-        self._set_q(q_cmd)
-        J = self._plant.CalcJacobianSpatialVelocity(
-            self._plant_context,
-            JacobianWrtVariable.kV,
-            self._tcp,
-            np.zeros(3),
-            self._plant.world_frame(),
-            self._plant.world_frame(),
-        )[:, self._arm]
-        result = DoDifferentialInverseKinematics(q_cmd, v_cmd, V_WE, J, self._params)
-        if result.status == DifferentialInverseKinematicsStatus.kNoSolutionFound:
-            return np.zeros(7)
-        return result.joint_velocities
+        return self._ik.tcp_pose(q)
 
     # --- the periodic step ------------------------------------------------------------
     def _update(self, context, state) -> EventStatus:
@@ -297,7 +330,7 @@ class SkillExecutor(LeafSystem):
                 exe.phase, exe.end_reason = "done", "timeout"
             else:
                 V_WE = twist_from_relative(X_WE, a, self._dt)
-                v_next = self._diff_ik(q_cmd, cmd[7:14], V_WE)
+                v_next = self._ik.velocities(q_cmd, cmd[7:14], V_WE)
         elif exe.phase == "gripper":
             # The fingers move at a bounded speed, as a real hand's do.
             goal = 0.0 if config.task == "grasp" else config.open_width
@@ -310,7 +343,7 @@ class SkillExecutor(LeafSystem):
                 exe.phase, exe.phase_start = "hold", t
             else:
                 up = config.post_distance / config.post_s
-                v_next = self._diff_ik(q_cmd, cmd[7:14], np.r_[0, 0, 0, 0, 0, up])
+                v_next = self._ik.velocities(q_cmd, cmd[7:14], np.r_[0, 0, 0, 0, 0, up])
         elif exe.phase == "hold":
             if t - exe.phase_start >= config.hold_s - 1e-9:
                 exe.phase = "done"
