@@ -1,13 +1,13 @@
-"""Hand retreat: a short straight-line escape of the hand along its axis (or up).
+"""Hand retreat: a short escape of the hand along its axis, then up.
 
 Reaching goals in shelves, cubbies and boxes put the hand in a narrow space it can
 only have entered along its approach axis (the hand's z axis, which points along the
 fingers). Uniform sampling rarely finds that corridor, so before RRT-Connect the
 planner seeds the goal's (and the start's) tree with a chain of configurations that
 back the TCP out along -z_hand at a fixed orientation (damped least-squares steps on
-the TCP Jacobian), kept up to the first collision; when that stops early, straight
-up is tried too and the longer chain kept. Every link of the chain is
-checked with the collision checker like any other tree edge.
+the TCP Jacobian), kept up to the first collision, then straight up from there.
+Every link of the chain is checked with the collision checker like any other tree
+edge.
 """
 
 from __future__ import annotations
@@ -24,37 +24,35 @@ def hand_retreat(
     distance: float,
     step: float = 0.05,
 ) -> np.ndarray:
-    """The longer of two retreats from q: along -z_hand, and straight up.
+    """Out along -z_hand, then straight up: a chain from q towards open space.
 
-    The hand may point at its target at an angle (IK tolerances, tilted grasps):
-    between tall walls or in an open-top box, straight up then opens the way when
-    the hand's own axis leads into a wall.
+    Out along the hand's axis leaves a shelf or cubby the way the hand went in; up
+    then clears the structure and the clutter (and, for a hand pointing down, simply
+    goes on). When the hand's axis is blocked at once (a tilted hand between walls),
+    the chain goes straight up from q.
 
     Args:
-        distance: How far to retreat, m.
+        distance: How far each of the two legs goes at most, m.
         step: TCP travel between chain configurations, m.
     Returns:
         (M, 7) collision-free chain starting at q (M >= 1).
     """
     X_WTcp, _ = checker.tcp_pose_and_jacobian(q)
-    best = retreat_along(
+    out = retreat_along(
         checker,
         q,
         direction_W=-X_WTcp.rotation().matrix()[:, 2],
         distance=distance,
         step=step,
     )
-    if len(best) <= round(distance / step):  # Stopped early.
-        up = retreat_along(
-            checker,
-            q,
-            direction_W=np.array([0.0, 0.0, 1.0]),
-            distance=distance,
-            step=step,
-        )
-        if len(up) > len(best):
-            best = up
-    return best
+    up = retreat_along(
+        checker,
+        out[-1],
+        direction_W=np.array([0.0, 0.0, 1.0]),
+        distance=distance,
+        step=step,
+    )
+    return np.concatenate([out, up[1:]])
 
 
 def retreat_along(

@@ -37,7 +37,7 @@ class PlannerConfig:
     # axis by up to this far, m (hand_retreat.py; 0 turns it off).
     retreat_distance: float = 0.25
     # Random corner cuts after the greedy pass (0 turns the random pass off).
-    shortcut_iterations: int = 3
+    shortcut_iterations: int = 0
     # "none": straight segments with a stop at each waypoint; "spline": a cubic
     # through the waypoints, kept only if a dense check passes; "kto": Drake's
     # KinematicTrajectoryOptimization seeded with the path, same acceptance test.
