@@ -4,7 +4,8 @@
 - objects interpenetrating each other or the table (beyond a tolerance);
 - objects overlapping the Panda at its home configuration;
 - whether the Panda reaches the payload (TCP at the target's centre, or above the
-  container) from any direction without touching anything else.
+  container) without touching anything else: from above, horizontally away from the
+  robot, or from any direction.
 """
 
 from __future__ import annotations
@@ -82,12 +83,25 @@ def validate_scene(
     overlaps = find_interpenetrations(plant, context, tolerance=tolerance)
     robot = RobotScene(scene, decomposition=decomposition)
     robot_overlaps = robot.robot_interpenetrations(tolerance=tolerance)
-    result = robot.reach(
-        reach_point(scene, decomposition),
-        approach_W=np.array([0.0, 0.0, -1.0]),
-        cone=np.pi,
-        rng=np.random.default_rng(seed),
-        starts=5,
-        allow_touching=scene.target.name if scene.task == "grasp" else None,
+    # The approach cones the generator uses (from above; horizontally, away from the
+    # robot), then any direction: a narrower cone guides the solver from its starts.
+    p_WT = reach_point(scene, decomposition)
+    radial = np.array([p_WT[0], p_WT[1], 0.0]) / max(np.linalg.norm(p_WT[:2]), 1e-9)
+    cones = [(np.array([0.0, 0.0, -1.0]), np.pi / 2), (radial, np.deg2rad(60))]
+    cones.append((radial, np.pi))
+    rng = np.random.default_rng(seed)
+    touching = scene.target.name if scene.task == "grasp" else None
+    # Local search: "unreachable" means no start led to a solution (more starts for
+    # the unconstrained cone, where the solver wanders most).
+    reachable = any(
+        robot.reach(
+            p_WT,
+            approach_W=a,
+            cone=c,
+            rng=rng,
+            starts=3 if c < np.pi else 8,
+            allow_touching=touching,
+        ).reachable
+        for a, c in cones
     )
-    return ValidationReport(overlaps, robot_overlaps, result.reachable)
+    return ValidationReport(overlaps, robot_overlaps, reachable)
