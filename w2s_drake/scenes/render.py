@@ -5,7 +5,7 @@ placing): it looks at it from 1 m away on the robot's side, at the payload's azi
 about the base less 20 degrees, raised 55 degrees to look into open boxes and over
 walls, or 30 degrees for shelves and cubbies (env types 5, 6) to look through their
 opening. With the robot drawn, a wide camera looks at the whole workspace from the
-table's far right corner instead (the arm would hide the payload from the robot's side).
+robot's left shoulder instead (from the robot's side the arm would hide the payload).
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ def look_at(p_WE: np.ndarray, p_WT: np.ndarray) -> RigidTransform:
 def camera_pose(scene: sp.SceneSpec, config: RenderConfig) -> RigidTransform:
     """The fixed render camera's pose X_WC for a scene (see the module docstring)."""
     if config.robot:
-        return look_at(np.array([1.5, -1.25, 1.15]), np.array([0.4, 0.0, 0.25]))
+        return look_at(np.array([-0.75, 1.0, 1.2]), np.array([0.5, 0.0, 0.15]))
     payload = scene.container if scene.task == "place" else scene.target
     p_WT = np.array(payload.X_WO.GetDeterministicValue().translation())
     azimuth = np.arctan2(p_WT[1], p_WT[0]) + np.deg2rad(config.azimuth_offset_deg)
