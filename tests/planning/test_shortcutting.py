@@ -44,3 +44,12 @@ def test_random_corner_cuts_shorten_and_stay_free(wall_checker, q_left):
     assert path_length(cut) < path_length(path)
     assert _free(wall_checker, cut)
     np.testing.assert_array_equal(cut[[0, -1]], path[[0, -1]])
+
+
+def test_greedy_stops_at_the_deadline(wall_checker, q_left):
+    q_goal = q_left + np.array([0.4, -0.2, 0.0, 0.3, 0.0, 0.0, 0.5])
+    path = q_left + np.linspace(0.0, 1.0, 5)[:, None] * (q_goal - q_left)
+    wall_checker.reset_counters()
+    kept = greedy_shortcut(path, wall_checker, deadline=0.0)
+    np.testing.assert_array_equal(kept, path)
+    assert wall_checker.edge_checks == 0

@@ -240,7 +240,7 @@ def plan(
             raw, iterations = search.path, search.iterations
     search_time = time.perf_counter() - t_begin
     # 4. Shortcutting (bounded by the same deadline).
-    path = greedy_shortcut(raw, checker, ends_blocked=len(raw) > 2)
+    path = greedy_shortcut(raw, checker, ends_blocked=len(raw) > 2, deadline=deadline)
     cut = random_shortcut(
         path,
         checker,
@@ -249,7 +249,7 @@ def plan(
         deadline=deadline,
     )
     if len(cut) != len(path) or not np.array_equal(cut, path):
-        path = greedy_shortcut(cut, checker)
+        path = greedy_shortcut(cut, checker, deadline=deadline)
     planning_time = time.perf_counter() - t_begin
     result = PlanResult(
         success=True,

@@ -20,7 +20,11 @@ def path_length(path: np.ndarray) -> float:
 
 
 def greedy_shortcut(
-    path: np.ndarray, checker: PandaCollisionChecker, *, ends_blocked: bool = False
+    path: np.ndarray,
+    checker: PandaCollisionChecker,
+    *,
+    ends_blocked: bool = False,
+    deadline: float = float("inf"),
 ) -> np.ndarray:
     """From each kept waypoint, jumps to the furthest later waypoint it sees freely.
 
@@ -32,6 +36,8 @@ def greedy_shortcut(
         path: (K, 7) waypoints whose consecutive edges are collision free.
         ends_blocked: The edge from the first to the last waypoint is known to be
             blocked (the planner tried it first): it is not checked again.
+        deadline: ``time.perf_counter()`` value after which the remaining
+            waypoints are kept as they are.
     Returns:
         (K', 7) waypoints, K' <= K, same start and goal.
     """
@@ -39,6 +45,9 @@ def greedy_shortcut(
     kept = [0]
     i = 0
     while i < len(path) - 1:
+        if time.perf_counter() > deadline:
+            kept.extend(range(i + 1, len(path)))
+            break
         j = len(path) - 1
         if i == 0 and ends_blocked and j > 1:
             j -= 1
