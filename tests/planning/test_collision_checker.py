@@ -84,3 +84,23 @@ def test_tcp_jacobian_matches_finite_differences(wall_checker):
     X2, _ = wall_checker.tcp_pose_and_jacobian(Q_HOME + dq)
     v = (X2.translation() - X.translation()) / 1e-6
     np.testing.assert_allclose(v, J[3:, 1], atol=1e-4)
+
+
+def test_configurations_checked_are_counted(wall_checker, q_left):
+    q_goal = q_left + np.array([0.4, -0.2, 0.0, 0.3, 0.0, 0.0, 0.5])  # A free edge.
+    n = int(
+        np.ceil(
+            wall_checker.displacement_bound(q_goal - q_left)
+            / wall_checker.max_displacement
+        )
+    )
+    wall_checker.reset_counters()
+    assert wall_checker.check_edge(q_left, q_goal)
+    assert wall_checker.configurations_checked == n + 1  # Ends and interior.
+    wall_checker.reset_counters()
+    assert wall_checker.check_edge(q_left, q_goal, ends_free=True)
+    assert wall_checker.configurations_checked == n - 1
+    wall_checker.reset_counters()
+    assert wall_checker.measure_edge(q_left, q_goal) == 1.0
+    assert n - 1 <= wall_checker.configurations_checked - 1 <= n + 1
+    assert (wall_checker.config_checks, wall_checker.edge_checks) == (0, 1)

@@ -47,7 +47,8 @@ def test_blocked_straight_line_goes_around(wall_checker, q_left, q_right):
     _assert_free_path(wall_checker, result, q_left, q_right)
     assert len(result.path) > 2
     assert result.path_length > np.linalg.norm(q_right - q_left)
-    assert result.collision_checks == result.config_checks + result.edge_checks > 2
+    # Every edge query evaluates at least one configuration.
+    assert result.collision_checks > result.config_checks + result.edge_checks > 2
     # Shortcutting only ever shortens.
     assert result.path_length <= path_length(result.raw_path) + 1e-9
 

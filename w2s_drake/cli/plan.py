@@ -152,8 +152,8 @@ def _print_human(s: dict) -> None:
         f"(search {s['search_time_s'] * 1e3:.1f} ms)"
     )
     print(
-        f"collision checks: {s['collision_checks']} "
-        f"({s['config_checks']} configurations, {s['edge_checks']} edges)"
+        f"collision checks: {s['collision_checks']} configurations "
+        f"(queried as {s['config_checks']} configurations, {s['edge_checks']} edges)"
     )
     if not s["success"]:
         return

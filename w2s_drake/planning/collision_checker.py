@@ -167,20 +167,28 @@ class PandaCollisionChecker:
         return out
 
     def reset_counters(self) -> None:
-        """Zeroes the configuration / edge check counters."""
+        """Zeroes the counters.
+
+        ``config_checks`` and ``edge_checks`` count queries (single or batched
+        configurations, edges); ``configurations_checked`` counts the configurations
+        Drake evaluated, edges' interiors included.
+        """
         self.config_checks = 0
         self.edge_checks = 0
+        self.configurations_checked = 0
 
     # --- queries -----------------------------------------------------------------
     def check_config(self, q: np.ndarray) -> bool:
         """True iff q (7,) is collision free (clearance included)."""
         self.config_checks += 1
+        self.configurations_checked += 1
         return bool(self.checker.CheckConfigCollisionFree(self.full_q(q)))
 
     def check_configs(self, Q: np.ndarray) -> np.ndarray:
         """Batched: a bool array (N,), True where Q[k] is collision free."""
         Q = np.atleast_2d(Q)
         self.config_checks += len(Q)
+        self.configurations_checked += len(Q)
         full = list(self.full_q(Q))
         return np.array(
             self.checker.CheckConfigsCollisionFree(full, parallelize=self._parallelism),
@@ -229,22 +237,16 @@ class PandaCollisionChecker:
             free = self.checker.CheckConfigsCollisionFree(
                 list(self.full_q(Q)), parallelize=self._parallelism
             )
+            self.configurations_checked += len(batch)
             if not all(free):
                 return False
             start, size = start + size, 2 * size
         return True
 
     def check_edges(self, Q1: np.ndarray, Q2: np.ndarray) -> np.ndarray:
-        """Batched edges Q1[k] -> Q2[k]: a bool array (N,)."""
-        F1, F2 = self.full_q(np.atleast_2d(Q1)), self.full_q(np.atleast_2d(Q2))
-        self.edge_checks += len(F1)
-        self._set_edge_step(np.atleast_2d(Q2) - Q1)
-        return np.array(
-            self.checker.CheckEdgesCollisionFree(
-                list(zip(F1, F2, strict=True)), parallelize=self._parallelism
-            ),
-            dtype=bool,
-        )
+        """Edges Q1[k] -> Q2[k] (each as check_edge): a bool array (N,)."""
+        Q1, Q2 = np.atleast_2d(Q1), np.atleast_2d(Q2)
+        return np.array([self.check_edge(a, b) for a, b in zip(Q1, Q2, strict=True)])
 
     def measure_edge(self, q1: np.ndarray, q2: np.ndarray) -> float:
         """The free fraction alpha of q1 -> q2 (1: all free; -1: q1 in collision).
@@ -257,7 +259,16 @@ class PandaCollisionChecker:
         measure = self.checker.MeasureEdgeCollisionFree(
             self.full_q(q1), self.full_q(q2)
         )
-        return float(measure.alpha_or(-1.0))
+        alpha = float(measure.alpha_or(-1.0))
+        # Drake checks q1, then steps towards q2 until the first collision.
+        steps = int(np.ceil(measure.distance() / self.checker.edge_step_size() - 1e-9))
+        if alpha < 0:
+            self.configurations_checked += 1
+        elif alpha >= 1:
+            self.configurations_checked += 1 + steps
+        else:
+            self.configurations_checked += 2 + int(round(alpha * steps))
+        return alpha
 
     def tcp_pose_and_jacobian(self, q: np.ndarray) -> tuple[RigidTransform, np.ndarray]:
         """X_WTcp and the TCP's spatial velocity Jacobian w.r.t. the arm joints (6, 7).

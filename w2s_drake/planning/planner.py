@@ -65,8 +65,9 @@ class PlanResult:
     raw_path: np.ndarray | None = None
     # Joint-space length of ``path``, rad.
     path_length: float = 0.0
-    # Collision checker queries: single configurations and edges (each edge is
-    # checked at the checker's edge step in C++).
+    # Collision checks: configurations Drake evaluated (edge interiors included),
+    # and the queries that asked for them (configurations, edges).
+    collision_checks: int = 0
     config_checks: int = 0
     edge_checks: int = 0
     iterations: int = 0
@@ -74,11 +75,6 @@ class PlanResult:
     trajectory: Trajectory | None = None
     # "segments", "spline" or "kto" ("" when not timed).
     timing_method: str = ""
-
-    @property
-    def collision_checks(self) -> int:
-        """Configuration plus edge queries to the collision checker."""
-        return self.config_checks + self.edge_checks
 
     @property
     def duration(self) -> float:
@@ -170,6 +166,7 @@ def plan(
             message=message,
             planning_time=time.perf_counter() - t_begin,
             search_time=time.perf_counter() - t_begin,
+            collision_checks=checker.configurations_checked,
             config_checks=checker.config_checks,
             edge_checks=checker.edge_checks,
             iterations=iterations,
@@ -260,6 +257,7 @@ def plan(
         path=path,
         raw_path=raw,
         path_length=path_length(path),
+        collision_checks=checker.configurations_checked,
         config_checks=checker.config_checks,
         edge_checks=checker.edge_checks,
         iterations=iterations,
