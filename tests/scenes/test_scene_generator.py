@@ -123,3 +123,11 @@ def test_many_seeds_of_every_type_are_valid(task, generator_config, tray_obj):
             )
             report = validate_scene(scene, decomposition=config.decomposition)
             assert report.ok, (env_type, seed, report.problems())
+
+
+def test_bad_user_mesh_names_the_option(generator_config, tmp_path):
+    sheet = tmp_path / "sheet.obj"
+    sheet.write_text("v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nf 1 2 3\n")
+    config = dc.replace(generator_config, obstacle_meshes=[str(sheet)])
+    with pytest.raises(sp.SceneSpecError, match=r"obstacle_meshes\[0\]: .*degenerate"):
+        generate_scene(env_type=1, seed=0, config=config)

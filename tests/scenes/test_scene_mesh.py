@@ -102,6 +102,10 @@ def test_coacd_crash_is_a_clear_error(cup_obj, tmp_path, monkeypatch):
     config = dc.replace(_fresh(tmp_path), worker_module="crashing_worker")
     with pytest.raises(DecompositionError, match="killed by SIGABRT"):
         prepare_mesh_file(cup_obj, config=config)
+    # Retried once with another seed, then remembered: the next call fails at once.
+    (tmp_path / "crashing_worker.py").write_text("raise SystemExit(0)\n")
+    with pytest.raises(DecompositionError, match="SIGABRT.*twice"):
+        prepare_mesh_file(cup_obj, config=config)
 
 
 def _fresh(tmp_path):

@@ -149,11 +149,14 @@ def prepare_mesh(
     cached = _load_entry(config, key)
     if cached is not None:
         return cached
+    crashed = _entry_dir(config, key).with_suffix(".crashed")
+    if crashed.is_file():  # coacd crashed on this mesh before: do not wait again
+        raise DecompositionError(crashed.read_text().strip())
     start = time.perf_counter()
     if mesh.is_convex:
         pieces, decomposed = [mesh], False
     else:
-        pieces, decomposed = _run_coacd(mesh, config), True
+        pieces, decomposed = _run_coacd_retrying(mesh, config, crashed), True
     seconds = time.perf_counter() - start if decomposed else 0.0
     _write_entry(config, key, mesh, pieces, seconds, decomposed)
     entry = _load_entry(config, key)
@@ -212,6 +215,26 @@ def _write_entry(config, key, mesh, pieces, seconds, decomposed) -> None:
             pass  # Another process wrote the same entry first; theirs is identical.
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _run_coacd_retrying(mesh, config: DecompositionConfig, crashed: Path) -> list:
+    """Runs coacd; after a crash, once more with another seed (its search is random).
+
+    A second crash is remembered in ``crashed`` so later calls fail at once; timeouts
+    are not remembered (a longer timeout may succeed).
+    """
+    try:
+        return _run_coacd(mesh, config)
+    except DecompositionError as e:
+        if "timed out" in str(e):
+            raise
+        try:
+            return _run_coacd(mesh, dc.replace(config, seed=config.seed + 1))
+        except DecompositionError as again:
+            if "timed out" not in str(again):
+                crashed.parent.mkdir(parents=True, exist_ok=True)
+                crashed.write_text(f"{again} (twice, seeds {config.seed}, +1)\n")
+            raise
 
 
 def _run_coacd(mesh: trimesh.Trimesh, config: DecompositionConfig) -> list:

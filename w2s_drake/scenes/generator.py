@@ -30,7 +30,11 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from w2s_drake.scenes import library as lib
 from w2s_drake.scenes import spec as sp
-from w2s_drake.scenes.decomposition import DecompositionConfig, prepare_mesh_file
+from w2s_drake.scenes.decomposition import (
+    DecompositionConfig,
+    DecompositionError,
+    prepare_mesh_file,
+)
 from w2s_drake.scenes.placement import (
     PlacementWorld,
     collision_points,
@@ -137,6 +141,7 @@ def generate_scene(
 
     Raises:
         SceneSpecError: an unknown env type or task.
+        MeshError: a user mesh (config.target_mesh, ...) is unusable, naming it.
         GenerationError: no valid scene after ``config.max_attempts`` attempts.
     """
     config = config or GeneratorConfig()
@@ -144,6 +149,15 @@ def generate_scene(
         raise sp.SceneSpecError(f"env_type: {env_type!r} is not one of {sp.ENV_TYPES}")
     if task not in sp.TASKS:
         raise sp.SceneSpecError(f"task: {task!r} is not one of {sp.TASKS}")
+    # The user's meshes first, so that their errors name them (and are not retried).
+    user_meshes = [("target_mesh", config.target_mesh)]
+    user_meshes += [("container_mesh", config.container_mesh)]
+    user_meshes += [
+        (f"obstacle_meshes[{i}]", p) for i, p in enumerate(config.obstacle_meshes)
+    ]
+    for field, path in user_meshes:
+        if path:
+            prepare_mesh_file(path, config=config.decomposition, field=field)
     rng = np.random.default_rng([seed, env_type, sp.TASKS.index(task)])
     reasons: collections.Counter[str] = collections.Counter()
     for _ in range(config.max_attempts):
@@ -154,6 +168,9 @@ def generate_scene(
             return scene
         except _RejectedError as e:
             reasons[str(e)] += 1
+        except DecompositionError as e:
+            # Only library meshes get here: draw others.
+            reasons[f"a library mesh was rejected ({e})"] += 1
     listed = "; ".join(f"{why} ({n}x)" for why, n in reasons.most_common(3))
     raise GenerationError(
         f"env type {env_type}, seed {seed}, task {task}: no valid scene after "
