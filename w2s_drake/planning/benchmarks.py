@@ -4,11 +4,14 @@ A fixed, seeded set of reaching queries in the six environment types
 (reaching_queries.py: start at Q_HOME, goal an IK pre-grasp near the target) is planned
 by our RRT-Connect (+ straight-edge try, hand retreat seeds, shortcutting) and, in the
 same run on the same checkers, by OMPL's RRT-Connect. Planning time is wall clock per
-query; a query counts as solved when it succeeds within the 1 s time limit.
+query (``*_ms``; a query counts as solved when it succeeds within the 1 s limit), also
+given as this process's CPU time (``*_cpu_*_ms``), which the other jobs on a shared
+machine do not inflate.
 """
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -66,6 +69,9 @@ def run(quick: bool = False, scenes: str = SCENES) -> dict:
     )
     ours, search, ompl, timing, durations, by_type = [], [], [], [], [], {}
     ompl_solved, solved, lengths, checks, ompl_lengths = [], [], [], [], []
+    # CPU time of this process per query: what the planners cost on a shared
+    # machine, where wall time also holds the waits for the other processes.
+    ours_cpu, ompl_cpu = [], []
     for k, (checker, queries) in enumerate(sets):
         ompl_planner = OmplRrtConnect(
             checker=checker,
@@ -73,6 +79,7 @@ def run(quick: bool = False, scenes: str = SCENES) -> dict:
             seed=SEED + 1,  # OMPL: seed > 0
         )
         for j, query in enumerate(queries):
+            cpu0 = time.process_time()
             result = plan(
                 checker=checker,
                 q_start=query.q_start,
@@ -81,6 +88,7 @@ def run(quick: bool = False, scenes: str = SCENES) -> dict:
                 rng=np.random.default_rng([SEED, k, j]),
                 timed=False,
             )
+            ours_cpu.append(time.process_time() - cpu0)
             ok = result.success and result.planning_time <= TIME_LIMIT
             solved.append(ok)
             ours.append(result.planning_time)
@@ -97,7 +105,9 @@ def run(quick: bool = False, scenes: str = SCENES) -> dict:
                 )
                 timing.append(time.perf_counter() - t0)
                 durations.append(timed.duration)
+            cpu0 = time.process_time()
             baseline = ompl_planner.plan(query.q_start, query.q_goal, TIME_LIMIT)
+            ompl_cpu.append(time.process_time() - cpu0)
             ompl.append(baseline.planning_time)
             ompl_solved.append(
                 baseline.success and baseline.planning_time <= TIME_LIMIT
@@ -115,8 +125,12 @@ def run(quick: bool = False, scenes: str = SCENES) -> dict:
         "plan_collision_checks_median": int(np.median(checks)),
         "plan_timing_median_ms": round(float(np.median(timing)) * 1e3, 2),
         "plan_trajectory_duration_median_s": round(float(np.median(durations)), 3),
+        "plan_cpu_median_ms": round(float(np.median(ours_cpu)) * 1e3, 2),
+        "plan_cpu_p95_ms": round(float(np.percentile(ours_cpu, 95)) * 1e3, 2),
         "ompl_success_rate": round(float(np.mean(ompl_solved)), 4),
         **_stats("ompl", ompl),
+        "ompl_cpu_median_ms": round(float(np.median(ompl_cpu)) * 1e3, 2),
+        "ompl_cpu_p95_ms": round(float(np.percentile(ompl_cpu, 95)) * 1e3, 2),
         "ompl_path_length_median_rad": round(float(np.median(ompl_lengths)), 3),
         # Ours with shortcutting against OMPL's unshortcut solve: < 1 is faster.
         "plan_vs_ompl_median_ratio": round(float(np.median(ours) / np.median(ompl)), 3),
@@ -124,6 +138,11 @@ def run(quick: bool = False, scenes: str = SCENES) -> dict:
         "plan_search_vs_ompl_median_ratio": round(
             float(np.median(search) / np.median(ompl)), 3
         ),
+        "plan_vs_ompl_cpu_median_ratio": round(
+            float(np.median(ours_cpu) / np.median(ompl_cpu)), 3
+        ),
+        # Load on the machine during the run (1-minute load average / cores).
+        "plan_load_per_core": round(os.getloadavg()[0] / (os.cpu_count() or 1), 2),
         "plan_edge_step_rad": round(float(sets[0][0].edge_step), 5),
         "plan_max_displacement_m": round(float(sets[0][0].max_displacement), 4),
     }
