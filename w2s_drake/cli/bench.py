@@ -19,6 +19,7 @@ GROUPS = {
     "scenes": "w2s_drake.scenes.benchmarks",
     "planning": "w2s_drake.planning.benchmarks",
     "skills": "w2s_drake.skills.benchmarks",
+    "bc": "w2s_drake.skills.bc_benchmarks",
 }
 
 

@@ -15,6 +15,7 @@ VERBS = {
     "plan": "w2s_drake.cli.plan",
     "demos": "w2s_drake.cli.demos",
     "bench": "w2s_drake.cli.bench",
+    "train-skill": "w2s_drake.cli.train_skill",
 }
 
 

@@ -1,0 +1,152 @@
+"""Skill-policy checkpoint directories: what a training run writes and a policy loads.
+
+::
+
+    DIR/
+      config.yaml                 TrainConfig (yaml_dump_typed): task, network sizes,
+                                  loss weights, optimiser, data, seed
+      normalisation.json          ActionNormalisation of the training translations
+      weights.safetensors         network weights after the last finished epoch
+      best_weights.safetensors    network weights of the lowest validation loss
+      training_state.safetensors  weights + Adam moments + (metadata) epoch, history:
+                                  the one file --resume reads, written atomically,
+                                  so a kill leaves the previous epoch's state
+      metrics.json                per-epoch history, best epoch, data sizes, timings
+      curves.png                  training / validation curves
+
+No pickles: tensors are safetensors, everything else YAML / JSON.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import torch
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+from safetensors.torch import load_file, safe_open, save_file
+
+from w2s_drake.fileio import atomic_write, atomic_write_json, atomic_write_text
+
+CONFIG = "config.yaml"
+NORMALISATION = "normalisation.json"
+WEIGHTS = "weights.safetensors"
+BEST_WEIGHTS = "best_weights.safetensors"
+TRAINING_STATE = "training_state.safetensors"
+METRICS = "metrics.json"
+CURVES = "curves.png"
+
+
+def save_config(out_dir: Path, config) -> None:
+    atomic_write_text(Path(out_dir) / CONFIG, yaml_dump_typed(config))
+
+
+def load_config(out_dir: Path, schema):
+    """The checkpoint's config as ``schema`` (a dataclass type)."""
+    path = Path(out_dir) / CONFIG
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: not a skill checkpoint (no {CONFIG})")
+    return yaml_load_typed(schema=schema, filename=str(path))
+
+
+def save_weights(path: Path, module: torch.nn.Module, metadata: dict) -> None:
+    """The module's state dict as safetensors, ``metadata`` stored as JSON text."""
+    tensors = {k: v.detach().cpu().contiguous() for k, v in module.state_dict().items()}
+    meta = {"json": json.dumps(metadata, sort_keys=True)}
+    atomic_write(path, lambda tmp: save_file(tensors, str(tmp), metadata=meta))
+
+
+def load_weights(path: Path, module: torch.nn.Module) -> dict:
+    """Loads weights into ``module`` (strictly); returns the stored metadata."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such weights file")
+    module.load_state_dict(load_file(str(path)), strict=True)
+    return _metadata(path)
+
+
+def _metadata(path: Path) -> dict:
+    with safe_open(str(path), framework="pt") as f:
+        return json.loads((f.metadata() or {}).get("json", "{}"))
+
+
+def save_training_state(
+    out_dir: Path, model: torch.nn.Module, optimiser: torch.optim.Optimizer, meta: dict
+) -> None:
+    """Weights, Adam moments and ``meta`` (epoch, history, ...) in one atomic file."""
+    tensors = {
+        f"model.{k}": v.detach().cpu().contiguous()
+        for k, v in model.state_dict().items()
+    }
+    opt = optimiser.state_dict()
+    for index, state in opt["state"].items():
+        for key, value in state.items():
+            tensors[f"optim.{index}.{key}"] = value.detach().cpu().reshape(-1)
+    meta = {**meta, "param_groups": opt["param_groups"]}
+    text = {"json": json.dumps(meta, sort_keys=True)}
+    path = Path(out_dir) / TRAINING_STATE
+    atomic_write(path, lambda tmp: save_file(tensors, str(tmp), metadata=text))
+
+
+def load_training_state(
+    out_dir: Path, model: torch.nn.Module, optimiser: torch.optim.Optimizer
+) -> dict:
+    """Restores what save_training_state wrote; returns its ``meta``."""
+    path = Path(out_dir) / TRAINING_STATE
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: nothing to resume from")
+    tensors = load_file(str(path))
+    meta = _metadata(path)
+    model.load_state_dict(
+        {k[6:]: v for k, v in tensors.items() if k.startswith("model.")}, strict=True
+    )
+    state: dict[int, dict] = {}
+    for key, value in tensors.items():
+        if key.startswith("optim."):
+            _, index, name = key.split(".", 2)
+            state.setdefault(int(index), {})[name] = (
+                value.reshape(()) if name == "step" else value
+            )
+    params = [p for g in optimiser.param_groups for p in g["params"]]
+    for index, s in state.items():
+        for name in ("exp_avg", "exp_avg_sq"):
+            s[name] = s[name].reshape(params[index].shape)
+    optimiser.load_state_dict(
+        {"state": state, "param_groups": meta.pop("param_groups")}
+    )
+    return meta
+
+
+def save_metrics(out_dir: Path, metrics: dict) -> None:
+    atomic_write_json(Path(out_dir) / METRICS, metrics)
+
+
+def save_curves(out_dir: Path, history: list[dict]) -> None:
+    """Loss and pose-error curves per epoch (training and validation) as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    epochs = [h["epoch"] for h in history]
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.5))
+    for ax, key, label in zip(
+        axes,
+        ("loss", "pose_mm", "bce"),
+        ("loss (alpha pose + beta BCE)", "point-matching error, mm", "gripper BCE"),
+        strict=True,
+    ):
+        for split in ("train", "val"):
+            ys = [h.get(f"{split}_{key}") for h in history]
+            if any(y is not None for y in ys):
+                ax.plot(epochs, ys, marker=".", label=split)
+        ax.set_xlabel("epoch")
+        ax.set_title(label)
+        ax.set_yscale("log")
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+    fig.tight_layout()
+    atomic_write(
+        Path(out_dir) / CURVES, lambda tmp: fig.savefig(tmp, format="png", dpi=90)
+    )
+    plt.close(fig)

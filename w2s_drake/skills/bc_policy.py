@@ -1,0 +1,115 @@
+"""BCSkillPolicy: a trained skill-policy checkpoint as a SkillPolicy.
+
+Each step: the target cloud in E_t is resampled to the network's N points by FPS
+(bc_dataset.step_cloud, exactly as in training), its sampling indices are computed,
+and the network steps its LSTM once. The action is the predicted a_t = X_EtEt+1
+(translation de-normalised to metres, rotation from the 6-D output by Gram-Schmidt in
+float64) and the gripper logit.
+
+A step whose cloud is empty (the camera saw nothing: raw count 0 or no points) is
+documented behaviour, not an error: the network gets its learnt "nothing seen" input,
+as it did for such steps in training, and the LSTM still steps; so the action and the
+logit come from the memory of what was seen before.
+
+The memory is the LSTM state as a pair of (1, H) float32 numpy arrays; nothing about
+an episode is kept on the policy, so the executor's Context owns it.
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import torch
+from pydrake.math import RigidTransform, RotationMatrix
+
+from w2s_drake.skills import bc_checkpoint as ckpt
+from w2s_drake.skills.bc_dataset import ActionNormalisation, step_cloud
+from w2s_drake.skills.bc_training import TrainConfig
+from w2s_drake.skills.pointnet2 import compute_sampling
+from w2s_drake.skills.policy_network import PolicyNetwork
+from w2s_drake.skills.skill_execution import Observation
+
+
+class BCSkillPolicy:
+    """A SkillPolicy from a checkpoint directory (bc_checkpoint.py).
+
+    Args:
+        checkpoint_dir: written by ``train_skill``.
+        weights: "best" (lowest validation loss, default) or "last".
+        num_threads: torch threads to set (None: leave torch's setting).
+    """
+
+    def __init__(
+        self,
+        checkpoint_dir: Path,
+        *,
+        weights: str = "best",
+        num_threads: int | None = None,
+    ):
+        if weights not in ("best", "last"):
+            raise ValueError(f"weights must be 'best' or 'last', got {weights!r}")
+        self.checkpoint_dir = Path(checkpoint_dir)
+        self.train_config = ckpt.load_config(self.checkpoint_dir, TrainConfig)
+        self.task = self.train_config.task
+        norm_path = self.checkpoint_dir / ckpt.NORMALISATION
+        self.normalisation = ActionNormalisation(**_read_json(norm_path))
+        self.network = PolicyNetwork(self.train_config.network)
+        name = ckpt.BEST_WEIGHTS if weights == "best" else ckpt.WEIGHTS
+        self.weights_metadata = ckpt.load_weights(
+            self.checkpoint_dir / name, self.network
+        )
+        self.network.eval()
+        self._mean = np.array(self.normalisation.translation_mean)
+        self._std = np.array(self.normalisation.translation_std)
+        if num_threads is not None:
+            torch.set_num_threads(num_threads)
+
+    @property
+    def config(self):
+        return self.train_config.network
+
+    def initial_memory(self) -> tuple[np.ndarray, np.ndarray]:
+        """Zero LSTM state (h, c), each (1, H) float32."""
+        h = np.zeros((1, self.config.hidden), np.float32)
+        return h, h.copy()
+
+    def act(
+        self, obs: Observation, memory: tuple[np.ndarray, np.ndarray]
+    ) -> tuple[RigidTransform, float, tuple[np.ndarray, np.ndarray]]:
+        """One step: (a_t = X_EtEt+1, gripper logit, next LSTM state)."""
+        points, empty = step_cloud(
+            obs.target_cloud_E, obs.target_raw_count, self.config.num_points
+        )
+        sampling = compute_sampling(points, self.config.sa1, self.config.sa2)
+        sampling = type(sampling)(
+            *(torch.from_numpy(x)[None, None] for x in sampling.fields())
+        )
+        with torch.inference_mode():
+            state = tuple(torch.from_numpy(np.asarray(m)) for m in memory)
+            out, (h, c) = self.network(
+                torch.from_numpy(points)[None, None],
+                torch.tensor([[empty]]),
+                sampling,
+                state,
+            )
+        # float64 numpy from here: the same maps as denormalise and
+        # rotation_6d_to_matrix, without their per-call tensor overhead.
+        t = self._mean + self._std * out["translation"][0, 0].numpy().astype(float)
+        R = rotation_matrix_from_6d(out["rotation_6d"][0, 0].numpy().astype(float))
+        a = RigidTransform(RotationMatrix(R), t)
+        logit = float(out["gripper_logit"][0, 0])
+        return a, logit, (h.numpy().copy(), c.numpy().copy())
+
+
+def rotation_matrix_from_6d(d6: np.ndarray) -> np.ndarray:
+    """rotation_6d_to_matrix of one float64 6-vector, in numpy: (6,) -> (3, 3)."""
+    b1 = d6[:3] / max(np.linalg.norm(d6[:3]), 1e-8)
+    u2 = d6[3:] - (b1 @ d6[3:]) * b1
+    b2 = u2 / max(np.linalg.norm(u2), 1e-8)
+    return np.stack([b1, b2, np.cross(b1, b2)], axis=-1)
+
+
+def _read_json(path: Path) -> dict:
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: missing from the checkpoint")
+    return json.loads(path.read_text())
