@@ -201,11 +201,13 @@ def TimeWithKto(
     velocity_scale: float = 1.0,
     acceleration_scale: float = 1.0,
     num_control_points: int = 12,
+    waypoint_tolerance: float = 0.05,
 ) -> TimedTrajectory:
     """Drake's KinematicTrajectoryOptimization, seeded with ``path`` (not checked).
 
     Minimises duration and path length under joint position, velocity and
-    acceleration bounds, rest to rest. It knows nothing of obstacles (collision
+    acceleration bounds, rest to rest, passing within ``waypoint_tolerance`` (rad, per
+    joint) of each interior waypoint. It knows nothing of obstacles (collision
     constraints make it fail on blocked queries, DESIGN §7), so its result must pass
     a dense collision check before use; it starts from the collision-free path.
 
@@ -240,6 +242,12 @@ def TimeWithKto(
     trajopt.AddDurationConstraint(1e-2, 10 * seed.duration + 1.0)
     trajopt.AddPathPositionConstraint(path[0], path[0], 0.0)
     trajopt.AddPathPositionConstraint(path[-1], path[-1], 1.0)
+    # Stay near the checked path: through a box around each interior waypoint (at
+    # its arc-length fraction), so corners are rounded, not cut into obstacles.
+    for k in range(1, len(path) - 1):
+        trajopt.AddPathPositionConstraint(
+            path[k] - waypoint_tolerance, path[k] + waypoint_tolerance, s_way[k]
+        )
     trajopt.AddPathVelocityConstraint(np.zeros(7), np.zeros(7), 0.0)
     trajopt.AddPathVelocityConstraint(np.zeros(7), np.zeros(7), 1.0)
     trajopt.AddDurationCost(1.0)
