@@ -11,6 +11,7 @@ machine do not inflate.
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import time
 
@@ -56,6 +57,11 @@ def run(quick: bool = False, scenes: str = SCENES) -> dict:
     """
     if scenes not in SCENE_SOURCES:
         raise ValueError(f"scenes: {scenes!r} is not one of {sorted(SCENE_SOURCES)}")
+    if importlib.util.find_spec("ompl") is None:
+        raise ImportError(
+            "the planning benchmark compares against OMPL: pip install "
+            "'w2s_drake[planning-baselines]' (ompl>=2.0)"
+        )
     config = PlannerConfig(time_limit=TIME_LIMIT)
     rng = np.random.default_rng(SEED)
     sets = MakeReachingQueries(
