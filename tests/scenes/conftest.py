@@ -13,7 +13,12 @@ def decomposition(tmp_path_factory) -> DecompositionConfig:
     """A tiny coacd budget and a cache shared by the session's tests."""
     cache = tmp_path_factory.mktemp("w2s_cache")
     return DecompositionConfig(
-        cache_dir=str(cache), max_convex_hull=6, mcts_iterations=20, resolution=500
+        cache_dir=str(cache),
+        max_convex_hull=6,
+        mcts_iterations=8,
+        mcts_nodes=6,
+        resolution=300,
+        preprocess_resolution=20,
     )
 
 
