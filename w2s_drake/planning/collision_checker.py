@@ -116,15 +116,15 @@ class PandaCollisionChecker:
         self.bounds = CalcRobotGeometryBounds(
             plant=plant, inspector=inspector, panda=panda
         )
-        # See the module docstring for why this step misses no obstacle >= t_min.
+        # The largest robot-point displacement between two configurations checked
+        # along an edge (m), and the worst-case joint step (rad); the module
+        # docstring says why no obstacle at least t_min thick is stepped over.
         r_min = self.bounds.min_radius
         step_env = config.min_obstacle_thickness + 2 * (r_min + config.clearance)
         step_self = 2 * r_min + 2 * (r_min + config.self_clearance)
-        # See the module docstring: the largest robot-point displacement between two
-        # configurations checked along an edge (m), and the worst-case step (rad).
         self.max_displacement = min(step_env, step_self)
         self.edge_step = self.max_displacement / self.bounds.reach_norm
-        # The template q: fingers open by finger_width, objects at default poses.
+        # The template q: fingers at finger_width, any free bodies at default poses.
         q = plant.GetPositions(plant.CreateDefaultContext())
         for name in FINGER_JOINTS:
             q[plant.GetJointByName(name, panda.instance).position_start()] = (
