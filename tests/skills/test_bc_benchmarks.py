@@ -9,6 +9,8 @@ def test_quick_benchmark_reports_positive_figures():
     assert set(figures) == {
         "bc_policy_step_cpu_ms",
         "bc_policy_step_paper_ms",
+        "bc_policy_step_cpu_thread_ms",
+        "bc_policy_step_paper_thread_ms",
         "bc_train_samples_per_s",
     }
     assert all(v > 0 for v in figures.values())

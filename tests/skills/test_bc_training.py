@@ -235,4 +235,4 @@ def test_cli_trains_from_a_demo_dataset(tmp_path, capsys):
     # A place run on grasp demos is refused with a message.
     place = ["train-skill", "--task", "place", "--out", str(tmp_path / "p"), *common]
     assert main(place) == 2
-    assert "tasks ['grasp']" in capsys.readouterr().err
+    assert "holds 'grasp' demos, training 'place'" in capsys.readouterr().err

@@ -18,8 +18,8 @@ from pydrake.math import RigidTransform
 from w2s_drake.skills.bc_dataset import ActionNormalisation, Batch, build_samples
 from w2s_drake.skills.bc_policy import BCSkillPolicy
 from w2s_drake.skills.bc_training import (
-    _run_batch,
     make_model,
+    run_batch,
     train_preset,
     write_initial_checkpoint,
 )
@@ -65,7 +65,8 @@ def synthetic_approach_episode(
     )
 
 
-def _policy_step_ms(preset: str, reps: int, root: Path) -> float:
+def _policy_step_ms(preset: str, reps: int, root: Path) -> tuple[float, float]:
+    """Median wall-clock and this thread's CPU time per policy step, ms."""
     config = train_preset(preset)
     write_initial_checkpoint(config, root / preset, ActionNormalisation())
     policy = BCSkillPolicy(root / preset)
@@ -75,12 +76,13 @@ def _policy_step_ms(preset: str, reps: int, root: Path) -> float:
     memory = policy.initial_memory()
     for _ in range(5):
         policy.act(obs, memory)
-    times = []
+    wall, cpu = [], []
     for _ in range(reps):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         _, _, memory = policy.act(obs, memory)
-        times.append(time.perf_counter() - t0)
-    return 1e3 * float(np.median(times))
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.thread_time() - c0)
+    return 1e3 * float(np.median(wall)), 1e3 * float(np.median(cpu))
 
 
 def _train_samples_per_s(preset: str, batches: int) -> float:
@@ -95,27 +97,30 @@ def _train_samples_per_s(preset: str, batches: int) -> float:
     model = make_model(config)
     optimiser = torch.optim.Adam(model.parameters(), lr=config.lr)
     batch = Batch.collate(samples)
-    _run_batch(model, batch, config, norm, optimiser)  # warm-up
+    run_batch(model, batch, config, norm, optimiser)  # warm-up
     t0 = time.perf_counter()
     steps = 0.0
     for _ in range(batches):
-        steps += _run_batch(model, batch, config, norm, optimiser)["n"]
+        steps += run_batch(model, batch, config, norm, optimiser)["n"]
     return steps / (time.perf_counter() - t0)
 
 
 def run(quick: bool) -> dict:
-    """bc_policy_step_{cpu,paper}_ms (median, one thread) and bc_train_samples_per_s
-    (cpu preset, one thread; plus the paper preset's unless quick)."""
+    """bc_policy_step_{cpu,paper}_ms (median wall clock, one thread), the same as
+    the thread's CPU time (``..._thread_ms``: what the step costs when other processes
+    share the core), and bc_train_samples_per_s (cpu preset, one thread; plus the
+    paper preset's unless quick)."""
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
         reps = 30 if quick else 200
         with tempfile.TemporaryDirectory(prefix="w2s_bench_bc_") as tmp:
             root = Path(tmp)
-            figures = {
-                f"bc_policy_step_{p}_ms": round(_policy_step_ms(p, reps, root), 3)
-                for p in ("cpu", "paper")
-            }
+            figures = {}
+            for preset in ("cpu", "paper"):
+                wall, cpu = _policy_step_ms(preset, reps, root)
+                figures[f"bc_policy_step_{preset}_ms"] = round(wall, 3)
+                figures[f"bc_policy_step_{preset}_thread_ms"] = round(cpu, 3)
         figures["bc_train_samples_per_s"] = round(
             _train_samples_per_s("cpu", 1 if quick else 3), 1
         )

@@ -13,7 +13,7 @@ most L steps.
 """
 
 import dataclasses as dc
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 
 import numpy as np
 import torch
@@ -41,8 +41,9 @@ class ActionNormalisation:
             raise ValueError(f"ActionNormalisation: std must be > 0: {self}")
 
     @staticmethod
-    def from_records(records: Sequence[EpisodeRecord]) -> "ActionNormalisation":
-        """Statistics of every step's translation (a floor of 1 mm on the std)."""
+    def from_records(records: Sequence) -> "ActionNormalisation":
+        """Statistics of every step's translation (a floor of 1 mm on the std), of
+        EpisodeRecords or EpisodeSamples (anything with (T, 4, 4) ``actions``)."""
         t = np.concatenate([np.asarray(r.actions)[:, :3, 3] for r in records])
         return ActionNormalisation(
             translation_mean=[float(v) for v in t.mean(0)],
@@ -129,13 +130,18 @@ def object_key(object_source: str) -> str:
 
 
 def build_samples(
-    records: Sequence[EpisodeRecord],
+    records: Iterable[EpisodeRecord],
     config: PolicyNetworkConfig,
     *,
     progress: bool = False,
+    total: int | None = None,
 ) -> list[EpisodeSamples]:
-    """EpisodeSamples of every record (FPS and grouping computed here, once)."""
-    it = tqdm(records, desc="sampling", unit="demo", disable=not progress)
+    """EpisodeSamples of every record (FPS and grouping computed here, once).
+
+    ``records`` may be a generator (a dataset read one demo at a time), so only the
+    samples stay in memory; ``total`` sizes the progress bar.
+    """
+    it = tqdm(records, desc="sampling", unit="demo", disable=not progress, total=total)
     return [EpisodeSamples.from_record(r, config) for r in it]
 
 

@@ -14,6 +14,7 @@ the initial weights come from the seed, and each epoch's episode order from
 import dataclasses as dc
 import json
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -110,9 +111,25 @@ def train_preset(name: str, **overrides) -> TrainConfig:
     return dc.replace(base, **overrides)
 
 
-def load_records(dirs: list[str]) -> list[EpisodeRecord]:
-    """Every demo of the given dataset directories, in directory then index order."""
-    return [record for d in dirs for record in DemoDataset(Path(d))]
+def read_demos(dirs: list[str], task: str) -> tuple[Iterator[EpisodeRecord], int]:
+    """(every demo of the datasets, read one at a time in directory then index order,
+    their number).
+
+    Raises:
+        ValueError: a dataset holds demos of another task.
+    """
+    datasets = [DemoDataset(Path(d)) for d in dirs]
+    for ds in datasets:
+        if ds.task != task:
+            raise ValueError(f"{ds.root}: holds {ds.task!r} demos, training {task!r}")
+    return (r for ds in datasets for r in ds), sum(len(ds) for ds in datasets)
+
+
+def _given(records: list[EpisodeRecord], task: str):
+    tasks = {r.spec.task for r in records}
+    if tasks - {task}:
+        raise ValueError(f"demos are of tasks {sorted(tasks)}, training {task!r}")
+    return iter(records), len(records)
 
 
 def make_model(config: TrainConfig) -> PolicyNetwork:
@@ -142,8 +159,15 @@ def predicted_transforms(out: dict, norm: ActionNormalisation) -> torch.Tensor:
     )
 
 
-def _run_batch(model, batch: Batch, config: TrainConfig, norm, optimiser=None) -> dict:
-    """Runs one batch chunk by chunk (training if ``optimiser``); summed metrics."""
+def run_batch(
+    model: PolicyNetwork,
+    batch: Batch,
+    config: TrainConfig,
+    norm: ActionNormalisation,
+    optimiser: torch.optim.Optimizer | None = None,
+) -> dict:
+    """Runs one batch chunk by chunk, carrying the LSTM state (one Adam step per
+    chunk if ``optimiser``); returns metric sums over the real steps (``n``)."""
     sums = {"loss": 0.0, "pose": 0.0, "bce": 0.0, "trans": 0.0, "rot": 0.0, "n": 0.0}
     state = None
     for chunk in batch.chunks(config.chunk_len):
@@ -201,7 +225,7 @@ def evaluate(model, samples: list[EpisodeSamples], config: TrainConfig, norm) ->
         for start in range(0, len(samples), config.batch_episodes):
             batch = Batch.collate(samples[start : start + config.batch_episodes])
             batch = batch.to(config.device)
-            sums = _add(sums, _run_batch(model, batch, config, norm))
+            sums = _add(sums, run_batch(model, batch, config, norm))
     model.train()
     return _summarise(sums, "val") if sums else {}
 
@@ -245,28 +269,30 @@ def train_skill(
 
     # 1. Data: demos -> cached samples; validation held out by object.
     t0 = time.perf_counter()
-    records = load_records(config.data) if records is None else records
-    if val_records is None and config.val_data:
-        val_records = load_records(config.val_data)
-    if not records:
+    if records is None:
+        source, total = read_demos(config.data, config.task)
+    else:
+        source, total = _given(records, config.task)
+    samples = build_samples(source, config.network, progress=progress, total=total)
+    if not samples:
         raise ValueError(f"no demos in {config.data}")
-    tasks = {r.spec.task for r in [*records, *(val_records or [])]}
-    if tasks != {config.task}:
-        raise ValueError(
-            f"demos are of tasks {sorted(tasks)}, training {config.task!r}"
-        )
-    samples = build_samples(records, config.network, progress=progress)
-    if val_records is not None:
+    if val_records is None and config.val_data:
+        source, total = read_demos(config.val_data, config.task)
+    elif val_records is not None:
+        source, total = _given(val_records, config.task)
+    else:
+        source = None
+    if source is not None:
         train_samples = samples
-        val_samples = build_samples(val_records, config.network, progress=progress)
-        train_records = records
+        val_samples = build_samples(
+            source, config.network, progress=progress, total=total
+        )
     else:
         rng = np.random.default_rng([config.seed, 0xBC])
         train_idx, val_idx = split_by_object(samples, config.val_fraction, rng)
         train_samples = [samples[i] for i in train_idx]
         val_samples = [samples[i] for i in val_idx]
-        train_records = [records[i] for i in train_idx]
-    norm = ActionNormalisation.from_records(train_records)
+    norm = ActionNormalisation.from_records(train_samples)
     prepare_s = time.perf_counter() - t0
 
     # 2. Model and optimiser, or the state to resume.
@@ -296,7 +322,7 @@ def train_skill(
         )
         for idx in bar:
             batch = Batch.collate([train_samples[i] for i in idx]).to(config.device)
-            sums = _add(sums, _run_batch(model, batch, config, norm, optimiser))
+            sums = _add(sums, run_batch(model, batch, config, norm, optimiser))
             bar.set_postfix(pose_mm=f"{1e3 * sums['pose'] / max(sums['n'], 1):.2f}")
         train_s = time.perf_counter() - t_epoch
         row = {"epoch": epoch, **_summarise(sums, "train")}

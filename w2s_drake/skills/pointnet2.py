@@ -200,9 +200,13 @@ class GlobalAbstraction(nn.Module):
 class PointNet2Encoder(nn.Module):
     """Two Set Abstraction layers and a global PointNet layer: a cloud to a vector.
 
+    The global layer is a shared MLP over the SA2 points, max-pooled, then (if
+    ``pooled_widths``) an MLP on the pooled vector: its width is paid once per cloud,
+    not once per point.
+
     Shapes:
         points: (B, N, 3) metres; sampling: SamplingIndices with leading axis B
-        -> (B, global_widths[-1]).
+        -> (B, (pooled_widths or global_widths)[-1]).
     """
 
     def __init__(
@@ -211,15 +215,17 @@ class PointNet2Encoder(nn.Module):
         sa2: SetAbstractionConfig,
         global_widths: list[int],
         position_scale_m: float,
+        pooled_widths: list[int] | None = None,
     ):
         super().__init__()
         self.scale = position_scale_m
         self.sa1 = SetAbstraction(0, sa1, position_scale_m)
         self.sa2 = SetAbstraction(sa1.widths[-1], sa2, position_scale_m)
         self.global_layer = GlobalAbstraction(sa2.widths[-1], global_widths)
+        self.pooled = mlp([global_widths[-1], *(pooled_widths or [])])
 
     def forward(self, points: torch.Tensor, sampling: SamplingIndices) -> torch.Tensor:
         pos = points / self.scale
         x1, pos1 = self.sa1(None, pos, sampling.centres1, sampling.groups1)
         x2, pos2 = self.sa2(x1, pos1, sampling.centres2, sampling.groups2)
-        return self.global_layer(x2, pos2)
+        return self.pooled(self.global_layer(x2, pos2))

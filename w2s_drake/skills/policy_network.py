@@ -38,8 +38,10 @@ class PolicyNetworkConfig:
     sa2: SetAbstractionConfig = dc.field(
         default_factory=lambda: SetAbstractionConfig(32, 0.08, 16, [64, 64, 128])
     )
-    # Widths of the global PointNet layer; the last is the feature size (512).
-    global_widths: list[int] = dc.field(default_factory=lambda: [256, 512])
+    # Widths of the global PointNet layer's shared MLP (max-pooled after), then of
+    # the MLP on the pooled vector (may be empty); the last is the feature size (512).
+    global_widths: list[int] = dc.field(default_factory=lambda: [128, 512])
+    pooled_widths: list[int] = dc.field(default_factory=list)
     # LSTM cell hidden size.
     hidden: int = 128
     # Positions are divided by this before the network, m.
@@ -68,7 +70,7 @@ class PolicyNetworkConfig:
 
     @property
     def feature_dim(self) -> int:
-        return self.global_widths[-1]
+        return (self.pooled_widths or self.global_widths)[-1]
 
 
 def policy_preset(name: str) -> PolicyNetworkConfig:
@@ -85,8 +87,9 @@ def policy_preset(name: str) -> PolicyNetworkConfig:
             preset="paper",
             num_points=1024,
             sa1=SetAbstractionConfig(512, 0.02, 16, [64, 64, 128]),
-            sa2=SetAbstractionConfig(128, 0.05, 32, [128, 128, 256]),
-            global_widths=[768, 1024, 512],
+            sa2=SetAbstractionConfig(128, 0.05, 16, [128, 128, 256]),
+            global_widths=[384, 768],
+            pooled_widths=[1024, 512],
             hidden=128,
         )
     raise ValueError(f"unknown preset {name!r}; known: {PRESET_NAMES}")
@@ -114,7 +117,11 @@ class PolicyNetwork(nn.Module):
         super().__init__()
         self.config = config
         self.encoder = PointNet2Encoder(
-            config.sa1, config.sa2, config.global_widths, config.position_scale_m
+            config.sa1,
+            config.sa2,
+            config.global_widths,
+            config.position_scale_m,
+            config.pooled_widths,
         )
         self.empty_feature = nn.Parameter(torch.zeros(config.feature_dim))
         self.lstm = nn.LSTMCell(config.feature_dim, config.hidden)
