@@ -252,8 +252,9 @@ def MakeRobotDiagram(
             obj.fixed = True
     builder = RobotDiagramBuilder(time_step=time_step)
     plant = builder.plant()
-    # SAP, as in the station, so the fingers' coupler constraint is parsed.
-    plant.set_discrete_contact_approximation(DiscreteContactApproximation.kSap)
+    if time_step > 0:
+        # SAP, as in the station, so the fingers' coupler constraint is parsed.
+        plant.set_discrete_contact_approximation(DiscreteContactApproximation.kSap)
     model, _ = _add_robot_and_scene(plant=plant, scene=scene)
     plant.Finalize()
     return builder.Build(), model

@@ -42,21 +42,19 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable, JointIndex
 from pydrake.planning import (
     RobotDiagram,
-    RobotDiagramBuilder,
     SceneGraphCollisionChecker,
 )
 
+from w2s_drake.diagrams import MakeRobotDiagram
 from w2s_drake.planning.planner_config import PlannerConfig
 from w2s_drake.robot.panda import (
     ARM_JOINTS,
     FINGER_JOINTS,
     Q_LOWER,
     Q_UPPER,
-    AddPanda,
     PandaModel,
     arm_joint_indices,
 )
-from w2s_drake.scenes.scene_models import AddScene
 from w2s_drake.scenes.spec import SceneSpec
 
 
@@ -84,20 +82,7 @@ def MakePlanningDiagram(*, scene: SceneSpec | None) -> tuple[RobotDiagram, Panda
     Drake's checker never interpolates free-body quaternions (its construction-time
     self test of the interpolation compares them exactly and fails on some poses).
     """
-    builder = RobotDiagramBuilder(time_step=0.0)
-    plant = builder.plant()
-    panda = AddPanda(plant=plant)
-    if scene is not None:
-        bodies = AddScene(scene=scene, plant=plant)
-        for obj in scene.all_objects():
-            if not obj.fixed:
-                plant.WeldFrames(
-                    plant.world_frame(),
-                    plant.get_body(bodies.bodies[obj.name]).body_frame(),
-                    obj.X_WO.GetDeterministicValue(),
-                )
-    plant.Finalize()
-    return builder.Build(), panda
+    return MakeRobotDiagram(scene=scene, time_step=0.0, static_objects=True)
 
 
 class PandaCollisionChecker:
