@@ -11,9 +11,9 @@ import time
 import numpy as np
 import trimesh
 from pydrake.common.schema import Transform
-from pydrake.math import RotationMatrix
+from pydrake.math import RigidTransform, RotationMatrix
 
-from w2s_drake.diagrams import MakeRobotDiagram
+from w2s_drake.diagrams import MakeRobotDiagram, SetPandaPositions
 from w2s_drake.evaluation.outcome import ContainerGeometry, placed_in_container
 from w2s_drake.robot import panda
 from w2s_drake.robot.inverse_kinematics import IkError, solve_tcp_ik
@@ -21,6 +21,7 @@ from w2s_drake.scenes import library as lib
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.decomposition import DecompositionConfig
 from w2s_drake.scenes.placement import collision_points, rest_pose
+from w2s_drake.scenes.scene_models import find_interpenetrations
 from w2s_drake.skills.episode import EpisodeRecord, EpisodeSpec
 from w2s_drake.skills.grasp_annotations import load_or_sample_grasps
 from w2s_drake.skills.grasp_validation import (
@@ -62,6 +63,15 @@ def container_geometry(mesh: trimesh.Trimesh) -> ContainerGeometry:
     return ContainerGeometry(
         inner_half_xy=(0.85 * hx, 0.85 * hy), rim_z=top, floor_z=floor
     )
+
+
+def _clear_width(points_O: np.ndarray, X_GO: RigidTransform, width: float) -> float:
+    """The smallest opening at which the finger pads clear the object's points
+    (the mesh is wider than the antipodal pair elsewhere on the pads), plus 1 mm."""
+    p_G = points_O @ X_GO.rotation().matrix().T + X_GO.translation()
+    on_pads = (np.abs(p_G[:, 0]) <= 0.011) & (p_G[:, 2] >= -0.046) & (p_G[:, 2] <= 0.01)
+    needed = 2 * float(np.abs(p_G[on_pads, 1]).max()) if on_pads.any() else width
+    return float(min(max(needed, width) + 0.002, 2 * panda.FINGER_MAX))
 
 
 def _held_grasp(rng, split, decomposition, config):
@@ -134,6 +144,7 @@ def _place_start(rng, spec, config, decomposition, held):
     geometry = container_geometry(box.mesh())
     held_points = collision_points(held_obj.shape, decomposition)
     X_GO = X_OG.inverse()
+    width = _clear_width(held_points, X_GO, width)
     for _ in range(config.max_start_tries):
         X_WE0 = start_pose(rng, X_WK.translation())
         X_WO = X_WE0 @ X_GO
@@ -161,10 +172,21 @@ def _place_start(rng, spec, config, decomposition, held):
                 q_seed=panda.Q_HOME,
                 position_tolerance=2e-3,
                 angle_tolerance=0.03,
-                gripper_width=min(width + 0.006, 2 * panda.FINGER_MAX),
+                gripper_width=width,
             )
         except IkError:
             continue
+        context = robot.CreateDefaultContext()
+        plant_context = robot.plant().GetMyMutableContextFromRoot(context)
+        SetPandaPositions(
+            plant=robot.plant(),
+            plant_context=plant_context,
+            model=model,
+            q=q0,
+            gripper_width=width,
+        )
+        if find_interpenetrations(robot.plant(), plant_context, tolerance=2e-3):
+            continue  # the arm folded onto itself or onto the object
         return scene, held_instance, box, X_WE0, q0, width, geometry, X_GO, held_points
     raise EpisodeSetupError(
         f"{box.source}: no reachable start holding {held_instance.source}"
@@ -229,9 +251,9 @@ def run_place_oracle_episode(spec: EpisodeSpec, config) -> EpisodeRecord:
         policy=WaypointOracle(waypoints, config.oracle),
         object_source=f"{held.source}->{box.source}",
         timings=timings,
-        # A little wider than the contacts: the mesh is wider than the antipodal
-        # pair elsewhere on the pads; the closed command grips it at the start.
-        initial_width=min(width + 0.006, 2 * panda.FINGER_MAX),
+        # Open just enough for the pads to clear the object (the closed command
+        # grips it at the start).
+        initial_width=width,
         execution=ExecutionConfig(task="place", settle_s=0.3),
         judge=judge,
         video_path=None,
