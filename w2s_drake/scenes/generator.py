@@ -86,7 +86,8 @@ class GeneratorConfig:
     categories: list[str] = dc.field(default_factory=list)
     # Library seed of the instances.
     library_seed: int = 0
-    # Physics settle: duration and step, s; the payload may move / tilt this much.
+    # Physics settle: at least settle_s, then on until everything rests (<= 1.2 s);
+    # the time step, s; the payload may move / tilt this much.
     settle_s: float = 0.4
     settle_time_step: float = 4e-3
     max_payload_motion: float = 0.02  # m

@@ -116,17 +116,40 @@ class PlacementWorld:
             self._set_pose(name, RigidTransform(_PARK + [self._free.index(name), 0, 0]))
         return ok
 
-    def settle(self, duration: float) -> dict[str, RigidTransform]:
-        """Simulates ``duration`` seconds; returns the placed objects' resting poses."""
+    def settle(
+        self, duration: float, *, max_duration: float = 1.2, speed: float = 0.005
+    ) -> dict[str, RigidTransform]:
+        """Simulates until everything rests; returns the placed objects' poses.
+
+        Args:
+            duration: Least simulated time, s.
+            max_duration: Most simulated time, s.
+            speed: Everything rests once no placed object moves faster, m/s.
+        """
         for name in self._free:
             body = self._plant.get_body(self.bodies.bodies[name])
             self._plant.SetFreeBodySpatialVelocity(
                 self._plant_context, body, _zero_velocity()
             )
         simulator = Simulator(self._diagram, self._context)
-        simulator.AdvanceTo(self._context.get_time() + duration)
+        start = self._context.get_time()
+        simulator.AdvanceTo(start + duration)
+        while (
+            self._max_speed() > speed
+            and self._context.get_time() < start + max_duration
+        ):
+            simulator.AdvanceTo(self._context.get_time() + 0.1)
         self._lift_out_of_contact()
         return {name: self.pose(name) for name in self.placed}
+
+    def _max_speed(self) -> float:
+        """The fastest translational speed of a placed object, m/s."""
+        speeds = [0.0]
+        for name in self.placed:
+            body = self._plant.get_body(self.bodies.bodies[name])
+            V = self._plant.EvalBodySpatialVelocityInWorld(self._plant_context, body)
+            speeds.append(float(np.linalg.norm(V.translational())))
+        return max(speeds)
 
     def _lift_out_of_contact(self, rounds: int = 3) -> None:
         """Raises resting objects by their (compliant) contact penetration.
