@@ -101,3 +101,27 @@ class GraspValidityCache:
             on_disk.update(self._data)
             self._data = on_disk
         atomic_write_json(self.path, self._data)
+
+
+def iter_valid_grasps(
+    candidates,
+    *,
+    scene: sp.SceneSpec,
+    widths: list[float],
+    cache: GraspValidityCache,
+    max_validations: int,
+):
+    """Yields the (index, X_WG) candidates that are physically valid, in order:
+    cached verdicts are reused, unknown ones validated in the station (at most
+    ``max_validations`` of them, then the search stops)."""
+    validations = 0
+    for index, X_WG in candidates:
+        known = cache.get(index)
+        if known is None:
+            if validations >= max_validations:
+                return
+            validations += 1
+            known = validate_grasp_in_station(scene, X_WG, width=widths[index])
+            cache.put(index, *known)
+        if known[0]:
+            yield index, X_WG

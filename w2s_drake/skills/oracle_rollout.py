@@ -31,7 +31,7 @@ from w2s_drake.skills.grasp_annotations import Grasp, load_or_sample_grasps
 from w2s_drake.skills.grasp_validation import (
     PREGRASP,
     GraspValidityCache,
-    validate_grasp_in_station,
+    iter_valid_grasps,
 )
 from w2s_drake.skills.oracles import OracleConfig, WaypointOracle, grasp_waypoints
 from w2s_drake.skills.skill_execution import (
@@ -203,26 +203,22 @@ def _grasp_setup(rng, spec, config, decomposition):
                 (X_WE0.rotation().inverse() @ c[1].rotation()).ToAngleAxis().angle(),
             )
         )
-        validations = 0
         robot, model = MakeRobotDiagram(scene=None)
         diff_ik = TcpDiffIk(
             plant=robot.plant(), model=model, dt=1 / 30, velocity_scale=0.5
         )
-        for index, X_WG in candidates:
-            if not _oracle_reaches(diff_ik, X_WG, q0, config):
-                continue
-            known = validity.get(index)
-            if known is None:
-                if validations >= config.max_grasp_validations:
-                    break
-                validations += 1
-                known = validate_grasp_in_station(
-                    scene, X_WG, width=grasps[index].width
-                )
-                validity.put(index, *known)
-            if known[0]:
-                scene.seed = spec.seed
-                return scene, instance, X_WG, q0
+        reachable = (
+            c for c in candidates if _oracle_reaches(diff_ik, c[1], q0, config)
+        )
+        for _, X_WG in iter_valid_grasps(
+            reachable,
+            scene=scene,
+            widths=[g.width for g in grasps],
+            cache=validity,
+            max_validations=config.max_grasp_validations,
+        ):
+            scene.seed = spec.seed
+            return scene, instance, X_WG, q0
         reasons.append(f"{instance.source}: no grasp survived physics validation")
     raise EpisodeSetupError("; ".join(reasons))
 

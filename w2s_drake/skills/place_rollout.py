@@ -24,10 +24,7 @@ from w2s_drake.scenes.placement import collision_points, rest_pose
 from w2s_drake.scenes.scene_models import find_interpenetrations
 from w2s_drake.skills.episode import EpisodeRecord, EpisodeSpec
 from w2s_drake.skills.grasp_annotations import load_or_sample_grasps
-from w2s_drake.skills.grasp_validation import (
-    GraspValidityCache,
-    validate_grasp_in_station,
-)
+from w2s_drake.skills.grasp_validation import GraspValidityCache, iter_valid_grasps
 from w2s_drake.skills.oracles import WaypointOracle, place_waypoints
 from w2s_drake.skills.skill_execution import ExecutionConfig
 
@@ -89,27 +86,20 @@ def _held_grasp(rng, split, decomposition, config):
         )
         X_WO = scene.target.X_WO.GetDeterministicValue()
         validity = GraspValidityCache(cache, instance.source)
-        tried = 0
-        for index, X_WG in world_grasps(grasps, X_WO):
-            # Near-vertical grasps only: the object then hangs below the hand.
-            if X_WG.rotation().col(2)[2] > -np.cos(np.deg2rad(30)):
-                continue
-            known = validity.get(index)
-            if known is None:
-                if tried >= config.max_grasp_validations:
-                    break
-                tried += 1
-                known = validate_grasp_in_station(
-                    scene, X_WG, width=grasps[index].width
-                )
-                validity.put(index, *known)
-            if known[0]:
-                return (
-                    instance,
-                    scene.target,
-                    X_WO.inverse() @ X_WG,
-                    grasps[index].width,
-                )
+        # Near-vertical grasps only: the object then hangs below the hand.
+        vertical = (
+            c
+            for c in world_grasps(grasps, X_WO)
+            if c[1].rotation().col(2)[2] <= -np.cos(np.deg2rad(30))
+        )
+        for index, X_WG in iter_valid_grasps(
+            vertical,
+            scene=scene,
+            widths=[g.width for g in grasps],
+            cache=validity,
+            max_validations=config.max_grasp_validations,
+        ):
+            return instance, scene.target, X_WO.inverse() @ X_WG, grasps[index].width
     return None
 
 
