@@ -128,7 +128,7 @@ def placed_in_container(
     """
     hx, hy = container.inner_half_xy
     if speed > max_speed:
-        return False, f"object still moving ({speed:.3f} m/s)"
+        return False, f"object still moving: {speed:.3f} m/s"
     if abs(p_KCom[0]) > hx or abs(p_KCom[1]) > hy:
         return False, "object outside the container's footprint"
     if bottom_z_K > container.rim_z:

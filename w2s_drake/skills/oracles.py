@@ -24,7 +24,7 @@ class OracleConfig:
     # Reaching a waypoint: position (m) and angle (rad) tolerances.
     waypoint_tolerance: tuple[float, float] = (0.01, 0.08)
     # Reaching the final pose before acting with the gripper.
-    goal_tolerance: tuple[float, float] = (0.004, 0.04)
+    goal_tolerance: tuple[float, float] = (0.002, 0.02)
 
 
 def _reached(X_WE: RigidTransform, X_WG: RigidTransform, tol) -> bool:

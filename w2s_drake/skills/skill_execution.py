@@ -74,8 +74,9 @@ class ExecutionConfig:
     max_steps: int = 240
     # Seconds given to the gripper to close / open before the arm moves on, and the
     # speed of the opening command, m/s.
-    gripper_s: float = 0.8
-    gripper_speed: float = 0.15
+    # A gentle 5 cm/s closing lets the pads centre the object instead of knocking it.
+    gripper_s: float = 1.8
+    gripper_speed: float = 0.05
     # Lift (grasp) or retreat (place) distance along world +z, m, and its duration, s.
     post_distance: float = 0.10
     post_s: float = 1.0
