@@ -66,19 +66,44 @@ class EpisodeSetupError(RuntimeError):
     """The episode could not be set up (no grasp, no reachable start)."""
 
 
+def table_object(
+    rng: np.random.Generator,
+    *,
+    kind: str,
+    name: str,
+    rgba: list[float],
+    split: str,
+    radius: tuple[float, float],
+    bearing: tuple[float, float],
+    decomposition: DecompositionConfig,
+) -> tuple[sp.SceneObject, lib.LibraryObject]:
+    """A random library object of ``kind`` standing upright on the table with a
+    random yaw, at a random distance (m) and bearing (rad) from the robot base."""
+    instance = lib.sample_object(rng, kind=kind, split=split)
+    obj = instance.scene_object(name=name, rgba=rgba, config=decomposition)
+    points = collision_points(obj.shape, decomposition)
+    r, phi = rng.uniform(*radius), rng.uniform(*bearing)
+    R_WO = RotationMatrix.MakeZRotation(rng.uniform(-np.pi, np.pi))
+    obj.X_WO = Transform(
+        rest_pose(points, R_WO, (r * np.cos(phi), r * np.sin(phi)), 0.0)
+    )
+    return obj, instance
+
+
 def open_grasp_scene(
     rng: np.random.Generator, *, split: str, decomposition: DecompositionConfig
 ) -> tuple[sp.SceneSpec, lib.LibraryObject]:
     """A target from the library, upright with a random yaw, alone on the table."""
-    instance = lib.sample_object(rng, kind="graspable", split=split)
-    target = instance.scene_object(
-        name="target", rgba=TARGET_RGBA, config=decomposition
+    target, instance = table_object(
+        rng,
+        kind="graspable",
+        name="target",
+        rgba=TARGET_RGBA,
+        split=split,
+        radius=TARGET_RADIUS,
+        bearing=TARGET_BEARING,
+        decomposition=decomposition,
     )
-    points = collision_points(target.shape, decomposition)
-    r, bearing = rng.uniform(*TARGET_RADIUS), rng.uniform(*TARGET_BEARING)
-    R_WO = RotationMatrix.MakeZRotation(rng.uniform(-np.pi, np.pi))
-    X_WO = rest_pose(points, R_WO, (r * np.cos(bearing), r * np.sin(bearing)), 0.0)
-    target.X_WO = Transform(X_WO)
     scene = sp.SceneSpec(env_type=0, seed=0, task="grasp", target=target)
     return scene, instance
 

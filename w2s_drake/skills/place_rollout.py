@@ -11,16 +11,15 @@ import time
 import numpy as np
 import trimesh
 from pydrake.common.schema import Transform
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 
 from w2s_drake.diagrams import MakeRobotDiagram, SetPandaPositions
 from w2s_drake.evaluation.outcome import ContainerGeometry, placed_in_container
 from w2s_drake.robot import panda
 from w2s_drake.robot.inverse_kinematics import IkError, solve_tcp_ik
-from w2s_drake.scenes import library as lib
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.decomposition import DecompositionConfig
-from w2s_drake.scenes.placement import collision_points, rest_pose
+from w2s_drake.scenes.placement import collision_points
 from w2s_drake.scenes.scene_models import find_interpenetrations
 from w2s_drake.skills.episode import EpisodeRecord, EpisodeSpec
 from w2s_drake.skills.grasp_annotations import load_or_sample_grasps
@@ -119,18 +118,24 @@ def _place_scene(rng, spec, config, decomposition):
 
 
 def _place_start(rng, spec, config, decomposition, held):
-    from w2s_drake.skills.oracle_rollout import EpisodeSetupError, start_pose
+    from w2s_drake.skills.oracle_rollout import (
+        EpisodeSetupError,
+        start_pose,
+        table_object,
+    )
 
     held_instance, held_obj, X_OG, width = held
-    box = lib.sample_object(rng, kind="container", split=spec.split)
-    container = box.scene_object(
-        name="container", rgba=CONTAINER_RGBA, config=decomposition
+    container, box = table_object(
+        rng,
+        kind="container",
+        name="container",
+        rgba=CONTAINER_RGBA,
+        split=spec.split,
+        radius=CONTAINER_RADIUS,
+        bearing=CONTAINER_BEARING,
+        decomposition=decomposition,
     )
-    points = collision_points(container.shape, decomposition)
-    r, bearing = rng.uniform(*CONTAINER_RADIUS), rng.uniform(*CONTAINER_BEARING)
-    R_WK = RotationMatrix.MakeZRotation(rng.uniform(-np.pi, np.pi))
-    X_WK = rest_pose(points, R_WK, (r * np.cos(bearing), r * np.sin(bearing)), 0.0)
-    container.X_WO = Transform(X_WK)
+    X_WK = container.X_WO.GetDeterministicValue()
     geometry = container_geometry(box.mesh())
     held_points = collision_points(held_obj.shape, decomposition)
     X_GO = X_OG.inverse()
