@@ -10,6 +10,7 @@ from w2s_drake.skills.bc_benchmarks import synthetic_approach_episode
 from w2s_drake.skills.bc_policy import BCSkillPolicy
 from w2s_drake.skills.bc_training import train_preset, train_skill
 from w2s_drake.skills.episode import EpisodeSpec
+from w2s_drake.skills.skill_execution import ExecutionConfig
 
 torch.set_num_threads(1)
 
@@ -21,6 +22,10 @@ def test_bc_policy_runs_in_the_station_and_each_episode_starts_fresh(tmp_path):
     config = train_preset("cpu", epochs=1, val_fraction=0.0)
     train_skill(config, tmp_path, records=records, progress=False)
     policy = BCSkillPolicy(tmp_path)
+    # Plumbing, not quality: keep the gripper shut off so the skill runs to max_steps.
+    with torch.no_grad():
+        policy.network.gripper_head.bias.fill_(-20.0)
+    execution = ExecutionConfig(task="grasp", max_steps=15)
     spec = EpisodeSpec(task="grasp", index=0, seed=11)
     setup = oracle_rollout._grasp_setup(
         np.random.default_rng([spec.seed, 0xD3]),
@@ -38,10 +43,11 @@ def test_bc_policy_runs_in_the_station_and_each_episode_starts_fresh(tmp_path):
             policy=policy,
             object_source=instance.source,
             timings={},
+            execution=execution,
         )
 
     first, second = episode(), episode()
-    assert first.num_steps >= 2
+    assert first.num_steps == 15 and first.failure_reason
     assert np.isfinite(first.actions).all() and np.isfinite(first.q).all()
     # The executor moved the arm with the policy's actions.
     assert np.linalg.norm(first.X_WE[-1, :3, 3] - first.X_WE[0, :3, 3]) > 1e-3

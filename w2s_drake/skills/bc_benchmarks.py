@@ -85,11 +85,11 @@ def _policy_step_ms(preset: str, reps: int, root: Path) -> tuple[float, float]:
     return 1e3 * float(np.median(wall)), 1e3 * float(np.median(cpu))
 
 
-def _train_samples_per_s(preset: str, batches: int) -> float:
+def _train_samples_per_s(preset: str, batches: int, steps: int) -> float:
     config = train_preset(preset)
     rng = np.random.default_rng(0)
     records = [
-        synthetic_approach_episode(rng, steps=40, index=i)
+        synthetic_approach_episode(rng, steps=steps, index=i)
         for i in range(config.batch_episodes)
     ]
     samples = build_samples(records, config.network)
@@ -122,11 +122,11 @@ def run(quick: bool) -> dict:
                 figures[f"bc_policy_step_{preset}_ms"] = round(wall, 3)
                 figures[f"bc_policy_step_{preset}_thread_ms"] = round(cpu, 3)
         figures["bc_train_samples_per_s"] = round(
-            _train_samples_per_s("cpu", 1 if quick else 3), 1
+            _train_samples_per_s("cpu", 1 if quick else 3, steps=40), 1
         )
         if not quick:
             figures["bc_train_samples_per_s_paper"] = round(
-                _train_samples_per_s("paper", 1), 1
+                _train_samples_per_s("paper", 1, steps=16), 1
             )
     finally:
         torch.set_num_threads(threads)

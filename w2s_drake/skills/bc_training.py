@@ -245,8 +245,9 @@ def train_skill(
         config: the run; ``config.data`` / ``val_data`` name the demo datasets unless
             ``records`` / ``val_records`` are given (tests).
         out_dir: the checkpoint directory (bc_checkpoint.py).
-        resume: continue from ``out_dir``'s training state; the stored config must
-            match ``config`` except for RESUME_MAY_CHANGE.
+        resume: continue from ``out_dir``'s training state (start afresh if it has
+            none); the stored config must match ``config`` except for
+            RESUME_MAY_CHANGE. A finished run resumed with more ``epochs`` goes on.
 
     Raises:
         ValueError: no demos, a task mismatch, a checkpoint in the way (without
