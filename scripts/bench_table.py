@@ -9,24 +9,57 @@ import sys
 
 # figure -> (what it is, target as text)
 DESCRIPTIONS = {
-    "perception_160x120_ms": ("wrist render + noise + segmentation + FPS, 160x120", "<= 5 ms"),
-    "perception_160x120_render_ms": ("  of which depth + label render", ""),
-    "perception_160x120_noise_segment_fps_ms": ("  of which noise, segmentation, FPS", ""),
+    "perception_160x120_ms": (
+        "wrist render + noise + segmentation + FPS, 160x120",
+        "<= 5",
+    ),
+    "perception_160x120_render_ms": ("of which the depth + label render", ""),
+    "perception_160x120_noise_segment_fps_ms": (
+        "of which noise, segmentation, FPS",
+        "",
+    ),
     "perception_320x240_ms": ("the same at 320x240", ""),
-    "station_camera_real_time_factor": ("station sim with a 30 Hz camera controller, 2 ms step", ">= 5x"),
+    "station_camera_real_time_factor": (
+        "station, 30 Hz camera controller, 2 ms step",
+        ">= 5",
+    ),
     "station_camera_real_time_factor_dt1ms": ("the same at a 1 ms step", ""),
+    "scene_gen_env2_warm_s": ("slowest warm-cache scene type (dense clutter)", "<= 2"),
+    "decomposition_mean_s": ("coacd decomposition per object, mean", ""),
+    "plan_success_rate": ("reaching queries solved within 1 s", ">= 0.99"),
+    "plan_median_ms": ("planning time, median", "<= 10"),
+    "plan_p95_ms": ("planning time, 95th percentile", ""),
+    "ompl_median_ms": ("OMPL RRT-Connect, same checker, same queries", ""),
+    "plan_vs_ompl_median_ratio": ("ours / OMPL at the median", "<= 1"),
+    "demos_episodes_per_min_1worker": (
+        "oracle demo episodes per minute, 1 Ray worker",
+        "",
+    ),
+    "demos_episodes_per_min_per_worker_2workers": ("the same per worker with 2", ""),
+    "demos_ray_speedup_2workers": ("speed-up from 1 to 2 Ray workers", ">= 1.7"),
+    "bc_policy_step_cpu_ms": (
+        "policy step (FPS included), cpu preset, 1 thread",
+        "<= 5",
+    ),
+    "bc_policy_step_paper_ms": ("policy step, paper preset, 1 thread", "<= 33"),
+    "bc_train_samples_per_s": ("BC training throughput, cpu preset", ""),
 }
 
 
 def main() -> None:
     lines = open(sys.argv[1]).read().strip().splitlines()
     figures = json.loads(lines[-1])
-    print(f"Machine: {figures.pop('machine', '?')}, {figures.pop('cpu_count', '?')} cores.\n")
+    machine, cores = figures.pop("machine", "?"), figures.pop("cpu_count", "?")
+    print(f"Machine: {machine}, {cores} cores.\n")
     print("| figure | value | target | what |")
     print("|---|---|---|---|")
-    for key, value in figures.items():
+    # The headline figures, in the order above; `--all` adds every other key.
+    keys = [k for k in DESCRIPTIONS if k in figures]
+    if "--all" in sys.argv:
+        keys += [k for k in figures if k not in DESCRIPTIONS]
+    for key in keys:
         what, target = DESCRIPTIONS.get(key, ("", ""))
-        print(f"| `{key}` | {value} | {target} | {what.strip()} |")
+        print(f"| `{key}` | {figures[key]} | {target} | {what} |")
 
 
 if __name__ == "__main__":

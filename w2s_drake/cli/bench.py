@@ -23,6 +23,17 @@ GROUPS = {
 }
 
 
+def _cpu_model() -> str:
+    """The CPU's model name from /proc/cpuinfo (Linux), else platform's guess."""
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or ""
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("bench", help="run the performance benchmarks")
     p.add_argument(
@@ -39,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     if unknown:
         raise ValueError(f"unknown benchmark groups {unknown}; known: {sorted(GROUPS)}")
     figures: dict[str, object] = {
-        "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
+        "machine": f"{platform.machine()} {_cpu_model()}".strip(),
         "cpu_count": os.cpu_count(),
     }
     for group in groups:

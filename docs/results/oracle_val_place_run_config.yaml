@@ -1,0 +1,11 @@
+task: place
+episodes: 200
+seed: 1
+split: val
+out: data/oracle_val_place_v2
+shard_size: 50
+executor:
+  backend: ray
+  workers: 2
+  max_retries: 2
+episode_fn: w2s_drake.skills.oracle_rollout:run_oracle_episode
