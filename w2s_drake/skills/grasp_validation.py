@@ -1,10 +1,12 @@
 """Physics re-validation of grasp annotations in the station: reach, close, lift,
-shake. Results are cached per object and grasp, next to the annotations.
+shake, then the grasp oracle itself through the skill execution. Results are cached
+per object and grasp, next to the annotations.
 
 The seed re-validated ACRONYM's grasps in physics for its gripper; we do the same for
 ours: the arm goes by IK to the pre-grasp, moves in to the grasp, closes with the
 station's force limit, lifts 10 cm and shakes the wrist; the grasp is valid iff the
-object is still 5 cm above its start at the end and the hand touched nothing else.
+object is still 5 cm above its start at the end and the hand touched nothing else,
+and the closed-loop grasp oracle, started at the pre-grasp, succeeds with it too.
 """
 
 import json
@@ -28,6 +30,8 @@ from w2s_drake.scenes import spec as sp
 from w2s_drake.skills.grasp_annotations import ANNOTATION_VERSION
 
 PREGRASP = 0.08
+# Bump when the validation changes, so cached verdicts are not reused.
+VALIDATION_VERSION = 2
 
 
 def validate_grasp_in_station(
@@ -78,6 +82,28 @@ def validate_grasp_in_station(
     z1 = body.EvalPoseInWorld(plant_context).translation()[2]
     if z1 < z0 + 0.05:
         return False, f"object not held after the shake (lifted {z1 - z0:.3f} m)"
+    return _closed_loop_check(scene, X_WG, q_pre)
+
+
+def _closed_loop_check(scene, X_WG, q_pre) -> tuple[bool, str]:
+    """The grasp oracle itself, from the pre-grasp, through the shared skill
+    execution: a grasp that survives the shake but slips when the closed-loop
+    approach and the executor's gripper close on it is no use to the oracle."""
+    # Imported here: the oracle modules import this one.
+    from w2s_drake.skills.episode import EpisodeSpec
+    from w2s_drake.skills.oracle_rollout import execute_skill_episode
+    from w2s_drake.skills.oracles import OracleConfig, WaypointOracle, grasp_waypoints
+
+    record = execute_skill_episode(
+        spec=EpisodeSpec(task="grasp", index=0, seed=0),
+        scene=scene,
+        q0=q_pre,
+        policy=WaypointOracle(grasp_waypoints(X_WG, PREGRASP), OracleConfig()),
+        object_source="grasp validation",
+        timings={},
+    )
+    if not record.success:
+        return False, f"closed-loop oracle failed: {record.failure_reason}"
     return True, ""
 
 
@@ -86,7 +112,8 @@ class GraspValidityCache:
 
     def __init__(self, cache_root: Path, source: str):
         name = source.replace("/", "_")
-        self.path = cache_root / "grasps" / f"v{ANNOTATION_VERSION}_{name}_valid.json"
+        version = f"v{ANNOTATION_VERSION}.{VALIDATION_VERSION}"
+        self.path = cache_root / "grasps" / f"{version}_{name}_valid.json"
         self._data = json.loads(self.path.read_text()) if self.path.is_file() else {}
 
     def get(self, index: int):
