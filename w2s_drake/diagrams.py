@@ -25,9 +25,7 @@ import dataclasses as dc
 import numpy as np
 from pydrake.common.schema import Transform
 from pydrake.geometry import (
-    LightParameter,
     MakeRenderEngineVtk,
-    RenderEngineVtkParams,
     Rgba,
     SceneGraph,
 )
@@ -56,6 +54,7 @@ from w2s_drake.evaluation.video import VideoRecorder
 from w2s_drake.perception.point_cloud import CameraIntrinsics
 from w2s_drake.perception.wrist_perception import PerceptionConfig, WristPerception
 from w2s_drake.robot import panda
+from w2s_drake.scenes.render import render_engine_params
 from w2s_drake.scenes.scene_models import (
     AddScene,
     SceneBodies,
@@ -260,20 +259,6 @@ def MakeRobotDiagram(
     return builder.Build(), model
 
 
-def _render_params() -> RenderEngineVtkParams:
-    """A soft camera light plus a sun from above, as scenes/render.py uses (lights
-    change colour images only, not depth or labels)."""
-    params = RenderEngineVtkParams()
-    params.default_clear_color = [0.93, 0.94, 0.96]
-    params.lights = [
-        LightParameter(type="directional", frame="camera", intensity=0.55),
-        LightParameter(
-            type="directional", frame="world", direction=[0.3, 0.2, -1.0], intensity=0.7
-        ),
-    ]
-    return params
-
-
 def _set_panda_gains(plant: MultibodyPlant, model, config: StationConfig) -> None:
     for i, joint in enumerate(panda.ARM_JOINTS):
         actuator = plant.GetJointActuatorByName(f"{joint}_motor", model.instance)
@@ -344,7 +329,7 @@ def MakeStation(*, scene: SceneSpec, config: StationConfig | None = None) -> Sta
     plant.set_gravity_enabled(model.instance, False)
     _set_panda_gains(plant, model, config)
     plant.Finalize()
-    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(_render_params()))
+    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(render_engine_params()))
 
     # Commands: desired state of the 8 actuated joints, [q_arm, q_finger, v_arm, v_f].
     half = builder.AddNamedSystem("finger_from_width", Gain(0.5, 1))

@@ -105,6 +105,21 @@ def _diagram(scene, decomposition, robot: bool):
     return builder, plant, scene_graph
 
 
+def render_engine_params() -> RenderEngineVtkParams:
+    """The project's VTK look: a soft camera light plus a sun from above (VTK's shadow
+    maps show acne on thin boards, so no shadows). Lights change colour images only,
+    not depth or labels."""
+    params = RenderEngineVtkParams()
+    params.default_clear_color = [0.93, 0.94, 0.96]
+    params.lights = [
+        LightParameter(type="directional", frame="camera", intensity=0.55),
+        LightParameter(
+            type="directional", frame="world", direction=[0.3, 0.2, -1.0], intensity=0.7
+        ),
+    ]
+    return params
+
+
 def render_scene(
     scene: sp.SceneSpec,
     *,
@@ -114,17 +129,7 @@ def render_scene(
     """An RGB image (height x width x 3, uint8) of the scene from the fixed camera."""
     config = config or RenderConfig()
     builder, plant, scene_graph = _diagram(scene, decomposition, config.robot)
-    params = RenderEngineVtkParams()
-    params.default_clear_color = [0.93, 0.94, 0.96]
-    # A soft camera light plus a sun from above (VTK's shadow maps show acne on thin
-    # boards, so no shadows).
-    params.lights = [
-        LightParameter(type="directional", frame="camera", intensity=0.55),
-        LightParameter(
-            type="directional", frame="world", direction=[0.3, 0.2, -1.0], intensity=0.7
-        ),
-    ]
-    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(params))
+    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(render_engine_params()))
     info = CameraInfo(config.width, config.height, np.deg2rad(config.fov_y_deg))
     core = RenderCameraCore(RENDERER, info, ClippingRange(0.05, 10.0), RigidTransform())
     sensor = builder.AddSystem(
