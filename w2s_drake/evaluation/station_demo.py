@@ -105,7 +105,6 @@ def demo_scene(config: StationDemoConfig) -> sp.SceneSpec:
 def grasp_keyframes(scene: sp.SceneSpec, config: StationDemoConfig) -> list[np.ndarray]:
     """Arm configurations: home, pre-grasp, grasp, lift (IK on the true box pose)."""
     robot, model = MakeRobotDiagram(scene=scene)
-    plant = robot.plant()
     X_WO = scene.target.X_WO.GetDeterministicValue()
     # TCP above the box centre, pointing down, fingers closing across the box's x.
     x_O = X_WO.rotation().col(0)

@@ -83,7 +83,7 @@ _QUANTILES = 4096
 
 @functools.lru_cache(maxsize=8)
 def _shift_table(sigma_px: float) -> np.ndarray:
-    """Pixel shift rint(N(0, sigma^2)) at each of _QUANTILES equal-probability levels."""
+    """The pixel shift rint(N(0, sigma^2)) at _QUANTILES equal-probability levels."""
     p = (np.arange(_QUANTILES) + 0.5) / _QUANTILES
     return np.rint(sigma_px * special.ndtri(p)).astype(np.intp)
 
