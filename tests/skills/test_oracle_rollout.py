@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform, RotationMatrix
 
 from w2s_drake.diagrams import MakeRobotDiagram
@@ -11,6 +12,7 @@ from w2s_drake.robot.inverse_kinematics import solve_tcp_ik
 from w2s_drake.skills.episode import EpisodeSpec
 from w2s_drake.skills.oracle_rollout import (
     execute_skill_episode,
+    grasp_oracle_completes,
     run_oracle_episode,
     start_pose,
 )
@@ -76,3 +78,21 @@ def test_library_oracle_episode_runs_end_to_end(task):
     assert record.object_source
     if record.success:
         assert record.gripper[-1] == 1
+
+
+def test_scene_oracle_rejects_an_ungraspable_target(tmp_path, monkeypatch):
+    monkeypatch.setenv("W2S_DRAKE_CACHE", str(tmp_path))
+    scene = demo_scene(StationDemoConfig())
+    # 9 cm on every side: wider than the open hand.
+    scene.target.shape.size = [0.09, 0.09, 0.09]
+    scene.target.X_WO = Transform(RigidTransform([0.55, 0.05, 0.045]))
+    assert not grasp_oracle_completes(scene)
+    with pytest.raises(ValueError, match="grasp scene"):
+        scene.task = "place"
+        grasp_oracle_completes(scene)
+
+
+@pytest.mark.slow
+def test_scene_oracle_completes_the_demo_scene(tmp_path, monkeypatch):
+    monkeypatch.setenv("W2S_DRAKE_CACHE", str(tmp_path))
+    assert grasp_oracle_completes(demo_scene(StationDemoConfig()))

@@ -53,6 +53,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--obstacle-mesh", action="append", default=[], help="your OBJ as an obstacle"
     )
     p.add_argument("--max-attempts", type=int, default=25)
+    p.add_argument(
+        "--oracle",
+        action="store_true",
+        help="keep a grasp scene only if the grasp oracle completes it, no collision",
+    )
     p.add_argument("--cache-dir", default="", help="decomposition cache directory")
     p.add_argument(
         "--prepare-library",
@@ -89,8 +94,19 @@ def run(args: argparse.Namespace) -> int:
             obstacle_meshes=list(args.obstacle_mesh),
             decomposition=decomposition,
         )
+        oracle = None
+        if args.oracle:
+            if args.task != "grasp":
+                raise ValueError("--oracle: only grasp scenes have an oracle check yet")
+            from w2s_drake.skills.oracle_rollout import grasp_oracle_completes
+
+            oracle = grasp_oracle_completes
         scene = generate_scene(
-            env_type=args.env_type, seed=args.seed, task=args.task, config=config
+            env_type=args.env_type,
+            seed=args.seed,
+            task=args.task,
+            config=config,
+            oracle=oracle,
         )
     summary: dict[str, object] = dict(
         env_type=scene.env_type,

@@ -5,6 +5,7 @@ builds its own Drake diagrams, so nothing unpicklable crosses processes.
 """
 
 import dataclasses as dc
+import hashlib
 import time
 
 import numpy as np
@@ -25,6 +26,7 @@ from w2s_drake.robot.inverse_kinematics import IkError, solve_tcp_ik
 from w2s_drake.scenes import library as lib
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.decomposition import DecompositionConfig
+from w2s_drake.scenes.mesh import mesh_hash
 from w2s_drake.scenes.placement import collision_points, rest_pose
 from w2s_drake.skills.episode import EpisodeRecord, EpisodeSpec
 from w2s_drake.skills.grasp_annotations import Grasp, load_or_sample_grasps
@@ -400,3 +402,74 @@ def execute_skill_episode(
         q=np.array([s.q for s in log]).reshape(-1, 7),
         timings=timings,
     )
+
+
+def target_mesh(obj: sp.SceneObject):
+    """The object's mesh in its frame O (a trimesh), for grasp annotation: the
+    library instance, the user's OBJ (scaled), or the primitive."""
+    import trimesh
+
+    shape = obj.shape
+    if obj.source and obj.source.count("/") == 2:
+        return lib.parse_source(obj.source).mesh()
+    if isinstance(shape, sp.Mesh):
+        mesh = trimesh.load(shape.path, force="mesh")
+        return mesh.apply_scale(shape.scale)
+    if isinstance(shape, sp.Box):
+        return trimesh.creation.box(shape.size)
+    if isinstance(shape, sp.Cylinder):
+        return trimesh.creation.cylinder(radius=shape.radius, height=shape.length)
+    return trimesh.creation.icosphere(subdivisions=3, radius=shape.radius)
+
+
+def grasp_oracle_completes(
+    scene: sp.SceneSpec, config: RolloutConfig | None = None
+) -> bool:
+    """True if the grasp oracle grasps and lifts the scene's target without any
+    collision, from a start 15-40 cm away with the camera on the target. The scene
+    generator's oracle hook (``generate_scene(oracle=grasp_oracle_completes)``): the
+    oracle ignores obstacles, so a scene it completes is one a converged skill can.
+    """
+    if scene.task != "grasp":
+        raise ValueError(
+            f"grasp_oracle_completes needs a grasp scene, got {scene.task!r}"
+        )
+    config = config or RolloutConfig()
+    rng = np.random.default_rng([scene.seed, 0x0AC1E])
+    decomposition = DecompositionConfig()
+    cache = decomposition.cache_root()
+    mesh = target_mesh(scene.target)
+    source = scene.target.source or f"mesh_{mesh_hash(mesh)[:16]}"
+    grasps = load_or_sample_grasps(mesh=mesh, source=source, cache_root=cache)
+    X_WO = scene.target.X_WO.GetDeterministicValue()
+    X_WE0, q0 = _reachable_start(rng, scene, config)
+    if q0 is None:
+        return False
+    p_WCom = X_WO @ mesh.center_mass
+    candidates = sorted(
+        world_grasps(grasps, X_WO),
+        key=lambda c: round(float(np.linalg.norm(c[1].translation() - p_WCom)) / 0.02),
+    )
+    robot, model = MakeRobotDiagram(scene=None)
+    diff_ik = TcpDiffIk(plant=robot.plant(), model=model, dt=1 / 30, velocity_scale=0.5)
+    reachable = (c for c in candidates if _oracle_reaches(diff_ik, c[1], q0, config))
+    # Validated in this very scene (clutter included), cached under its own key.
+    scene_key = hashlib.sha256(sp.scene_to_yaml(scene).encode()).hexdigest()[:16]
+    validity = GraspValidityCache(cache, f"{source}@scene_{scene_key}")
+    for _, X_WG in iter_valid_grasps(
+        reachable,
+        scene=scene,
+        widths=[g.width for g in grasps],
+        cache=validity,
+        max_validations=config.max_grasp_validations,
+    ):
+        record = execute_skill_episode(
+            spec=EpisodeSpec(task="grasp", index=0, seed=scene.seed),
+            scene=scene,
+            q0=q0,
+            policy=WaypointOracle(grasp_waypoints(X_WG, PREGRASP), config.oracle),
+            object_source=source,
+            timings={},
+        )
+        return record.success and not record.collision
+    return False
