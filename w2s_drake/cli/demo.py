@@ -25,6 +25,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     config = StationDemoConfig(seed=args.seed, box_yaw_deg=args.box_yaw_deg)
     video = Path(args.video) if args.video else None
+    if video is not None and video.suffix != ".mp4":
+        raise ValueError(f"--video must be an .mp4 path, got {args.video!r}")
     if video is not None:
         # The config travels with the output, as for every output of the project.
         from pydrake.common.yaml import yaml_dump_typed
