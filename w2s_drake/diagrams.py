@@ -189,6 +189,13 @@ class Station:
     scene: SceneSpec
     config: StationConfig
 
+    def start_episode(self, root_context, *, seed: int) -> None:
+        """The default state (below) and the perception noise seed of an episode."""
+        self.set_default_state(root_context)
+        self.perception.set_seed(
+            self.perception.GetMyMutableContextFromRoot(root_context), seed
+        )
+
     def set_default_state(self, root_context) -> None:
         """Arm at config.q0, gripper at config.gripper_width0, objects as specified."""
         plant_context = self.plant.GetMyMutableContextFromRoot(root_context)

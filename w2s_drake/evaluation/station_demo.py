@@ -147,10 +147,7 @@ def run_station_demo(
         video_camera_name="video" if video else None,
     )
     context = diagram.CreateDefaultContext()
-    station.set_default_state(context)
-    station.perception.set_seed(
-        station.perception.GetMyMutableContextFromRoot(context), config.seed
-    )
+    station.start_episode(context, seed=config.seed)
     clouds = station.perception.GetOutputPort("segmented_clouds").Eval(
         station.perception.GetMyContextFromRoot(context)
     )

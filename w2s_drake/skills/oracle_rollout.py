@@ -336,10 +336,7 @@ def execute_skill_episode(
         video_camera_name="video" if video_path else None,
     )
     context = diagram.CreateDefaultContext()
-    station.set_default_state(context)
-    station.perception.set_seed(
-        station.perception.GetMyMutableContextFromRoot(context), spec.seed
-    )
+    station.start_episode(context, seed=spec.seed)
     executor_context = executor.GetMyMutableContextFromRoot(context)
     executor.initialize(executor_context, np.asarray(q0))
     plant_context = station.plant.GetMyContextFromRoot(context)
