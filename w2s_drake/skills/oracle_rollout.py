@@ -54,8 +54,10 @@ START_ELEVATION = (np.deg2rad(35), np.deg2rad(80))
 X_TcpCamera = panda.X_HandTcp.inverse() @ panda.X_HandCamera
 
 
-# An object slower than this is at rest, m/s.
+# An object slower than this is at rest, m/s; how long a placed object may take to
+# come to rest after the retreat, s (objects rock in bowls and roll in trays).
 REST_SPEED = 0.01
+REST_WAIT_S = 5.0
 
 
 def _speed(body, plant_context) -> float:
@@ -359,8 +361,8 @@ def execute_skill_episode(
     if spec.task == "place" and not monitor.collision(
         monitor.GetMyContextFromRoot(context)
     ):
-        # "Comes to rest": give a rocking or rolling object up to 2 s more to stop.
-        t_end = context.get_time() + 2.0
+        # "Comes to rest": give a rocking or rolling object up to REST_WAIT_S more.
+        t_end = context.get_time() + REST_WAIT_S
         while context.get_time() < t_end and _speed(body, plant_context) > REST_SPEED:
             simulator.AdvanceTo(context.get_time() + dt)
     timings["rollout_s"] = time.perf_counter() - t1
