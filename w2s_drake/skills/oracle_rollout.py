@@ -264,6 +264,37 @@ def _oracle_reaches(diff_ik, X_WG, q0, config) -> bool:
     )
 
 
+def start_ik(
+    robot,
+    model,
+    X_WE,
+    *,
+    gripper_width=2 * panda.FINGER_MAX,
+    min_distance=None,
+    limit_margin=0.2,
+):
+    """Joint angles for a start pose (2 mm, 0.03 rad), or None when IK fails or the
+    solution is within ``limit_margin`` rad of a joint limit (too close to move
+    freely from)."""
+    try:
+        q = solve_tcp_ik(
+            robot=robot,
+            model=model,
+            X_WTcp=X_WE,
+            q_seed=panda.Q_HOME,
+            position_tolerance=2e-3,
+            angle_tolerance=0.03,
+            gripper_width=gripper_width,
+            min_distance=min_distance,
+        )
+    except IkError:
+        return None
+    margin = limit_margin
+    if np.any(q < panda.Q_LOWER + margin) or np.any(q > panda.Q_UPPER - margin):
+        return None
+    return q
+
+
 def _reachable_start(rng, scene, config):
     robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
     p_WT = scene.target.X_WO.GetDeterministicValue().translation()
@@ -271,20 +302,9 @@ def _reachable_start(rng, scene, config):
         X_WE = start_pose(rng, p_WT)
         if X_WE.translation()[2] < 0.12:
             continue
-        try:
-            q = solve_tcp_ik(
-                robot=robot,
-                model=model,
-                X_WTcp=X_WE,
-                q_seed=panda.Q_HOME,
-                position_tolerance=2e-3,
-                angle_tolerance=0.03,
-                min_distance=0.01,
-            )
-        except IkError:
+        q = start_ik(robot, model, X_WE, min_distance=0.01)
+        if q is None:
             continue
-        if np.any(q < panda.Q_LOWER + 0.2) or np.any(q > panda.Q_UPPER - 0.2):
-            continue  # too close to a joint limit to move freely from
         return X_WE, q
     return None, None
 

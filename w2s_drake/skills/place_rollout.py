@@ -16,7 +16,6 @@ from pydrake.math import RigidTransform
 from w2s_drake.diagrams import MakeRobotDiagram, SetPandaPositions
 from w2s_drake.evaluation.outcome import ContainerGeometry, placed_in_container
 from w2s_drake.robot import panda
-from w2s_drake.robot.inverse_kinematics import IkError, solve_tcp_ik
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.decomposition import DecompositionConfig
 from w2s_drake.scenes.placement import collision_points
@@ -120,6 +119,7 @@ def _place_scene(rng, spec, config, decomposition):
 def _place_start(rng, spec, config, decomposition, held):
     from w2s_drake.skills.oracle_rollout import (
         EpisodeSetupError,
+        start_ik,
         start_pose,
         table_object,
     )
@@ -159,17 +159,8 @@ def _place_start(rng, spec, config, decomposition, held):
             container=container,
         )
         robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
-        try:
-            q0 = solve_tcp_ik(
-                robot=robot,
-                model=model,
-                X_WTcp=X_WE0,
-                q_seed=panda.Q_HOME,
-                position_tolerance=2e-3,
-                angle_tolerance=0.03,
-                gripper_width=width,
-            )
-        except IkError:
+        q0 = start_ik(robot, model, X_WE0, gripper_width=width, limit_margin=0.0)
+        if q0 is None:
             continue
         context = robot.CreateDefaultContext()
         plant_context = robot.plant().GetMyMutableContextFromRoot(context)
