@@ -56,6 +56,20 @@ LINKS = {
     "panda_link6": (1.67, [((0, 0, -0.03), (0, 0, 0), 0.05, 0.08)]),
     "panda_link7": (0.74, [((0, 0, 0.01), (0, 0, 0), 0.04, 0.14)]),
 }
+# The finger pads are soft (compliant hydroelastic, rubber-like modulus, Pa): a grip
+# then presses a contact patch, whose torsional friction stops a held object pivoting
+# about the grip axis. Rigid point contact gives one point per pad and no such
+# friction; off-centre grasps of small objects (bolts, eggs) then slipped. Objects are
+# rigid hydroelastic (scene_models), so only pad contacts are hydroelastic.
+FINGER_PAD = (
+    "      <drake:proximity_properties>\n"
+    "        <drake:compliant_hydroelastic/>\n"
+    '        <drake:hydroelastic_modulus value="1e7"/>\n'
+    '        <drake:hunt_crossley_dissipation value="5"/>\n'
+    '        <drake:mu_dynamic value="1.0"/>\n'
+    '        <drake:mu_static value="1.0"/>\n'
+    "      </drake:proximity_properties>\n"
+)
 HAND_MASS = 0.73
 FINGER_MASS = 0.015
 WHITE = "0.95 0.95 0.95 1"
@@ -96,8 +110,10 @@ def inertial(m: float, com, moments) -> str:
     )
 
 
-def geometry(kind: str, xyz, rpy, shape: str, color: str | None = None) -> str:
-    material = ""
+def geometry(
+    kind: str, xyz, rpy, shape: str, color: str | None = None, extra: str = ""
+) -> str:
+    material = extra
     if color is not None:
         material = f'      <material name=""><color rgba="{color}"/></material>\n'
     return (
@@ -179,7 +195,7 @@ def hand_links() -> str:
         out += inertial(FINGER_MASS, xyz, (2.5e-6, 2.5e-6, 1e-6))
         finger = '<box size="0.02 0.018 0.054"/>'
         out += geometry("visual", xyz, (0, 0, 0), finger, GREY)
-        out += geometry("collision", xyz, (0, 0, 0), finger)
+        out += geometry("collision", xyz, (0, 0, 0), finger, extra=FINGER_PAD)
         out += "  </link>\n"
     return out
 

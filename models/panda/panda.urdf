@@ -222,6 +222,13 @@
     <collision>
       <origin xyz="0 0.009 0.027" rpy="0 0 0"/>
       <geometry><box size="0.02 0.018 0.054"/></geometry>
+      <drake:proximity_properties>
+        <drake:compliant_hydroelastic/>
+        <drake:hydroelastic_modulus value="1e7"/>
+        <drake:hunt_crossley_dissipation value="5"/>
+        <drake:mu_dynamic value="1.0"/>
+        <drake:mu_static value="1.0"/>
+      </drake:proximity_properties>
     </collision>
   </link>
   <link name="panda_rightfinger">
@@ -238,6 +245,13 @@
     <collision>
       <origin xyz="0 -0.009 0.027" rpy="0 0 0"/>
       <geometry><box size="0.02 0.018 0.054"/></geometry>
+      <drake:proximity_properties>
+        <drake:compliant_hydroelastic/>
+        <drake:hydroelastic_modulus value="1e7"/>
+        <drake:hunt_crossley_dissipation value="5"/>
+        <drake:mu_dynamic value="1.0"/>
+        <drake:mu_static value="1.0"/>
+      </drake:proximity_properties>
     </collision>
   </link>
   <joint name="panda_joint1" type="revolute">

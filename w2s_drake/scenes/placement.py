@@ -9,6 +9,7 @@ already placed by ``clearance`` (signed distance) and penetrates its support by 
 
 from __future__ import annotations
 
+import dataclasses as dc
 import functools
 
 import numpy as np
@@ -74,6 +75,11 @@ class PlacementWorld:
         """The current pose of an object in the world."""
         body = self._plant.get_body(self.bodies.bodies[name])
         return self._plant.EvalBodyPoseInWorld(self._plant_context, body)
+
+    def put(self, name: str, X_WO: RigidTransform) -> None:
+        """Places ``name`` at X_WO unchecked, at rest (it may fall when simulated)."""
+        self._set_pose(name, X_WO)
+        self.placed.add(name)
 
     def try_pose(
         self,
@@ -229,6 +235,57 @@ def rest_pose(
     """X_WO with rotation R_WO, O over p_xy, lowest point on z = support_z (+0.5 mm)."""
     z_min = float((points_O @ R_WO.matrix().T)[:, 2].min())
     return RigidTransform(R_WO, [p_xy[0], p_xy[1], support_z - z_min + 5e-4])
+
+
+class UnstableRestError(RuntimeError):
+    """An object dropped on the table did not come to rest where it was put."""
+
+
+def settled_on_table(
+    obj: sp.SceneObject,
+    *,
+    decomposition: DecompositionConfig | None = None,
+    max_duration: float = 3.0,
+    max_roll: float = 0.05,
+) -> RigidTransform:
+    """Where ``obj`` (alone, free, at ``obj.X_WO`` on the table) comes to rest.
+
+    An object put down in an unstable pose (an egg on its tip) falls over; an episode
+    must not start with it still falling, so open scenes rest their objects first.
+    Raises UnstableRestError if it still moves after ``max_duration`` s or rolled
+    more than ``max_roll`` m from where it was put.
+    """
+    X_WO = obj.X_WO.GetDeterministicValue()
+    scene = sp.SceneSpec(target=dc.replace(obj, name="target", fixed=False))
+    # The station's step: contact jitter at a coarser step reads as motion.
+    world = PlacementWorld(scene, decomposition=decomposition, time_step=2e-3)
+    world.put("target", X_WO)
+    simulator = Simulator(world._diagram, world._context)
+    window = 0.2
+    X_prev = X_WO
+    while True:
+        simulator.AdvanceTo(world._context.get_time() + window)
+        X_now = world.pose("target")
+        # Still: over the last window it moved < 1 mm and tilted < 1 degree
+        # (velocities jitter in resting contact, displacements do not). A slow spin
+        # about the vertical is ignored: point contact on a flat face is one point,
+        # about which a resting box can creep.
+        moved = np.linalg.norm(X_now.translation() - X_prev.translation())
+        # The world's vertical in the object's frame: unchanged by a spin about it.
+        z_prev = X_prev.rotation().row(2)
+        z_now = X_now.rotation().row(2)
+        tilted = np.arccos(np.clip(z_prev @ z_now, -1.0, 1.0))
+        if moved < 1e-3 and tilted < np.deg2rad(1.0):
+            break
+        if world._context.get_time() >= max_duration:
+            raise UnstableRestError(f"{obj.name} still moves after {max_duration} s")
+        X_prev = X_now
+    world._lift_out_of_contact()
+    X_rest = world.pose("target")
+    rolled = np.linalg.norm((X_rest.translation() - X_WO.translation())[:2])
+    if rolled > max_roll:
+        raise UnstableRestError(f"{obj.name} rolled {rolled * 100:.1f} cm")
+    return X_rest
 
 
 def footprint_radius(points_O: np.ndarray, R_WO: RotationMatrix) -> float:

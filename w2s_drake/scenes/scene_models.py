@@ -14,11 +14,14 @@ turns those labels into roles.
 from __future__ import annotations
 
 import dataclasses as dc
+import functools
 from typing import NamedTuple
 
 import numpy as np
+import trimesh
 from pydrake.geometry import (
     AddContactMaterial,
+    AddRigidHydroelasticProperties,
     Box,
     Convex,
     Cylinder,
@@ -153,6 +156,12 @@ def _add_object(plant, obj: sp.SceneObject, X_WO, field, decomposition):
     AddContactMaterial(
         friction=CoulombFriction(friction, friction), properties=proximity
     )
+    # Rigid hydroelastic, for the soft finger pads (models/panda); every other pair
+    # has no compliant side and falls back to point contact.
+    rigid = ProximityProperties(proximity)
+    # The hint sets the rigid mesh of a primitive cylinder or sphere (5 mm edges);
+    # convex pieces and boxes use their own surfaces.
+    AddRigidHydroelasticProperties(resolution_hint=5e-3, properties=rigid)
     for i, shape in enumerate(visuals):
         plant.RegisterVisualGeometry(
             body,
@@ -162,14 +171,29 @@ def _add_object(plant, obj: sp.SceneObject, X_WO, field, decomposition):
             np.asarray(obj.rgba),
         )
     for i, shape in enumerate(collisions):
+        properties = rigid if _hydroelastic_ok(shape) else proximity
         plant.RegisterCollisionGeometry(
-            body, RigidTransform(), shape, f"{obj.name}_collision_{i}", proximity
+            body, RigidTransform(), shape, f"{obj.name}_collision_{i}", properties
         )
     if obj.fixed:
         plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WO)
     else:
         plant.SetDefaultFloatingBaseBodyPose(body, X_WO)
     return body
+
+
+def _hydroelastic_ok(shape) -> bool:
+    """False for a flat or needle-thin convex piece, whose hydroelastic mesh Drake
+    cannot build (coacd occasionally emits one); such a piece stays point contact."""
+    if not isinstance(shape, Convex):
+        return True
+    return _piece_is_solid(str(shape.source().path()))
+
+
+@functools.lru_cache(maxsize=4096)
+def _piece_is_solid(path: str) -> bool:
+    hull = trimesh.load(path, force="mesh").convex_hull
+    return bool(hull.volume > 1e-9 and min(hull.extents) > 1e-4)
 
 
 def _drake_geometry(obj: sp.SceneObject, field: str, decomposition):

@@ -30,8 +30,9 @@ from w2s_drake.scenes import spec as sp
 from w2s_drake.skills.grasp_annotations import ANNOTATION_VERSION
 
 PREGRASP = 0.08
-# Bump when the validation changes, so cached verdicts are not reused.
-VALIDATION_VERSION = 2
+# Bump when the validation or the contact physics changes, so cached verdicts are
+# not reused (3: soft hydroelastic finger pads).
+VALIDATION_VERSION = 3
 
 
 def validate_grasp_in_station(

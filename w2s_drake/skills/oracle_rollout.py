@@ -9,6 +9,7 @@ import hashlib
 import time
 
 import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
@@ -27,7 +28,12 @@ from w2s_drake.scenes import library as lib
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.decomposition import DecompositionConfig
 from w2s_drake.scenes.mesh import mesh_hash
-from w2s_drake.scenes.placement import collision_points, rest_pose
+from w2s_drake.scenes.placement import (
+    UnstableRestError,
+    collision_points,
+    rest_pose,
+    settled_on_table,
+)
 from w2s_drake.skills.episode import EpisodeRecord, EpisodeSpec
 from w2s_drake.skills.grasp_annotations import Grasp, load_or_sample_grasps
 from w2s_drake.skills.grasp_validation import (
@@ -52,18 +58,15 @@ START_DISTANCE = (0.15, 0.40)
 START_ELEVATION = (np.deg2rad(35), np.deg2rad(80))
 # Camera pose in the TCP frame.
 X_TcpCamera = panda.X_HandTcp.inverse() @ panda.X_HandCamera
+# Largest tilt of an object as it is put down on the table, rad.
+PLACEMENT_TILT = np.deg2rad(2.0)
 
 
 # An object slower than this is at rest, m/s; how long a placed object may take to
 # come to rest after the retreat, s (objects rock in bowls and roll in trays).
 REST_SPEED = 0.01
 REST_WAIT_S = 5.0
-
-
-def _speed(body, plant_context) -> float:
-    return float(
-        np.linalg.norm(body.EvalSpatialVelocityInWorld(plant_context).translational())
-    )
+REST_WINDOW_S = 0.2
 
 
 class EpisodeSetupError(RuntimeError):
@@ -87,10 +90,17 @@ def table_object(
     obj = instance.scene_object(name=name, rgba=rgba, config=decomposition)
     points = collision_points(obj.shape, decomposition)
     r, phi = rng.uniform(*radius), rng.uniform(*bearing)
-    R_WO = RotationMatrix.MakeZRotation(rng.uniform(-np.pi, np.pi))
+    # Put down with a small placement error (up to PLACEMENT_TILT) so that an
+    # object upright in an unstable pose falls over before the episode, not in it.
+    axis = rng.uniform(-np.pi, np.pi)
+    tilt = RotationMatrix(
+        AngleAxis(rng.uniform(0, PLACEMENT_TILT), [np.cos(axis), np.sin(axis), 0.0])
+    )
+    R_WO = tilt @ RotationMatrix.MakeZRotation(rng.uniform(-np.pi, np.pi))
     obj.X_WO = Transform(
         rest_pose(points, R_WO, (r * np.cos(phi), r * np.sin(phi)), 0.0)
     )
+    obj.X_WO = Transform(settled_on_table(obj, decomposition=decomposition))
     return obj, instance
 
 
@@ -172,18 +182,21 @@ class RolloutConfig:
     max_object_tries: int = 12
     max_start_tries: int = 12
     max_grasp_validations: int = 4
-    video: bool = False
 
 
 def run_oracle_episode(
-    spec: EpisodeSpec, config: RolloutConfig | None = None
+    spec: EpisodeSpec,
+    config: RolloutConfig | None = None,
+    *,
+    video_path: str | None = None,
 ) -> EpisodeRecord:
-    """Runs one scripted-expert episode; see the module docstring."""
+    """Runs one scripted-expert episode; see the module docstring. With
+    ``video_path`` (.mp4) the episode is also filmed by the scene camera."""
     config = config or RolloutConfig()
     if spec.task != "grasp":
         from w2s_drake.skills.place_rollout import run_place_oracle_episode
 
-        return run_place_oracle_episode(spec, config)
+        return run_place_oracle_episode(spec, config, video_path=video_path)
     timings: dict[str, float] = {}
     start = time.perf_counter()
     rng = np.random.default_rng([spec.seed, 0xD3])
@@ -198,6 +211,7 @@ def run_oracle_episode(
         policy=WaypointOracle(grasp_waypoints(X_WG, PREGRASP), config.oracle),
         object_source=instance.source,
         timings=timings,
+        video_path=video_path,
     )
     return record
 
@@ -205,9 +219,13 @@ def run_oracle_episode(
 def _grasp_setup(rng, spec, config, decomposition):
     reasons = []
     for _ in range(config.max_object_tries):
-        scene, instance = open_grasp_scene(
-            rng, split=spec.split, decomposition=decomposition
-        )
+        try:
+            scene, instance = open_grasp_scene(
+                rng, split=spec.split, decomposition=decomposition
+            )
+        except UnstableRestError as e:
+            reasons.append(str(e))
+            continue
         mesh = lib.LibraryObject.mesh(instance)
         cache = decomposition.cache_root()
         grasps = load_or_sample_grasps(
@@ -324,7 +342,8 @@ def execute_skill_episode(
 ) -> EpisodeRecord:
     """Runs ``policy`` through the skill execution in the station from q0 and judges
     the outcome. Shared by oracles, learnt skills and baselines. ``judge(station,
-    plant_context) -> (success, reason)`` decides a place episode."""
+    plant_context, speed) -> (success, reason)`` decides a place episode; speed is
+    the object's mean speed over the last REST_WINDOW_S, m/s."""
     t0 = time.perf_counter()
     execution = execution or ExecutionConfig(task=spec.task)
     width0 = 2 * panda.FINGER_MAX if initial_width is None else initial_width
@@ -382,9 +401,16 @@ def execute_skill_episode(
         monitor.GetMyContextFromRoot(context)
     ):
         # "Comes to rest": give a rocking or rolling object up to REST_WAIT_S more.
+        # Rest is judged on the mean speed over a window: the instantaneous speed of
+        # an object resting on many convex pieces jitters in the discrete contact.
         t_end = context.get_time() + REST_WAIT_S
-        while context.get_time() < t_end and _speed(body, plant_context) > REST_SPEED:
-            simulator.AdvanceTo(context.get_time() + dt)
+        while True:
+            p0 = body.EvalPoseInWorld(plant_context).translation()
+            simulator.AdvanceTo(context.get_time() + REST_WINDOW_S)
+            p1 = body.EvalPoseInWorld(plant_context).translation()
+            rest_speed = float(np.linalg.norm(p1 - p0)) / REST_WINDOW_S
+            if rest_speed < REST_SPEED or context.get_time() >= t_end:
+                break
     timings["rollout_s"] = time.perf_counter() - t1
     timings["sim_s"] = context.get_time()
 
@@ -398,7 +424,7 @@ def execute_skill_episode(
         success = grasp_succeeded(np.array(z_hold), z0)
         reason = "" if success else "object not held after the lift"
     else:
-        success, reason = judge(station, plant_context)
+        success, reason = judge(station, plant_context, rest_speed)
     if recorder is not None and recorder.num_frames:
         recorder.save(video_path)
     log = executor.log

@@ -18,7 +18,7 @@ from w2s_drake.evaluation.outcome import ContainerGeometry, placed_in_container
 from w2s_drake.robot import panda
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.decomposition import DecompositionConfig
-from w2s_drake.scenes.placement import collision_points
+from w2s_drake.scenes.placement import UnstableRestError, collision_points
 from w2s_drake.scenes.scene_models import find_interpenetrations
 from w2s_drake.skills.episode import EpisodeRecord, EpisodeSpec
 from w2s_drake.skills.grasp_annotations import load_or_sample_grasps
@@ -125,16 +125,19 @@ def _place_start(rng, spec, config, decomposition, held):
     )
 
     held_instance, held_obj, X_OG, width = held
-    container, box = table_object(
-        rng,
-        kind="container",
-        name="container",
-        rgba=CONTAINER_RGBA,
-        split=spec.split,
-        radius=CONTAINER_RADIUS,
-        bearing=CONTAINER_BEARING,
-        decomposition=decomposition,
-    )
+    try:
+        container, box = table_object(
+            rng,
+            kind="container",
+            name="container",
+            rgba=CONTAINER_RGBA,
+            split=spec.split,
+            radius=CONTAINER_RADIUS,
+            bearing=CONTAINER_BEARING,
+            decomposition=decomposition,
+        )
+    except UnstableRestError as e:
+        raise EpisodeSetupError(str(e)) from e
     X_WK = container.X_WO.GetDeterministicValue()
     geometry = container_geometry(box.mesh())
     held_points = collision_points(held_obj.shape, decomposition)
@@ -179,7 +182,9 @@ def _place_start(rng, spec, config, decomposition, held):
     )
 
 
-def run_place_oracle_episode(spec: EpisodeSpec, config) -> EpisodeRecord:
+def run_place_oracle_episode(
+    spec: EpisodeSpec, config, *, video_path: str | None = None
+) -> EpisodeRecord:
     """The place oracle's episode (see the module docstring)."""
     from w2s_drake.skills.oracle_rollout import execute_skill_episode
 
@@ -218,16 +223,15 @@ def run_place_oracle_episode(spec: EpisodeSpec, config) -> EpisodeRecord:
         min_tcp_z=rim_W + FINGER_RIM_CLEARANCE + hand_below,
     )
 
-    def judge(station, plant_context):
+    def judge(station, plant_context, speed):
         body = station.plant.get_body(station.scene_bodies.target)
         X_KO = X_WK.inverse() @ body.EvalPoseInWorld(plant_context)
-        V = body.EvalSpatialVelocityInWorld(plant_context)
         bottom = float((held_points @ X_KO.rotation().matrix().T)[:, 2].min())
         return placed_in_container(
             X_KO @ body.default_com(),
             bottom + X_KO.translation()[2],
             geometry,
-            speed=float(np.linalg.norm(V.translational())),
+            speed=speed,
         )
 
     return execute_skill_episode(
@@ -242,5 +246,5 @@ def run_place_oracle_episode(spec: EpisodeSpec, config) -> EpisodeRecord:
         initial_width=width,
         execution=ExecutionConfig(task="place", settle_s=0.3),
         judge=judge,
-        video_path=None,
+        video_path=video_path,
     )
