@@ -17,6 +17,7 @@ VERBS = {
     "demos": "w2s_drake.cli.demos",
     "bench": "w2s_drake.cli.bench",
     "train-skill": "w2s_drake.cli.train_skill",
+    "eval-skill": "w2s_drake.cli.eval_skill",
 }
 
 

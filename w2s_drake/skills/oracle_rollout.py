@@ -189,14 +189,19 @@ def run_oracle_episode(
     config: RolloutConfig | None = None,
     *,
     video_path: str | None = None,
+    policy=None,
 ) -> EpisodeRecord:
     """Runs one scripted-expert episode; see the module docstring. With
-    ``video_path`` (.mp4) the episode is also filmed by the scene camera."""
+    ``video_path`` (.mp4) the episode is also filmed by the scene camera. With a
+    ``policy`` (a SkillPolicy, e.g. a learnt skill) that policy runs instead of the
+    oracle in the very same episode: scene, start and sensor noise."""
     config = config or RolloutConfig()
     if spec.task != "grasp":
         from w2s_drake.skills.place_rollout import run_place_oracle_episode
 
-        return run_place_oracle_episode(spec, config, video_path=video_path)
+        return run_place_oracle_episode(
+            spec, config, video_path=video_path, policy=policy
+        )
     timings: dict[str, float] = {}
     start = time.perf_counter()
     rng = np.random.default_rng([spec.seed, 0xD3])
@@ -208,7 +213,7 @@ def run_oracle_episode(
         spec=spec,
         scene=scene,
         q0=q0,
-        policy=WaypointOracle(grasp_waypoints(X_WG, PREGRASP), config.oracle),
+        policy=policy or WaypointOracle(grasp_waypoints(X_WG, PREGRASP), config.oracle),
         object_source=instance.source,
         timings=timings,
         video_path=video_path,

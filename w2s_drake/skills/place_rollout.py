@@ -24,7 +24,11 @@ from w2s_drake.skills.episode import EpisodeRecord, EpisodeSpec
 from w2s_drake.skills.grasp_annotations import load_or_sample_grasps
 from w2s_drake.skills.grasp_validation import GraspValidityCache, iter_valid_grasps
 from w2s_drake.skills.oracles import WaypointOracle, place_waypoints
-from w2s_drake.skills.skill_execution import ExecutionConfig
+from w2s_drake.skills.skill_execution import (
+    ExecutionConfig,
+    TcpDiffIk,
+    kinematic_dry_run,
+)
 
 CONTAINER_RGBA = [0.2, 0.45, 0.85, 1.0]
 HELD_RGBA = [0.85, 0.55, 0.15, 1.0]
@@ -75,9 +79,12 @@ def _held_grasp(rng, split, decomposition, config):
     from w2s_drake.skills.oracle_rollout import open_grasp_scene, world_grasps
 
     for _ in range(config.max_object_tries):
-        scene, instance = open_grasp_scene(
-            rng, split=split, decomposition=decomposition
-        )
+        try:
+            scene, instance = open_grasp_scene(
+                rng, split=split, decomposition=decomposition
+            )
+        except UnstableRestError:
+            continue
         cache = decomposition.cache_root()
         grasps = load_or_sample_grasps(
             mesh=instance.mesh(), source=instance.source, cache_root=cache
@@ -143,6 +150,10 @@ def _place_start(rng, spec, config, decomposition, held):
     held_points = collision_points(held_obj.shape, decomposition)
     X_GO = X_OG.inverse()
     width = _clear_width(held_points, X_GO, width)
+    arm, arm_model = MakeRobotDiagram(scene=None)
+    diff_ik = TcpDiffIk(
+        plant=arm.plant(), model=arm_model, dt=1 / 30, velocity_scale=0.5
+    )
     for _ in range(config.max_start_tries):
         X_WE0 = start_pose(rng, X_WK.translation())
         X_WO = X_WE0 @ X_GO
@@ -176,27 +187,25 @@ def _place_start(rng, spec, config, decomposition, held):
         )
         if find_interpenetrations(robot.plant(), plant_context, tolerance=2e-3):
             continue  # the arm folded onto itself or onto the object
+        # The oracle must get to its release from here without running into a
+        # joint limit (a start near one can leave the straight path unreachable).
+        policy = WaypointOracle(
+            _waypoints(X_WE0, X_WK, X_GO, held_points, geometry, width),
+            config.oracle,
+        )
+        reached, _ = kinematic_dry_run(
+            diff_ik=diff_ik, policy=policy, q0=q0, max_steps=200
+        )
+        if not reached:
+            continue
         return scene, held_instance, box, X_WE0, q0, width, geometry, X_GO, held_points
     raise EpisodeSetupError(
         f"{box.source}: no reachable start holding {held_instance.source}"
     )
 
 
-def run_place_oracle_episode(
-    spec: EpisodeSpec, config, *, video_path: str | None = None
-) -> EpisodeRecord:
-    """The place oracle's episode (see the module docstring)."""
-    from w2s_drake.skills.oracle_rollout import execute_skill_episode
-
-    timings: dict[str, float] = {}
-    start = time.perf_counter()
-    rng = np.random.default_rng([spec.seed, 0x9A])
-    decomposition = DecompositionConfig()
-    scene, held, box, X_WE0, q0, width, geometry, X_GO, held_points = _place_scene(
-        rng, spec, config, decomposition
-    )
-    timings["setup_s"] = time.perf_counter() - start
-    X_WK = scene.container.X_WO.GetDeterministicValue()
+def _waypoints(X_WE0, X_WK, X_GO, held_points, geometry, width) -> list:
+    """The place oracle's waypoints from start X_WE0 over container K (at X_WK)."""
     X_WO0 = X_WE0 @ X_GO
     p_W = held_points @ X_WO0.rotation().matrix().T + X_WO0.translation()
     below = float(X_WE0.translation()[2] - p_W[:, 2].min())
@@ -214,7 +223,7 @@ def run_place_oracle_episode(
     )
     hand_below = float(-(corners_E @ X_WE0.rotation().matrix().T)[:, 2].min())
     rim_W = X_WK.translation()[2] + geometry.rim_z
-    waypoints = place_waypoints(
+    return place_waypoints(
         X_WE0=X_WE0,
         p_WK_floor=p_floor,
         object_bottom_below_tcp=below,
@@ -222,6 +231,25 @@ def run_place_oracle_episode(
         release_height=RELEASE_HEIGHT,
         min_tcp_z=rim_W + FINGER_RIM_CLEARANCE + hand_below,
     )
+
+
+def run_place_oracle_episode(
+    spec: EpisodeSpec, config, *, video_path: str | None = None, policy=None
+) -> EpisodeRecord:
+    """The place oracle's episode (see the module docstring); ``policy`` replaces
+    the oracle in the same episode."""
+    from w2s_drake.skills.oracle_rollout import execute_skill_episode
+
+    timings: dict[str, float] = {}
+    start = time.perf_counter()
+    rng = np.random.default_rng([spec.seed, 0x9A])
+    decomposition = DecompositionConfig()
+    scene, held, box, X_WE0, q0, width, geometry, X_GO, held_points = _place_scene(
+        rng, spec, config, decomposition
+    )
+    timings["setup_s"] = time.perf_counter() - start
+    X_WK = scene.container.X_WO.GetDeterministicValue()
+    waypoints = _waypoints(X_WE0, X_WK, X_GO, held_points, geometry, width)
 
     def judge(station, plant_context, speed):
         body = station.plant.get_body(station.scene_bodies.target)
@@ -238,7 +266,7 @@ def run_place_oracle_episode(
         spec=spec,
         scene=scene,
         q0=q0,
-        policy=WaypointOracle(waypoints, config.oracle),
+        policy=policy or WaypointOracle(waypoints, config.oracle),
         object_source=f"{held.source}->{box.source}",
         timings=timings,
         # Open just enough for the pads to clear the object (the closed command

@@ -1,0 +1,71 @@
+"""``w2s eval-skill``: a learnt skill against the oracle on the same episodes.
+
+    w2s eval-skill --task grasp --checkpoint models/skills/grasp_cpu \\
+        --episodes 200 --split test --out out/eval/grasp --backend ray --workers 2
+
+Runs the learnt skill from close-proximity starts in open scenes on objects of
+``--split`` (test: never seen in training) and the oracle on the same episodes;
+prints both success rates. Rerun the same command to resume. Exit status: 0 done,
+2 bad input, 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from w2s_drake.evaluation.skill_evaluation import SkillEvalConfig, evaluate_skill
+from w2s_drake.executor import BACKENDS, ExecutorConfig
+from w2s_drake.skills.episode import TASKS
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "eval-skill",
+        help="success rate of a learnt skill and of the oracle on the same episodes",
+        description=__doc__.split("\n\n")[2].replace("\n", " "),
+    )
+    p.add_argument("--task", required=True, help=f"one of {', '.join(TASKS)}")
+    p.add_argument("--checkpoint", required=True, help="learnt skill directory")
+    p.add_argument("--weights", default="best", help="best (default) or last")
+    p.add_argument("--episodes", type=int, default=200, help="episodes (default 200)")
+    p.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    p.add_argument("--split", default="test", help="object split (default test)")
+    p.add_argument("--out", required=True, help="results directory")
+    p.add_argument("--no-oracle", action="store_true", help="learnt skill only")
+    p.add_argument("--workers", type=int, default=1, help="parallel episodes")
+    p.add_argument("--backend", default="serial", help=f"one of {', '.join(BACKENDS)}")
+    p.add_argument("--ray-address", default=None, help="existing Ray cluster address")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="JSON summary on the last line")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    config = SkillEvalConfig(
+        task=args.task,
+        checkpoint=args.checkpoint,
+        weights=args.weights,
+        episodes=args.episodes,
+        seed=args.seed,
+        split=args.split,
+        oracle=not args.no_oracle,
+        out=args.out,
+        executor=ExecutorConfig(
+            backend=args.backend, workers=args.workers, ray_address=args.ray_address
+        ),
+    )
+    summary = evaluate_skill(config, progress=not args.no_progress)
+    for name in ("learnt", "oracle"):
+        if name in summary:
+            s = summary[name]
+            reasons = ", ".join(f"{k} {v}" for k, v in s["failure_reasons"].items())
+            print(
+                f"{config.task} {name}: {s['succeeded']}/{s['episodes']} "
+                f"({100 * s['success_rate']:.1f}%) on {config.split} objects"
+                + (f"; failures: {reasons}" if reasons else "")
+            )
+    print(f"results: {config.out}")
+    if args.json:
+        print(json.dumps(summary, sort_keys=True))
+    return 0

@@ -1,0 +1,292 @@
+"""A learnt skill against the oracle, on the same close-proximity episodes.
+
+``evaluate_skill(config)`` runs ``episodes`` open-scene episodes (seeded as
+``w2s demos`` seeds them, objects from ``split``, by default the test objects no
+skill saw in training) with the learnt policy, and, unless ``oracle`` is off, the
+scripted oracle on exactly the same episodes: same scene, start and sensor noise.
+Outcomes follow DESIGN §5 (evaluation/outcome.py).
+
+Results go to ``out``: ``config.yaml``, ``results.jsonl`` (one line per finished
+episode and policy, appended and fsynced; a rerun of the same config resumes after
+the last complete line), ``summary.json`` (rates, failure reasons, per category) and
+``success_by_category.png``.
+"""
+
+import dataclasses as dc
+import functools
+import json
+import os
+import time
+from collections import Counter, defaultdict
+from pathlib import Path
+from typing import Optional
+
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+
+from w2s_drake.executor import ExecutorConfig, map_unordered
+from w2s_drake.fileio import atomic_write, atomic_write_json, atomic_write_text
+from w2s_drake.skills.demo_run import episode_seed
+from w2s_drake.skills.episode import TASKS, EpisodeSpec
+
+RESULTS = "results.jsonl"
+SUMMARY = "summary.json"
+PLOT = "success_by_category.png"
+CONFIG = "config.yaml"
+EPISODE_FN = "w2s_drake.evaluation.skill_evaluation:run_eval_item"
+# Fields that must agree for a directory to be resumed.
+IDENTITY = ("task", "checkpoint", "weights", "seed", "split", "episode_fn")
+
+
+@dc.dataclass
+class SkillEvalConfig:
+    """One evaluation run. Round-trips through YAML (config.yaml)."""
+
+    # "grasp" or "place".
+    task: str = "grasp"
+    # The learnt skill's checkpoint directory (w2s train-skill --out).
+    checkpoint: str = ""
+    # "best" (lowest validation loss) or "last" weights.
+    weights: str = "best"
+    # Episodes (indices 0..episodes-1, seeds episode_seed(seed, i)).
+    episodes: int = 200
+    seed: int = 0
+    # Object split: "test" (never trained on), "val" or "train".
+    split: str = "test"
+    # Also run the oracle on the same episodes.
+    oracle: bool = True
+    out: str = "out/eval"
+    executor: ExecutorConfig = dc.field(default_factory=ExecutorConfig)
+    # "module:function" taking an EvalItem and returning a result row.
+    episode_fn: str = EPISODE_FN
+
+    def __post_init__(self):
+        if self.task not in TASKS:
+            raise ValueError(f"task {self.task!r} is not one of {TASKS}")
+        if self.weights not in ("best", "last"):
+            raise ValueError(f"weights must be best or last, got {self.weights!r}")
+        if not isinstance(self.episodes, int) or self.episodes < 1:
+            raise ValueError(f"episodes must be >= 1, got {self.episodes!r}")
+        if self.split not in ("train", "val", "test"):
+            raise ValueError(f"split {self.split!r} is not train, val or test")
+
+
+@dc.dataclass(frozen=True)
+class EvalItem:
+    """One episode for one policy; picklable, for the executor."""
+
+    spec: EpisodeSpec
+    # The learnt skill's directory, or None for the oracle.
+    checkpoint: Optional[str]
+    weights: str = "best"
+
+    @property
+    def policy_name(self) -> str:
+        return "oracle" if self.checkpoint is None else "learnt"
+
+
+@functools.lru_cache(maxsize=4)
+def _learnt_policy(checkpoint: str, weights: str):
+    from w2s_drake.skills.bc_policy import BCSkillPolicy
+
+    # One torch thread: the worker's other core runs another episode.
+    return BCSkillPolicy(Path(checkpoint), weights=weights, num_threads=1)
+
+
+def run_eval_item(item: EvalItem) -> dict:
+    """Runs one episode (in a worker); returns its outcome as a JSON-able dict."""
+    from w2s_drake.skills.oracle_rollout import run_oracle_episode
+
+    t0 = time.perf_counter()
+    policy = None
+    if item.checkpoint is not None:
+        policy = _learnt_policy(item.checkpoint, item.weights)
+        if policy.task != item.spec.task:
+            raise ValueError(
+                f"{item.checkpoint} is a {policy.task} skill, not {item.spec.task}"
+            )
+    record = run_oracle_episode(item.spec, policy=policy)
+    return {
+        "index": item.spec.index,
+        "seed": item.spec.seed,
+        "policy": item.policy_name,
+        "success": record.success,
+        "collision": record.collision,
+        "failure_reason": record.failure_reason,
+        "object_source": record.object_source,
+        "num_steps": record.num_steps,
+        "wall_s": time.perf_counter() - t0,
+    }
+
+
+def _items(config: SkillEvalConfig) -> list[EvalItem]:
+    items = []
+    for i in range(config.episodes):
+        spec = EpisodeSpec(
+            task=config.task,
+            index=i,
+            seed=episode_seed(config.seed, i),
+            split=config.split,
+        )
+        items.append(EvalItem(spec, str(config.checkpoint), config.weights))
+        if config.oracle:
+            items.append(EvalItem(spec, None, config.weights))
+    return items
+
+
+def _read_results(path: Path) -> list[dict]:
+    """The complete lines of results.jsonl (a torn last line is dropped)."""
+    if not path.is_file():
+        return []
+    rows = []
+    for line in path.read_text().splitlines():
+        try:
+            rows.append(json.loads(line))
+        except json.JSONDecodeError:
+            break
+    return rows
+
+
+def _check_resumable(config: SkillEvalConfig, out: Path) -> None:
+    path = out / CONFIG
+    if not path.is_file():
+        return
+    old = yaml_load_typed(schema=SkillEvalConfig, filename=str(path))
+    for name in IDENTITY:
+        if getattr(old, name) != getattr(config, name):
+            raise ValueError(
+                f"{out} holds an evaluation with {name}={getattr(old, name)!r}, not "
+                f"{getattr(config, name)!r}: use another --out or the same settings"
+            )
+
+
+def evaluate_skill(config: SkillEvalConfig, *, progress: bool = False) -> dict:
+    """Runs (or resumes) the evaluation; writes and returns the summary."""
+    # Checked here, not in __post_init__: yaml_load_typed builds a default first.
+    if not (Path(config.checkpoint) / "config.yaml").is_file():
+        raise ValueError(
+            f"checkpoint {config.checkpoint!r} is not a skill checkpoint directory "
+            "(no config.yaml; train one with w2s train-skill)"
+        )
+    out = Path(config.out)
+    out.mkdir(parents=True, exist_ok=True)
+    _check_resumable(config, out)
+    atomic_write_text(out / CONFIG, yaml_dump_typed(config))
+    results_path = out / RESULTS
+    rows = _read_results(results_path)
+    # Rewrite without a torn tail before appending.
+    atomic_write_text(results_path, "".join(json.dumps(r) + "\n" for r in rows))
+    done = {(r["index"], r["policy"]) for r in rows}
+    todo = [
+        item
+        for item in _items(config)
+        if (item.spec.index, item.policy_name) not in done
+    ]
+    with results_path.open("a") as f:
+        for item, outcome in map_unordered(
+            config.episode_fn,
+            todo,
+            config=config.executor,
+            progress=progress,
+            desc=f"{config.task} evaluation",
+        ):
+            if outcome.ok:
+                row = outcome.value
+            else:
+                row = {
+                    "index": item.spec.index,
+                    "seed": item.spec.seed,
+                    "policy": item.policy_name,
+                    "success": False,
+                    "collision": False,
+                    "failure_reason": f"error: {outcome.error}",
+                    "object_source": "",
+                    "num_steps": 0,
+                    "wall_s": outcome.seconds,
+                }
+            f.write(json.dumps(row) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+            rows.append(row)
+    summary = summarise(rows, config)
+    atomic_write_json(out / SUMMARY, summary)
+    plot_by_category(summary, out / PLOT)
+    return summary
+
+
+def _category(source: str) -> str:
+    """The held or target object's category ("bolt/8/0" -> "bolt"; place episodes
+    "bolt/8/0->bowl/9/0" -> "bowl", the container being what varies)."""
+    part = source.split("->")[-1] if source else ""
+    return part.split("/")[0] if part else "(setup failed)"
+
+
+def summarise(rows: list[dict], config: SkillEvalConfig) -> dict:
+    """Rates per policy over the episodes of ``config`` (latest row per episode)."""
+    latest = {
+        (r["index"], r["policy"]): r for r in rows if r["index"] < config.episodes
+    }
+    summary = {"task": config.task, "split": config.split, "seed": config.seed}
+    summary["checkpoint"] = config.checkpoint
+    for name in ("learnt", "oracle"):
+        mine = [r for (i, p), r in sorted(latest.items()) if p == name]
+        if not mine:
+            continue
+        reasons = Counter(
+            r["failure_reason"].split(":")[0] for r in mine if not r["success"]
+        )
+        per_category = defaultdict(lambda: [0, 0])
+        for r in mine:
+            per_category[_category(r["object_source"])][0] += int(r["success"])
+            per_category[_category(r["object_source"])][1] += 1
+        summary[name] = {
+            "episodes": len(mine),
+            "succeeded": sum(r["success"] for r in mine),
+            "success_rate": sum(r["success"] for r in mine) / len(mine),
+            "collisions": sum(r["collision"] for r in mine),
+            "failure_reasons": dict(reasons.most_common()),
+            "per_category": {k: v for k, v in sorted(per_category.items())},
+        }
+    if "learnt" in summary and "oracle" in summary:
+        both = [
+            (latest[(i, "learnt")]["success"], latest[(i, "oracle")]["success"])
+            for (i, p) in latest
+            if p == "learnt" and (i, "oracle") in latest
+        ]
+        summary["paired"] = {
+            "both": sum(a and b for a, b in both),
+            "learnt_only": sum(a and not b for a, b in both),
+            "oracle_only": sum(b and not a for a, b in both),
+            "neither": sum(not a and not b for a, b in both),
+        }
+    return summary
+
+
+def plot_by_category(summary: dict, path: Path) -> None:
+    """Bar chart of the success rate per object category, learnt vs oracle."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [n for n in ("learnt", "oracle") if n in summary]
+    categories = sorted(set().union(*(summary[n]["per_category"] for n in names)))
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.28 * len(categories) + 2), 3.6))
+    width = 0.8 / len(names)
+    for k, name in enumerate(names):
+        per = summary[name]["per_category"]
+        rates = [per[c][0] / per[c][1] if c in per else 0.0 for c in categories]
+        xs = [i + (k - (len(names) - 1) / 2) * width for i in range(len(categories))]
+        label = f"{name} ({100 * summary[name]['success_rate']:.1f}%)"
+        ax.bar(xs, rates, width=width, label=label)
+    ax.set_xticks(range(len(categories)))
+    ax.set_xticklabels(categories, rotation=75, fontsize=7)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("success rate")
+    ax.set_title(
+        f"{summary['task']} on {summary['split']} objects, "
+        f"{summary[names[0]]['episodes']} episodes"
+    )
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    atomic_write(path, lambda p: fig.savefig(p, format="png", dpi=120))
+    plt.close(fig)
