@@ -2,7 +2,7 @@ task: grasp
 episodes: 200
 seed: 1
 split: val
-out: data/oracle_val_grasp_v3
+out: data/oracle_val_grasp_v5
 shard_size: 50
 executor:
   backend: ray
