@@ -19,7 +19,7 @@ def test_scripted_grasp_lifts_the_box_deterministically():
 @pytest.mark.slow
 def test_w2s_demo_writes_an_mp4_that_shows_motion(tmp_path, capsys):
     video = tmp_path / "demo.mp4"
-    assert main(["demo", "--video", str(video), "--json"]) == 0
+    assert main(["demo", "--scripted", "--video", str(video), "--json"]) == 0
     frames = [f for f in imageio.get_reader(video)]
     assert len(frames) > 150 and frames[0].shape == (480, 640, 3)
     assert np.abs(frames[0].astype(int) - frames[-1].astype(int)).mean() > 1.0
@@ -30,3 +30,17 @@ def test_w2s_demo_writes_an_mp4_that_shows_motion(tmp_path, capsys):
 def test_bad_demo_config_is_rejected():
     with pytest.raises(ValueError, match="too wide"):
         StationDemoConfig(box_size=[0.09, 0.09, 0.1])
+
+
+def test_the_learnt_demo_names_a_missing_checkpoint(tmp_path, capsys):
+    code = main(
+        [
+            "demo",
+            "--grasp-skill",
+            str(tmp_path / "none"),
+            "--video",
+            str(tmp_path / "demo.mp4"),
+        ]
+    )
+    assert code == 2
+    assert "no grasp skill checkpoint" in capsys.readouterr().err
