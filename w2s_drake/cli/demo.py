@@ -55,6 +55,19 @@ def run(args: argparse.Namespace) -> int:
         config.grasp_skill = args.grasp_skill
     if args.place_skill:
         config.place_skill = args.place_skill
+    # A shipped skill that is not there yet is skipped, saying so; a checkpoint
+    # named on the command line must exist.
+    tasks = []
+    for task, given in (("grasp", args.grasp_skill), ("place", args.place_skill)):
+        path = Path(getattr(config, f"{task}_skill"))
+        if given or (path / "config.yaml").is_file():
+            tasks.append(task)
+        else:
+            print(f"no shipped {task} skill under {path}: its episode is skipped")
+    if not tasks:
+        print("no learnt skills shipped: running the scripted station demo")
+        return _scripted(args, video)
+    config.tasks = tasks
     _save_config(video, config)
     episodes = run_skill_demo(config, video=video)
     for e in episodes:

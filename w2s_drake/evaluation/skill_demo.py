@@ -30,6 +30,8 @@ class SkillDemoConfig:
     grasp_seed: int = 0
     place_seed: int = 0
     split: str = "test"
+    # The skills to run, in order.
+    tasks: list[str] = dc.field(default_factory=lambda: ["grasp", "place"])
 
 
 @dc.dataclass
@@ -50,10 +52,9 @@ def run_skill_demo(
     from w2s_drake.skills.oracle_rollout import run_oracle_episode
 
     episodes, parts = [], []
-    for task, checkpoint, seed in (
-        ("grasp", config.grasp_skill, config.grasp_seed),
-        ("place", config.place_skill, config.place_seed),
-    ):
+    for task in config.tasks:
+        checkpoint = getattr(config, f"{task}_skill")
+        seed = getattr(config, f"{task}_seed")
         if not (Path(checkpoint) / "config.yaml").is_file():
             raise FileNotFoundError(
                 f"{checkpoint}: no {task} skill checkpoint (train one with "
