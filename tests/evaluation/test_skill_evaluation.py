@@ -93,3 +93,46 @@ def test_a_missing_checkpoint_is_a_clear_error(tmp_path, capsys):
     )
     assert code == 2
     assert "not a skill checkpoint directory" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_a_real_checkpoint_runs_in_the_oracles_episode(tmp_path):
+    """A tiny (untrained-quality) policy drives a real station episode on a test
+    object; the oracle runs the same episode and lifts the object."""
+    import dataclasses as dc
+
+    import numpy as np
+
+    from w2s_drake.skills.bc_benchmarks import synthetic_approach_episode
+    from w2s_drake.skills.bc_training import TrainConfig, train_skill
+    from w2s_drake.skills.pointnet2 import SetAbstractionConfig
+    from w2s_drake.skills.policy_network import PolicyNetworkConfig
+
+    tiny = PolicyNetworkConfig(
+        preset="custom",
+        num_points=32,
+        sa1=SetAbstractionConfig(16, 0.02, 8, [8, 8]),
+        sa2=SetAbstractionConfig(4, 0.05, 4, [16]),
+        global_widths=[32],
+        hidden=16,
+    )
+    rng = np.random.default_rng(0)
+    records = [
+        synthetic_approach_episode(rng, steps=6, points=64, index=i) for i in range(4)
+    ]
+    train = dc.replace(TrainConfig(network=tiny), epochs=1, batch_episodes=2)
+    train_skill(train, tmp_path / "skill", records=records, progress=False)
+    cfg = ev.SkillEvalConfig(
+        task="grasp",
+        checkpoint=str(tmp_path / "skill"),
+        episodes=1,
+        seed=0,
+        out=str(tmp_path / "eval"),
+    )
+    summary = ev.evaluate_skill(cfg)
+    rows = ev._read_results(tmp_path / "eval" / ev.RESULTS)
+    learnt = next(r for r in rows if r["policy"] == "learnt")
+    oracle = next(r for r in rows if r["policy"] == "oracle")
+    assert learnt["object_source"] == oracle["object_source"] != ""
+    assert learnt["num_steps"] > 0
+    assert summary["oracle"]["succeeded"] == 1
