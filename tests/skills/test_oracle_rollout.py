@@ -96,3 +96,42 @@ def test_scene_oracle_rejects_an_ungraspable_target(tmp_path, monkeypatch):
 def test_scene_oracle_completes_the_demo_scene(tmp_path, monkeypatch):
     monkeypatch.setenv("W2S_DRAKE_CACHE", str(tmp_path))
     assert grasp_oracle_completes(demo_scene(StationDemoConfig()))
+
+
+@pytest.mark.slow
+def test_an_object_coacd_cannot_decompose_is_drawn_again(monkeypatch):
+    """The first object drawn fails to decompose; the episode draws another (and a
+    library object that comes to rest) instead of failing."""
+    from w2s_drake.scenes import library as lib
+    from w2s_drake.scenes.decomposition import DecompositionError
+
+    calls = []
+    real = lib.LibraryObject.scene_object
+
+    def scene_object(self, **kw):
+        calls.append(self.source)
+        if len(calls) == 1:
+            raise DecompositionError(f"{self.source}: coacd was killed by SIGABRT")
+        return real(self, **kw)
+
+    monkeypatch.setattr(lib.LibraryObject, "scene_object", scene_object)
+    record = run_oracle_episode(EpisodeSpec(task="grasp", index=0, seed=5, split="val"))
+    assert len(calls) >= 2
+    assert record.object_source != "" and record.num_steps > 0
+
+
+def test_a_decomposition_error_names_the_mesh(tmp_path, monkeypatch):
+    import trimesh
+
+    from w2s_drake.scenes import decomposition as dec
+
+    path = tmp_path / "ring.obj"
+    trimesh.creation.annulus(0.02, 0.04, 0.02).export(path)
+
+    def crash(mesh, config=None):
+        raise dec.DecompositionError("coacd was killed by SIGABRT")
+
+    monkeypatch.setattr(dec, "prepare_mesh", crash)
+    config = dec.DecompositionConfig(cache_dir=str(tmp_path / "cache"))
+    with pytest.raises(dec.DecompositionError, match="^ring_stack/0/0: coacd"):
+        dec.prepare_mesh_file(path, config=config, field="ring_stack/0/0")

@@ -130,7 +130,12 @@ def prepare_mesh_file(
         prepared = _load_entry(config, json.loads(index.read_text())["key"])
         if prepared is not None:
             return prepared
-    prepared = prepare_mesh(load_mesh(path, scale=scale, field=field), config=config)
+    try:
+        prepared = prepare_mesh(
+            load_mesh(path, scale=scale, field=field), config=config
+        )
+    except DecompositionError as e:
+        raise DecompositionError(f"{field}: {e}") from e
     atomic_write_json(index, {"key": prepared.key, "source": str(path), "scale": scale})
     return prepared
 

@@ -26,7 +26,7 @@ from w2s_drake.robot import panda
 from w2s_drake.robot.inverse_kinematics import IkError, solve_tcp_ik
 from w2s_drake.scenes import library as lib
 from w2s_drake.scenes import spec as sp
-from w2s_drake.scenes.decomposition import DecompositionConfig
+from w2s_drake.scenes.decomposition import DecompositionConfig, DecompositionError
 from w2s_drake.scenes.mesh import mesh_hash
 from w2s_drake.scenes.placement import (
     UnstableRestError,
@@ -58,6 +58,9 @@ START_DISTANCE = (0.15, 0.40)
 START_ELEVATION = (np.deg2rad(35), np.deg2rad(80))
 # Camera pose in the TCP frame.
 X_TcpCamera = panda.X_HandTcp.inverse() @ panda.X_HandCamera
+# Why a drawn library object is unusable, and the episode draws another: it does not
+# come to rest on the table, or coacd crashes on its mesh (a few ring_stack meshes).
+UNUSABLE_OBJECT = (UnstableRestError, DecompositionError)
 # Largest tilt of an object as it is put down on the table, rad.
 PLACEMENT_TILT = np.deg2rad(2.0)
 
@@ -228,7 +231,7 @@ def _grasp_setup(rng, spec, config, decomposition):
             scene, instance = open_grasp_scene(
                 rng, split=spec.split, decomposition=decomposition
             )
-        except UnstableRestError as e:
+        except UNUSABLE_OBJECT as e:
             reasons.append(str(e))
             continue
         mesh = lib.LibraryObject.mesh(instance)

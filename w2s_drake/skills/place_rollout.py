@@ -18,7 +18,7 @@ from w2s_drake.evaluation.outcome import ContainerGeometry, placed_in_container
 from w2s_drake.robot import panda
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.decomposition import DecompositionConfig
-from w2s_drake.scenes.placement import UnstableRestError, collision_points
+from w2s_drake.scenes.placement import collision_points
 from w2s_drake.scenes.scene_models import find_interpenetrations
 from w2s_drake.skills.episode import EpisodeRecord, EpisodeSpec
 from w2s_drake.skills.grasp_annotations import load_or_sample_grasps
@@ -76,14 +76,18 @@ def _clear_width(points_O: np.ndarray, X_GO: RigidTransform, width: float) -> fl
 def _held_grasp(rng, split, decomposition, config):
     """A library object and one of its validated top grasps (validated in an open
     grasp scene, as for the grasp oracle)."""
-    from w2s_drake.skills.oracle_rollout import open_grasp_scene, world_grasps
+    from w2s_drake.skills.oracle_rollout import (
+        UNUSABLE_OBJECT,
+        open_grasp_scene,
+        world_grasps,
+    )
 
     for _ in range(config.max_object_tries):
         try:
             scene, instance = open_grasp_scene(
                 rng, split=split, decomposition=decomposition
             )
-        except UnstableRestError:
+        except UNUSABLE_OBJECT:
             continue
         cache = decomposition.cache_root()
         grasps = load_or_sample_grasps(
@@ -125,6 +129,7 @@ def _place_scene(rng, spec, config, decomposition):
 
 def _place_start(rng, spec, config, decomposition, held):
     from w2s_drake.skills.oracle_rollout import (
+        UNUSABLE_OBJECT,
         EpisodeSetupError,
         start_ik,
         start_pose,
@@ -143,7 +148,7 @@ def _place_start(rng, spec, config, decomposition, held):
             bearing=CONTAINER_BEARING,
             decomposition=decomposition,
         )
-    except UnstableRestError as e:
+    except UNUSABLE_OBJECT as e:
         raise EpisodeSetupError(str(e)) from e
     X_WK = container.X_WO.GetDeterministicValue()
     geometry = container_geometry(box.mesh())
