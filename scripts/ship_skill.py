@@ -1,0 +1,179 @@
+"""Copy a trained skill checkpoint into models/skills/ with the record of how it was
+made: the commands, its data, its training time and machine, its measured success.
+
+Run: ``python scripts/ship_skill.py --checkpoint CKPT --data DEMOS [--eval EVAL]
+--name grasp_cpu``
+
+Every figure in the written MODEL.md is read from the files the repo's commands
+wrote: the checkpoint's config.yaml and metrics.json (``w2s train-skill``), the demo
+dataset's manifest and run_config.yaml (``w2s demos``) and the evaluation's
+config.yaml and summary.json (``w2s eval-skill``). The training state (Adam moments,
+for --resume) is not shipped; the rest of the checkpoint is, so ``BCSkillPolicy``
+loads the shipped directory as it is.
+"""
+
+import argparse
+import json
+import platform
+import shutil
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_load
+
+ROOT = Path(__file__).resolve().parent.parent
+SHIPPED = (
+    "config.yaml",
+    "normalisation.json",
+    "weights.safetensors",
+    "best_weights.safetensors",
+    "metrics.json",
+    "curves.png",
+)
+
+
+def _cpu_name() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _demos_command(run: dict) -> str:
+    ex = run["executor"]
+    return (
+        f"w2s demos --task {run['task']} --episodes {run['episodes']} "
+        f"--split {run['split']} --seed {run['seed']} --out {run['out']} "
+        f"--backend {ex['backend']} --workers {ex['workers']} --json"
+    )
+
+
+def _train_command(cfg: dict, out: str, threads: int) -> str:
+    val = f" --val-data {' '.join(cfg['val_data'])}" if cfg["val_data"] else ""
+    return (
+        f"w2s train-skill --task {cfg['task']} --data {' '.join(cfg['data'])}{val} "
+        f"--out {out} --preset {cfg['network']['preset']} --epochs {cfg['epochs']} "
+        f"--seed {cfg['seed']} --threads {threads} --json"
+    )
+
+
+def write_record(ckpt: Path, data: Path, ev: Path | None, out: Path) -> str:
+    cfg = yaml_load(filename=str(ckpt / "config.yaml"))
+    metrics = json.loads((ckpt / "metrics.json").read_text())
+    manifest = json.loads((data / "manifest.json").read_text())
+    run = yaml_load(filename=str(data / "run_config.yaml"))
+    counts = manifest["counts"]
+    last = metrics["history"][-1]
+    best = metrics["best"]
+    threads = cfg.get("num_threads", 0)
+    train_min = metrics["train_s"] / 60
+    lines = [
+        f"# {out.name}: the shipped {cfg['task']} skill ({cfg['network']['preset']} "
+        "preset)",
+        "",
+        f"Written by `python scripts/ship_skill.py --checkpoint {ckpt} --data {data}"
+        + (f" --eval {ev}" if ev else "")
+        + f" --name {out.name}`; every figure below comes from the files those "
+        "commands wrote.",
+        "",
+        "## How it was made",
+        "",
+        "```bash",
+        _demos_command(run),
+        _train_command(cfg, str(ckpt), threads),
+    ]
+    if ev is not None:
+        ecfg = yaml_load(filename=str(ev / "config.yaml"))
+        ex = ecfg["executor"]
+        lines.append(
+            f"w2s eval-skill --task {ecfg['task']} --checkpoint {ecfg['checkpoint']} "
+            f"--episodes {ecfg['episodes']} --split {ecfg['split']} "
+            f"--seed {ecfg['seed']} --out {ecfg['out']} --backend {ex['backend']} "
+            f"--workers {ex['workers']}"
+            + ("" if ecfg["oracle"] else " --no-oracle")
+            + (f" --weights {ecfg['weights']}" if ecfg["weights"] != "best" else "")
+            + " --json"
+        )
+    lines += [
+        "```",
+        "",
+        f"- **Data:** {counts['succeeded']} demos (successful oracle episodes of "
+        f"{counts['attempted']} attempted, {100 * counts['success_rate']:.1f} %) on "
+        f"{run['split']} objects; {metrics['train_episodes']} demos, "
+        f"{metrics['train_steps']} steps trained on; "
+        f"{metrics['val_episodes']} validation demos "
+        + (
+            f"from {', '.join(cfg['val_data'])}."
+            if cfg["val_data"]
+            else "held out by object."
+        ),
+        f"- **Network:** {metrics['parameters']} parameters, "
+        f"{cfg['network']['num_points']} points; Adam at {cfg['lr']}, "
+        f"{cfg['batch_episodes']} episodes x {cfg['chunk_len']}-step chunks, seed "
+        f"{cfg['seed']}.",
+        f"- **Training:** {metrics['epochs']} epochs in {train_min:.1f} min "
+        f"(+ {metrics['prepare_s']:.0f} s sampling) on {_cpu_name()}, "
+        f"{'all' if not threads else threads} torch thread(s), CPU only; "
+        f"{last['train_samples_per_s']:.0f} samples/s in the last epoch.",
+        f"- **Weights:** `best_weights.safetensors` (lowest validation loss, epoch "
+        f"{best['epoch']}; `BCSkillPolicy` loads these) and `weights.safetensors` "
+        f"(epoch {metrics['epochs']}). Last epoch: validation pose error "
+        f"{last.get('val_pose_mm', float('nan')):.2f} mm (train "
+        f"{last['train_pose_mm']:.2f} mm); curves in `curves.png`.",
+    ]
+    if ev is not None:
+        summary = json.loads((ev / "summary.json").read_text())
+        lines += ["", "## Measured success", ""]
+        lines += [
+            "| policy | succeeded | success rate | failures |",
+            "|---|---|---|---|",
+        ]
+        for name in ("learnt", "oracle"):
+            if name in summary:
+                s = summary[name]
+                reasons = ", ".join(f"{k} {v}" for k, v in s["failure_reasons"].items())
+                lines.append(
+                    f"| {name} | {s['succeeded']} / {s['episodes']} | "
+                    f"{100 * s['success_rate']:.1f} % | {reasons or '-'} |"
+                )
+        lines += [
+            "",
+            f"On {summary['split']} objects"
+            + (
+                " (never in training or validation)"
+                if summary["split"] == "test"
+                else ""
+            )
+            + ", "
+            "close-proximity starts in open scenes, the learnt skill and the oracle "
+            "on the same episodes (`eval_summary.json`, per category in "
+            "`success_by_category.png`).",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--checkpoint", required=True, type=Path)
+    parser.add_argument("--data", required=True, type=Path, help="its demo dataset")
+    parser.add_argument("--eval", type=Path, default=None, help="w2s eval-skill --out")
+    parser.add_argument("--name", required=True, help="e.g. grasp_cpu")
+    args = parser.parse_args()
+    out = ROOT / "models" / "skills" / args.name
+    out.mkdir(parents=True, exist_ok=True)
+    for name in SHIPPED:
+        shutil.copy2(args.checkpoint / name, out / name)
+    if args.eval is not None:
+        shutil.copy2(args.eval / "summary.json", out / "eval_summary.json")
+        shutil.copy2(
+            args.eval / "success_by_category.png", out / "success_by_category.png"
+        )
+    record = write_record(args.checkpoint, args.data, args.eval, out)
+    (out / "MODEL.md").write_text(record)
+    print(f"shipped {args.checkpoint} -> {out}")
+
+
+if __name__ == "__main__":
+    main()
