@@ -14,6 +14,7 @@ loads the shipped directory as it is.
 
 import argparse
 import json
+import os
 import platform
 import shutil
 from pathlib import Path
@@ -114,7 +115,8 @@ def write_record(ckpt: Path, data: Path, ev: Path | None, out: Path) -> str:
         f"{cfg['batch_episodes']} episodes x {cfg['chunk_len']}-step chunks, seed "
         f"{cfg['seed']}.",
         f"- **Training:** {metrics['epochs']} epochs in {train_min:.1f} min "
-        f"(+ {metrics['prepare_s']:.0f} s sampling) on {_cpu_name()}, "
+        f"(+ {metrics['prepare_s']:.0f} s sampling) on {_cpu_name()} "
+        f"({os.cpu_count()} cores), "
         f"{'all' if not threads else threads} torch thread(s), CPU only; "
         f"{last['train_samples_per_s']:.0f} samples/s in the last epoch.",
         f"- **Weights:** `best_weights.safetensors` (lowest validation loss, epoch "
@@ -123,7 +125,15 @@ def write_record(ckpt: Path, data: Path, ev: Path | None, out: Path) -> str:
         f"{last.get('val_pose_mm', float('nan')):.2f} mm (train "
         f"{last['train_pose_mm']:.2f} mm); curves in `curves.png`.",
     ]
-    if ev is not None:
+    if ev is None:
+        lines += [
+            "",
+            "## Measured success",
+            "",
+            "Not measured yet for these weights: `w2s eval-skill` (docs/skills.md) "
+            "on the test objects, then this script again with `--eval`.",
+        ]
+    else:
         summary = json.loads((ev / "summary.json").read_text())
         lines += ["", "## Measured success", ""]
         lines += [
