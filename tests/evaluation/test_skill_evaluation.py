@@ -17,6 +17,7 @@ def checkpoint(tmp_path):
     path = tmp_path / "skill"
     path.mkdir()
     (path / "config.yaml").write_text("task: grasp\n")
+    (path / "best_weights.safetensors").write_bytes(b"weights of epoch 1")
     return str(path)
 
 
@@ -71,6 +72,13 @@ def test_resuming_with_other_settings_is_refused(tmp_path, checkpoint):
     ev.evaluate_skill(config(tmp_path, checkpoint))
     with pytest.raises(ValueError, match="seed"):
         ev.evaluate_skill(config(tmp_path, checkpoint, seed=3))
+
+
+def test_results_of_other_weights_are_not_resumed(tmp_path, checkpoint):
+    ev.evaluate_skill(config(tmp_path, checkpoint))
+    (tmp_path / "skill" / "best_weights.safetensors").write_bytes(b"epoch 2")
+    with pytest.raises(ValueError, match="other weights"):
+        ev.evaluate_skill(config(tmp_path, checkpoint))
 
 
 def test_no_oracle_runs_the_learnt_skill_only(tmp_path, checkpoint):

@@ -14,6 +14,7 @@ the last complete line), ``summary.json`` (rates, failure reasons, per category)
 
 import dataclasses as dc
 import functools
+import hashlib
 import json
 import os
 import time
@@ -146,7 +147,28 @@ def _read_results(path: Path) -> list[dict]:
     return rows
 
 
+WEIGHTS_DIGEST = "weights.sha256"
+
+
+def weights_digest(config: SkillEvalConfig) -> str:
+    """SHA-256 of the weights file evaluated: a checkpoint directory trained further
+    is another policy, and its results must not mix with the earlier ones."""
+    name = {"best": "best_weights.safetensors", "last": "weights.safetensors"}
+    path = Path(config.checkpoint) / name[config.weights]
+    if not path.is_file():
+        raise ValueError(f"checkpoint {config.checkpoint!r}: no {path.name}")
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
 def _check_resumable(config: SkillEvalConfig, out: Path) -> None:
+    digest_path = out / WEIGHTS_DIGEST
+    if digest_path.is_file() and digest_path.read_text().strip() != weights_digest(
+        config
+    ):
+        raise ValueError(
+            f"{out} holds results of other weights than {config.checkpoint}'s "
+            "current ones (trained further since?): use another --out"
+        )
     path = out / CONFIG
     if not path.is_file():
         return
@@ -171,6 +193,7 @@ def evaluate_skill(config: SkillEvalConfig, *, progress: bool = False) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     _check_resumable(config, out)
     atomic_write_text(out / CONFIG, yaml_dump_typed(config))
+    atomic_write_text(out / WEIGHTS_DIGEST, weights_digest(config) + "\n")
     results_path = out / RESULTS
     rows = _read_results(results_path)
     # Rewrite without a torn tail before appending.
@@ -227,6 +250,7 @@ def summarise(rows: list[dict], config: SkillEvalConfig) -> dict:
     }
     summary = {"task": config.task, "split": config.split, "seed": config.seed}
     summary["checkpoint"] = config.checkpoint
+    summary["weights_sha256"] = weights_digest(config)
     for name in ("learnt", "oracle"):
         mine = [r for (i, p), r in sorted(latest.items()) if p == name]
         if not mine:
