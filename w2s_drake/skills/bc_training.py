@@ -96,12 +96,14 @@ RESUME_MAY_CHANGE = ("epochs", "num_threads", "device")
 def train_preset(name: str, **overrides) -> TrainConfig:
     """The training config of a preset; ``overrides`` replace its fields.
 
-    ``cpu``: the cpu network, 8 episodes x 8-step chunks, 20 epochs. ``paper``: the
+    ``cpu``: the cpu network, 8 episodes x 8-step chunks, 12 epochs (about 53 min
+    on 1000 grasp demos with 2 threads on the 2-core machine: 4.4 min an epoch, plus
+    5 min of sampling). ``paper``: the
     paper's network, 16 episodes x 16-step chunks, 100 epochs.
     """
     if name not in PRESET_NAMES:
         raise ValueError(f"unknown preset {name!r}; known: {PRESET_NAMES}")
-    batch, chunk, epochs = {"cpu": (8, 8, 20), "paper": (16, 16, 100)}[name]
+    batch, chunk, epochs = {"cpu": (8, 8, 12), "paper": (16, 16, 100)}[name]
     base = TrainConfig(
         network=policy_preset(name),
         batch_episodes=batch,
