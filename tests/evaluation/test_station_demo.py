@@ -44,3 +44,17 @@ def test_the_learnt_demo_names_a_missing_checkpoint(tmp_path, capsys):
     )
     assert code == 2
     assert "no grasp skill checkpoint" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_w2s_demo_runs_the_shipped_skills_and_films_them(tmp_path, capsys):
+    import json
+
+    video = tmp_path / "demo.mp4"
+    assert main(["demo", "--video", str(video), "--json"]) == 0
+    episodes = json.loads(capsys.readouterr().out.splitlines()[-1])
+    assert [e["task"] for e in episodes][:1] == ["grasp"]
+    assert all(e["steps"] > 0 and e["object_source"] for e in episodes)
+    frames = [f for f in imageio.get_reader(video)]
+    assert len(frames) > 30 and frames[0].shape == (480, 640, 3)
+    assert (tmp_path / "demo.config.yaml").is_file()
