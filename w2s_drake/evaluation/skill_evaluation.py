@@ -160,11 +160,9 @@ def weights_digest(config: SkillEvalConfig) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _check_resumable(config: SkillEvalConfig, out: Path) -> None:
+def _check_resumable(config: SkillEvalConfig, out: Path, digest: str) -> None:
     digest_path = out / WEIGHTS_DIGEST
-    if digest_path.is_file() and digest_path.read_text().strip() != weights_digest(
-        config
-    ):
+    if digest_path.is_file() and digest_path.read_text().strip() != digest:
         raise ValueError(
             f"{out} holds results of other weights than {config.checkpoint}'s "
             "current ones (trained further since?): use another --out"
@@ -191,9 +189,10 @@ def evaluate_skill(config: SkillEvalConfig, *, progress: bool = False) -> dict:
         )
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
-    _check_resumable(config, out)
+    digest = weights_digest(config)
+    _check_resumable(config, out, digest)
     atomic_write_text(out / CONFIG, yaml_dump_typed(config))
-    atomic_write_text(out / WEIGHTS_DIGEST, weights_digest(config) + "\n")
+    atomic_write_text(out / WEIGHTS_DIGEST, digest + "\n")
     results_path = out / RESULTS
     rows = _read_results(results_path)
     # Rewrite without a torn tail before appending.
@@ -230,7 +229,7 @@ def evaluate_skill(config: SkillEvalConfig, *, progress: bool = False) -> dict:
             f.flush()
             os.fsync(f.fileno())
             rows.append(row)
-    summary = summarise(rows, config)
+    summary = summarise(rows, config, digest)
     atomic_write_json(out / SUMMARY, summary)
     plot_by_category(summary, out / PLOT)
     return summary
@@ -243,14 +242,14 @@ def _category(source: str) -> str:
     return part.split("/")[0] if part else "(setup failed)"
 
 
-def summarise(rows: list[dict], config: SkillEvalConfig) -> dict:
+def summarise(rows: list[dict], config: SkillEvalConfig, digest: str) -> dict:
     """Rates per policy over the episodes of ``config`` (latest row per episode)."""
     latest = {
         (r["index"], r["policy"]): r for r in rows if r["index"] < config.episodes
     }
     summary = {"task": config.task, "split": config.split, "seed": config.seed}
     summary["checkpoint"] = config.checkpoint
-    summary["weights_sha256"] = weights_digest(config)
+    summary["weights_sha256"] = digest
     for name in ("learnt", "oracle"):
         mine = [r for (i, p), r in sorted(latest.items()) if p == name]
         if not mine:

@@ -258,10 +258,7 @@ def _grasp_setup(rng, spec, config, decomposition):
                 (X_WE0.rotation().inverse() @ c[1].rotation()).ToAngleAxis().angle(),
             )
         )
-        robot, model = MakeRobotDiagram(scene=None)
-        diff_ik = TcpDiffIk(
-            plant=robot.plant(), model=model, dt=1 / 30, velocity_scale=0.5
-        )
+        diff_ik = oracle_diff_ik()
         reachable = (
             c for c in candidates if _oracle_reaches(diff_ik, c[1], q0, config)
         )
@@ -278,16 +275,28 @@ def _grasp_setup(rng, spec, config, decomposition):
     raise EpisodeSetupError("; ".join(reasons))
 
 
-def _oracle_reaches(diff_ik, X_WG, q0, config) -> bool:
-    """True if the grasp oracle, run kinematically from q0, gets to its gripper action
-    (its straight-line approach does not run into a joint limit)."""
-    policy = WaypointOracle(grasp_waypoints(X_WG, PREGRASP), config.oracle)
+def oracle_diff_ik() -> TcpDiffIk:
+    """The arm alone with the skill execution's diff IK, for oracle dry runs."""
+    robot, model = MakeRobotDiagram(scene=None)
+    return TcpDiffIk(plant=robot.plant(), model=model, dt=1 / 30, velocity_scale=0.5)
+
+
+def oracle_reaches(diff_ik, policy, q0, *, limit_margin: float | None = None) -> bool:
+    """True if the oracle ``policy``, run kinematically from q0, gets to its gripper
+    action (its straight-line path does not run into a joint limit); with
+    ``limit_margin``, also only if it ends that many rad inside every joint limit."""
     reached, q = kinematic_dry_run(diff_ik=diff_ik, policy=policy, q0=q0, max_steps=200)
-    # Arriving pressed against a limit leaves no room to correct for tracking error.
-    margin = 0.1
-    return reached and bool(
-        np.all(q > panda.Q_LOWER + margin) and np.all(q < panda.Q_UPPER - margin)
-    )
+    if not reached or limit_margin is None:
+        return reached
+    m = limit_margin
+    return bool(np.all(q > panda.Q_LOWER + m) and np.all(q < panda.Q_UPPER - m))
+
+
+def _oracle_reaches(diff_ik, X_WG, q0, config) -> bool:
+    """oracle_reaches for the grasp oracle at X_WG. Arriving pressed against a limit
+    leaves no room to correct for tracking error, hence the 0.1 rad margin."""
+    policy = WaypointOracle(grasp_waypoints(X_WG, PREGRASP), config.oracle)
+    return oracle_reaches(diff_ik, policy, q0, limit_margin=0.1)
 
 
 def start_ik(
@@ -503,8 +512,7 @@ def grasp_oracle_completes(
         world_grasps(grasps, X_WO),
         key=lambda c: round(float(np.linalg.norm(c[1].translation() - p_WCom)) / 0.02),
     )
-    robot, model = MakeRobotDiagram(scene=None)
-    diff_ik = TcpDiffIk(plant=robot.plant(), model=model, dt=1 / 30, velocity_scale=0.5)
+    diff_ik = oracle_diff_ik()
     reachable = (c for c in candidates if _oracle_reaches(diff_ik, c[1], q0, config))
     # Validated in this very scene (clutter included), cached under its own key.
     scene_key = hashlib.sha256(sp.scene_to_yaml(scene).encode()).hexdigest()[:16]

@@ -24,11 +24,7 @@ from w2s_drake.skills.episode import EpisodeRecord, EpisodeSpec
 from w2s_drake.skills.grasp_annotations import load_or_sample_grasps
 from w2s_drake.skills.grasp_validation import GraspValidityCache, iter_valid_grasps
 from w2s_drake.skills.oracles import WaypointOracle, place_waypoints
-from w2s_drake.skills.skill_execution import (
-    ExecutionConfig,
-    TcpDiffIk,
-    kinematic_dry_run,
-)
+from w2s_drake.skills.skill_execution import ExecutionConfig
 
 CONTAINER_RGBA = [0.2, 0.45, 0.85, 1.0]
 HELD_RGBA = [0.85, 0.55, 0.15, 1.0]
@@ -131,6 +127,8 @@ def _place_start(rng, spec, config, decomposition, held):
     from w2s_drake.skills.oracle_rollout import (
         UNUSABLE_OBJECT,
         EpisodeSetupError,
+        oracle_diff_ik,
+        oracle_reaches,
         start_ik,
         start_pose,
         table_object,
@@ -155,10 +153,7 @@ def _place_start(rng, spec, config, decomposition, held):
     held_points = collision_points(held_obj.shape, decomposition)
     X_GO = X_OG.inverse()
     width = _clear_width(held_points, X_GO, width)
-    arm, arm_model = MakeRobotDiagram(scene=None)
-    diff_ik = TcpDiffIk(
-        plant=arm.plant(), model=arm_model, dt=1 / 30, velocity_scale=0.5
-    )
+    diff_ik = oracle_diff_ik()
     for _ in range(config.max_start_tries):
         X_WE0 = start_pose(rng, X_WK.translation())
         X_WO = X_WE0 @ X_GO
@@ -198,10 +193,7 @@ def _place_start(rng, spec, config, decomposition, held):
             _waypoints(X_WE0, X_WK, X_GO, held_points, geometry, width),
             config.oracle,
         )
-        reached, _ = kinematic_dry_run(
-            diff_ik=diff_ik, policy=policy, q0=q0, max_steps=200
-        )
-        if not reached:
+        if not oracle_reaches(diff_ik, policy, q0):
             continue
         return scene, held_instance, box, X_WE0, q0, width, geometry, X_GO, held_points
     raise EpisodeSetupError(
