@@ -21,6 +21,8 @@ from pathlib import Path
 
 from pydrake.common.yaml import yaml_load
 
+from w2s_drake.fileio import atomic_write_text
+
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = (
     "config.yaml",
@@ -181,7 +183,7 @@ def main() -> None:
             args.eval / "success_by_category.png", out / "success_by_category.png"
         )
     record = write_record(args.checkpoint, args.data, args.eval, out)
-    (out / "MODEL.md").write_text(record)
+    atomic_write_text(out / "MODEL.md", record)
     print(f"shipped {args.checkpoint} -> {out}")
 
 
