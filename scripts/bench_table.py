@@ -1,7 +1,9 @@
 """Turn `w2s bench --json` output into the README's markdown table.
 
 Run: ``w2s bench --json | tee docs/bench.log; python scripts/bench_table.py
-docs/bench.log`` (reads the JSON on the last line of the file).
+docs/bench.log`` (reads the JSON on the last line of the file). Several logs may be
+given, e.g. a full run and a later ``--only skills`` rerun: a figure in a later log
+replaces the earlier one.
 """
 
 import json
@@ -47,8 +49,10 @@ DESCRIPTIONS = {
 
 
 def main() -> None:
-    lines = open(sys.argv[1]).read().strip().splitlines()
-    figures = json.loads(lines[-1])
+    figures = {}
+    for path in [a for a in sys.argv[1:] if not a.startswith("--")]:
+        lines = open(path).read().strip().splitlines()
+        figures.update(json.loads(lines[-1]))
     machine, cores = figures.pop("machine", "?"), figures.pop("cpu_count", "?")
     print(f"Machine: {machine}, {cores} cores.\n")
     print("| figure | value | target | what |")

@@ -34,6 +34,18 @@ from typing import Any, Optional
 BACKENDS = ("serial", "ray")
 
 
+def add_executor_arguments(parser) -> None:
+    """The --workers, --backend and --ray-address options of every command that runs
+    through the executor (an argparse parser); read back by ``from_arguments``."""
+    parser.add_argument("--workers", type=int, default=1, help="parallel episodes")
+    parser.add_argument(
+        "--backend", default="serial", help=f"one of {', '.join(BACKENDS)}"
+    )
+    parser.add_argument(
+        "--ray-address", default=None, help="existing Ray cluster address"
+    )
+
+
 @dc.dataclass
 class ExecutorConfig:
     """How to run parallel jobs. Round-trips through YAML (``yaml_dump_typed``)."""
@@ -48,6 +60,13 @@ class ExecutorConfig:
     # Times an item whose worker process died is resubmitted before it is reported
     # as failed. Exceptions raised by the function are never retried.
     max_retries: int = 2
+
+    @classmethod
+    def from_arguments(cls, args) -> "ExecutorConfig":
+        """The config of parsed ``add_executor_arguments`` options."""
+        return cls(
+            backend=args.backend, workers=args.workers, ray_address=args.ray_address
+        )
 
     def __post_init__(self):
         if self.backend not in BACKENDS:

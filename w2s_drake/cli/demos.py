@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from w2s_drake.executor import BACKENDS, ExecutorConfig
+from w2s_drake.executor import ExecutorConfig, add_executor_arguments
 from w2s_drake.skills.demo_run import DEFAULT_EPISODE_FN, DemoRunConfig, run_demos
 from w2s_drake.skills.episode import TASKS
 
@@ -33,9 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, help="dataset directory")
     p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     p.add_argument("--split", default="train", help="object split (default train)")
-    p.add_argument("--workers", type=int, default=1, help="parallel episodes")
-    p.add_argument("--backend", default="serial", help=f"one of {', '.join(BACKENDS)}")
-    p.add_argument("--ray-address", default=None, help="existing Ray cluster address")
+    add_executor_arguments(p)
     p.add_argument("--shard-size", type=int, default=50, help="demos per shard file")
     p.add_argument(
         "--episode-fn", default=DEFAULT_EPISODE_FN, help="module:function to run"
@@ -53,9 +51,7 @@ def run(args: argparse.Namespace) -> int:
         split=args.split,
         out=args.out,
         shard_size=args.shard_size,
-        executor=ExecutorConfig(
-            backend=args.backend, workers=args.workers, ray_address=args.ray_address
-        ),
+        executor=ExecutorConfig.from_arguments(args),
         episode_fn=args.episode_fn,
     )
     summary = run_demos(config, progress=not args.no_progress)

@@ -15,7 +15,7 @@ import argparse
 import json
 
 from w2s_drake.evaluation.skill_evaluation import SkillEvalConfig, evaluate_skill
-from w2s_drake.executor import BACKENDS, ExecutorConfig
+from w2s_drake.executor import ExecutorConfig, add_executor_arguments
 from w2s_drake.skills.episode import TASKS
 
 
@@ -33,9 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--split", default="test", help="object split (default test)")
     p.add_argument("--out", required=True, help="results directory")
     p.add_argument("--no-oracle", action="store_true", help="learnt skill only")
-    p.add_argument("--workers", type=int, default=1, help="parallel episodes")
-    p.add_argument("--backend", default="serial", help=f"one of {', '.join(BACKENDS)}")
-    p.add_argument("--ray-address", default=None, help="existing Ray cluster address")
+    add_executor_arguments(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="JSON summary on the last line")
     p.set_defaults(func=run)
@@ -51,9 +49,7 @@ def run(args: argparse.Namespace) -> int:
         split=args.split,
         oracle=not args.no_oracle,
         out=args.out,
-        executor=ExecutorConfig(
-            backend=args.backend, workers=args.workers, ray_address=args.ray_address
-        ),
+        executor=ExecutorConfig.from_arguments(args),
     )
     summary = evaluate_skill(config, progress=not args.no_progress)
     for name in ("learnt", "oracle"):
