@@ -41,7 +41,12 @@ from w2s_drake.skills.grasp_validation import (
     GraspValidityCache,
     iter_valid_grasps,
 )
-from w2s_drake.skills.oracles import OracleConfig, WaypointOracle, grasp_waypoints
+from w2s_drake.skills.oracles import (
+    OracleConfig,
+    WaypointOracle,
+    grasp_waypoints,
+    order_grasps,
+)
 from w2s_drake.skills.skill_execution import (
     ExecutionConfig,
     SkillExecutor,
@@ -249,14 +254,8 @@ def _grasp_setup(rng, spec, config, decomposition):
         if q0 is None:
             reasons.append(f"{instance.source}: no reachable start")
             continue
-        # Prefer grasps close to the centre of mass (an off-centre grasp lets the
-        # object pivot and slip when lifted), then the least rotation from the start.
-        p_WCom = X_WO @ mesh.center_mass
-        candidates.sort(
-            key=lambda c: (
-                round(float(np.linalg.norm(c[1].translation() - p_WCom)) / 0.02),
-                (X_WE0.rotation().inverse() @ c[1].rotation()).ToAngleAxis().angle(),
-            )
+        candidates = order_grasps(
+            candidates, p_WCom=X_WO @ mesh.center_mass, X_WE0=X_WE0
         )
         diff_ik = oracle_diff_ik()
         reachable = (

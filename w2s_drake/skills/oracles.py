@@ -89,3 +89,37 @@ def place_waypoints(
     down = np.array(p_WK_floor, float).copy()
     down[2] = max(down[2] + release_height + object_bottom_below_tcp, min_tcp_z)
     return [RigidTransform(R, above), RigidTransform(R, down)]
+
+
+# Grasp choice. Within COM_BIN of the same distance from the centre of mass, the
+# oracle takes the grasp nearest the start pose: rotation (rad) plus travel / TRAVEL_M.
+COM_BIN = 0.02
+TRAVEL_M = 0.10
+
+
+def order_grasps(
+    candidates: list[tuple[int, RigidTransform]],
+    *,
+    p_WCom: np.ndarray,
+    X_WE0: RigidTransform,
+) -> list[tuple[int, RigidTransform]]:
+    """The grasp oracle's preference order over candidate grasps (index, X_WG).
+
+    Grasps near the centre of mass come first, in COM_BIN bands: an off-centre grasp
+    lets the object pivot and slip when lifted. Within a band the nearest grasp to
+    the start pose X_WE0 wins, in rotation and in travel. Travel matters for
+    behaviour cloning: with rotation alone, two grasps of the same orientation (the
+    two walls of a U profile) tie, the choice between them is arbitrary, and a
+    policy cloned from such demos learns their average, which grasps nothing.
+    """
+    p_WE0 = X_WE0.translation()
+    R_E0W = X_WE0.rotation().inverse()
+
+    def key(candidate):
+        X_WG = candidate[1]
+        band = round(float(np.linalg.norm(X_WG.translation() - p_WCom)) / COM_BIN)
+        turn = (R_E0W @ X_WG.rotation()).ToAngleAxis().angle()
+        travel = float(np.linalg.norm(X_WG.translation() - p_WE0))
+        return band, turn + travel / TRAVEL_M
+
+    return sorted(candidates, key=key)
