@@ -3,7 +3,7 @@
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
-from w2s_drake.skills.oracles import COM_BIN, order_grasps
+from w2s_drake.skills.oracles import COM_M, order_grasps
 
 # A grasp from straight above: approach axis z_G pointing down.
 R_DOWN = RotationMatrix.MakeXRotation(np.pi)
@@ -40,6 +40,6 @@ def test_less_rotation_wins_at_equal_travel():
 def test_grasps_near_the_centre_of_mass_come_first():
     com = np.array([0.5, 0.0, 0.03])
     start = _grasp([0.5, 0.20, 0.30])
-    near_start_far_from_com = _grasp([0.5, 3 * COM_BIN, 0.05])
+    near_start_far_from_com = _grasp([0.5, 3 * COM_M, 0.05])
     at_com = _grasp([0.5, 0.0, 0.05], yaw=np.pi / 2)
     assert _order([(0, near_start_far_from_com), (1, at_com)], com, start) == [1, 0]

@@ -91,9 +91,9 @@ def place_waypoints(
     return [RigidTransform(R, above), RigidTransform(R, down)]
 
 
-# Grasp choice. Within COM_BIN of the same distance from the centre of mass, the
-# oracle takes the grasp nearest the start pose: rotation (rad) plus travel / TRAVEL_M.
-COM_BIN = 0.02
+# Grasp choice: the grasp of least cost, where 2 cm farther from the centre of mass
+# costs as much as 1 rad more rotation or 10 cm more travel from the start.
+COM_M = 0.02
 TRAVEL_M = 0.10
 
 
@@ -105,21 +105,24 @@ def order_grasps(
 ) -> list[tuple[int, RigidTransform]]:
     """The grasp oracle's preference order over candidate grasps (index, X_WG).
 
-    Grasps near the centre of mass come first, in COM_BIN bands: an off-centre grasp
-    lets the object pivot and slip when lifted. Within a band the nearest grasp to
-    the start pose X_WE0 wins, in rotation and in travel. Travel matters for
-    behaviour cloning: with rotation alone, two grasps of the same orientation (the
-    two walls of a U profile) tie, the choice between them is arbitrary, and a
-    policy cloned from such demos learns their average, which grasps nothing.
+    The cost adds the grasp's distance from the centre of mass (an off-centre grasp
+    lets the object pivot and slip when lifted), its rotation from the start pose
+    X_WE0 and its travel from it. The cost is continuous in the scene, so nearby
+    scenes get nearby grasps, which is what behaviour cloning needs: with the former
+    rule (2 cm bands of distance from the centre of mass, then rotation alone) two
+    grasps of the same orientation, e.g. on the two walls of a U profile, tied, the
+    choice between them was arbitrary, and a policy cloned from such demos learns
+    their average, which grasps nothing.
     """
     p_WE0 = X_WE0.translation()
     R_E0W = X_WE0.rotation().inverse()
 
-    def key(candidate):
+    def cost(candidate):
         X_WG = candidate[1]
-        band = round(float(np.linalg.norm(X_WG.translation() - p_WCom)) / COM_BIN)
+        p_WG = X_WG.translation()
+        off_centre = float(np.linalg.norm(p_WG - p_WCom)) / COM_M
         turn = (R_E0W @ X_WG.rotation()).ToAngleAxis().angle()
-        travel = float(np.linalg.norm(X_WG.translation() - p_WE0))
-        return band, turn + travel / TRAVEL_M
+        travel = float(np.linalg.norm(p_WG - p_WE0)) / TRAVEL_M
+        return off_centre + turn + travel
 
-    return sorted(candidates, key=key)
+    return sorted(candidates, key=cost)
