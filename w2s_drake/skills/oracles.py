@@ -89,3 +89,40 @@ def place_waypoints(
     down = np.array(p_WK_floor, float).copy()
     down[2] = max(down[2] + release_height + object_bottom_below_tcp, min_tcp_z)
     return [RigidTransform(R, above), RigidTransform(R, down)]
+
+
+# Grasp choice: the grasp of least cost, where 2 cm farther from the centre of mass
+# costs as much as 1 rad more rotation or 10 cm more travel from the start.
+COM_M = 0.02
+TRAVEL_M = 0.10
+
+
+def order_grasps(
+    candidates: list[tuple[int, RigidTransform]],
+    *,
+    p_WCom: np.ndarray,
+    X_WE0: RigidTransform,
+) -> list[tuple[int, RigidTransform]]:
+    """The grasp oracle's preference order over candidate grasps (index, X_WG).
+
+    The cost adds the grasp's distance from the centre of mass (an off-centre grasp
+    lets the object pivot and slip when lifted), its rotation from the start pose
+    X_WE0 and its travel from it. The cost is continuous in the scene, so nearby
+    scenes get nearby grasps, which is what behaviour cloning needs: with the former
+    rule (2 cm bands of distance from the centre of mass, then rotation alone) two
+    grasps of the same orientation, e.g. on the two walls of a U profile, tied, the
+    choice between them was arbitrary, and a policy cloned from such demos learns
+    their average, which grasps nothing.
+    """
+    p_WE0 = X_WE0.translation()
+    R_E0W = X_WE0.rotation().inverse()
+
+    def cost(candidate):
+        X_WG = candidate[1]
+        p_WG = X_WG.translation()
+        off_centre = float(np.linalg.norm(p_WG - p_WCom)) / COM_M
+        turn = (R_E0W @ X_WG.rotation()).ToAngleAxis().angle()
+        travel = float(np.linalg.norm(p_WG - p_WE0)) / TRAVEL_M
+        return off_centre + turn + travel
+
+    return sorted(candidates, key=cost)
