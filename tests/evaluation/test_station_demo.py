@@ -53,7 +53,7 @@ def test_w2s_demo_runs_the_shipped_skills_and_films_them(tmp_path, capsys):
     video = tmp_path / "demo.mp4"
     assert main(["demo", "--video", str(video), "--json"]) == 0
     episodes = json.loads(capsys.readouterr().out.splitlines()[-1])
-    assert [e["task"] for e in episodes][:1] == ["grasp"]
+    assert [e["task"] for e in episodes] == ["grasp", "place"]
     assert all(e["steps"] > 0 and e["object_source"] for e in episodes)
     frames = [f for f in imageio.get_reader(video)]
     assert len(frames) > 30 and frames[0].shape == (480, 640, 3)
