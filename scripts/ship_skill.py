@@ -21,6 +21,7 @@ from pathlib import Path
 
 from pydrake.common.yaml import yaml_load
 
+from w2s_drake.cli.bench import cpu_model
 from w2s_drake.fileio import atomic_write_text
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -32,16 +33,6 @@ SHIPPED = (
     "metrics.json",
     "curves.png",
 )
-
-
-def _cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def _demos_command(run: dict) -> str:
@@ -72,6 +63,7 @@ def write_record(ckpt: Path, data: Path, ev: Path | None, out: Path) -> str:
     best = metrics["best"]
     threads = cfg.get("num_threads", 0)
     train_min = metrics["train_s"] / 60
+    cpu = cpu_model() or platform.machine()
     lines = [
         f"# {out.name}: the shipped {cfg['task']} skill ({cfg['network']['preset']} "
         "preset)",
@@ -117,7 +109,7 @@ def write_record(ckpt: Path, data: Path, ev: Path | None, out: Path) -> str:
         f"{cfg['batch_episodes']} episodes x {cfg['chunk_len']}-step chunks, seed "
         f"{cfg['seed']}.",
         f"- **Training:** {metrics['epochs']} epochs in {train_min:.1f} min "
-        f"(+ {metrics['prepare_s']:.0f} s sampling) on {_cpu_name()} "
+        f"(+ {metrics['prepare_s']:.0f} s sampling) on {cpu} "
         f"({os.cpu_count()} cores), "
         f"{'all' if not threads else threads} torch thread(s), CPU only; "
         f"{last['train_samples_per_s']:.0f} samples/s in the last epoch.",

@@ -23,7 +23,7 @@ GROUPS = {
 }
 
 
-def _cpu_model() -> str:
+def cpu_model() -> str:
     """The CPU's model name from /proc/cpuinfo (Linux), else platform's guess."""
     try:
         for line in open("/proc/cpuinfo"):
@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     if unknown:
         raise ValueError(f"unknown benchmark groups {unknown}; known: {sorted(GROUPS)}")
     figures: dict[str, object] = {
-        "machine": f"{platform.machine()} {_cpu_model()}".strip(),
+        "machine": f"{platform.machine()} {cpu_model()}".strip(),
         "cpu_count": os.cpu_count(),
     }
     for group in groups:
