@@ -103,11 +103,13 @@ def grasp_succeeded(
 class ContainerGeometry:
     """A container's inner footprint and rim in its frame K (z up)."""
 
-    # Inner footprint: axis-aligned half extents in K's xy, about K's origin, m.
+    # Inner footprint: axis-aligned half extents in K's xy, about centre_xy, m.
     inner_half_xy: tuple[float, float]
     # Rim height in K, and floor height in K, m.
     rim_z: float
     floor_z: float
+    # The cavity's centre in K's xy, m (not K's origin where a handle sticks out).
+    centre_xy: tuple[float, float] = (0.0, 0.0)
 
 
 def placed_in_container(
@@ -129,7 +131,8 @@ def placed_in_container(
     hx, hy = container.inner_half_xy
     if speed > max_speed:
         return False, f"object still moving: {speed:.3f} m/s"
-    if abs(p_KCom[0]) > hx or abs(p_KCom[1]) > hy:
+    cx, cy = container.centre_xy
+    if abs(p_KCom[0] - cx) > hx or abs(p_KCom[1] - cy) > hy:
         return False, "object outside the container's footprint"
     if bottom_z_K > container.rim_z:
         return False, "object resting above the container's rim"

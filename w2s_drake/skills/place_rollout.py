@@ -36,27 +36,57 @@ RIM_CLEARANCE = 0.04
 FINGER_RIM_CLEARANCE = 0.015
 
 
+# Spacing of the downward ray grid that finds a container's cavity, m.
+CAVITY_GRID = 0.01
+
+
+def _first_hits_z(mesh: trimesh.Trimesh, xy: np.ndarray, z0: float) -> np.ndarray:
+    """Height of the first surface below each (x, y) from z0 down; NaN where none."""
+    origins = np.c_[xy, np.full(len(xy), z0)]
+    directions = np.tile([0.0, 0.0, -1.0], (len(xy), 1))
+    hits, rays, _ = mesh.ray.intersects_location(origins, directions)
+    first = np.full(len(xy), np.nan)
+    # The first hit from above is the highest one on its ray.
+    np.fmax.at(first, rays, hits[:, 2])
+    return first
+
+
 def container_geometry(mesh: trimesh.Trimesh) -> ContainerGeometry:
-    """Inner footprint, floor and rim of an upright container mesh, by ray casts from
-    above its centre (floor) and outwards just above the floor (inner walls)."""
-    top = float(mesh.bounds[1, 2])
-    hits, _, _ = mesh.ray.intersects_location([[0, 0, top + 0.05]], [[0, 0, -1.0]])
-    if len(hits) == 0:
-        raise sp.SceneSpecError("container: no floor below its centre")
-    floor = float(hits[:, 2].max())
-    z = floor + 0.01
+    """Cavity centre, inner footprint, floor and rim of an upright container mesh.
+
+    The cavity is where a ray cast straight down first meets the mesh in the lower
+    half of its height (rims, walls and handles are met high up); its centroid is the
+    cavity's centre, which is not K's origin (the bounding-box centre) for a
+    container with a handle, such as a pan. The floor is the first hit below that
+    centre, the inner walls the first hits outwards from it just above the floor.
+    """
+    (x0, y0, bottom), (x1, y1, top) = mesh.bounds
+    # A grid symmetric about K's origin, so a symmetric container's centre is 0.
+    n = int(np.ceil(max(-x0, x1, -y0, y1) / CAVITY_GRID))
+    ticks = CAVITY_GRID * np.arange(-n, n + 1)
+    xy = np.stack(np.meshgrid(ticks, ticks), axis=-1).reshape(-1, 2)
+    first = _first_hits_z(mesh, xy, top + 0.05)
+    inside = first < (bottom + top) / 2
+    if not inside.any():
+        raise sp.SceneSpecError("container: no cavity seen from above")
+    centre = xy[inside].mean(axis=0)
+    floor = float(_first_hits_z(mesh, centre[None], top + 0.05)[0])
+    if np.isnan(floor):
+        raise sp.SceneSpecError("container: no floor below its cavity's centre")
+    origin = [centre[0], centre[1], floor + 0.01]
     half = []
     for direction in ([1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]):
-        wall, _, _ = mesh.ray.intersects_location([[0, 0, z]], [direction])
-        reach = np.abs(wall @ np.array(direction, float)) if len(wall) else [0.0]
-        half.append(
-            float(np.min(reach))
-            if len(wall)
-            else float(np.abs(mesh.bounds[:, 0]).max())
-        )
+        wall, _, _ = mesh.ray.intersects_location([origin], [direction])
+        if len(wall):
+            half.append(float(np.min(np.abs((wall - origin) @ direction))))
+        else:
+            half.append(float(np.abs(mesh.bounds[:, 0]).max()))
     hx, hy = min(half[0], half[1]), min(half[2], half[3])
     return ContainerGeometry(
-        inner_half_xy=(0.85 * hx, 0.85 * hy), rim_z=top, floor_z=floor
+        inner_half_xy=(0.85 * hx, 0.85 * hy),
+        rim_z=float(top),
+        floor_z=floor,
+        centre_xy=(float(centre[0]), float(centre[1])),
     )
 
 
@@ -208,7 +238,7 @@ def _waypoints(X_WE0, X_WK, X_GO, held_points, geometry, width) -> list:
     below = float(X_WE0.translation()[2] - p_W[:, 2].min())
     # Put the object's centre, not the TCP, over the container's centre.
     offset_xy = X_WO0.translation()[:2] - X_WE0.translation()[:2]
-    p_floor = X_WK @ np.array([0.0, 0.0, geometry.floor_z])
+    p_floor = X_WK @ np.array([*geometry.centre_xy, geometry.floor_z])
     p_floor[:2] -= offset_xy
     # The fingers' lowest corner below the TCP, at the start orientation (kept).
     corners_E = np.array(
