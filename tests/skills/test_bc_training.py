@@ -18,7 +18,12 @@ from w2s_drake.skills.bc_dataset import (
     step_cloud,
 )
 from w2s_drake.skills.bc_policy import BCSkillPolicy
-from w2s_drake.skills.bc_training import TrainConfig, train_preset, train_skill
+from w2s_drake.skills.bc_training import (
+    TrainConfig,
+    constant_baseline,
+    train_preset,
+    train_skill,
+)
 from w2s_drake.skills.demo_dataset import DemoWriter
 from w2s_drake.skills.pointnet2 import SamplingIndices, SetAbstractionConfig
 from w2s_drake.skills.policy_network import PolicyNetworkConfig
@@ -74,6 +79,7 @@ def test_two_epoch_smoke_run_writes_the_checkpoint(tmp_path):
     for key in ("train_loss", "train_pose_mm", "val_loss", "val_pose_mm", "val_bce"):
         assert np.isfinite(last[key]), key
     assert metrics["train_steps"] == 4 * 7
+    assert metrics["val_constant_baseline"]["val_pose_mm"] > 0
     assert (tmp_path / ckpt.CURVES).read_bytes()[:4] == b"\x89PNG"
     stored = ckpt.load_config(tmp_path, TrainConfig)
     assert stored == _config()
@@ -206,6 +212,23 @@ def test_normalisation_from_records():
     )
     with pytest.raises(ValueError, match="std"):
         ActionNormalisation(translation_std=[1.0, 0.0, 1.0])
+
+
+def test_the_constant_baseline_is_the_error_of_an_input_blind_policy():
+    records = _records()
+    samples = build_samples(records, TINY, progress=False)
+    norm = ActionNormalisation.from_records(samples)
+    baseline = constant_baseline(samples, norm)
+    t = np.concatenate([r.actions[:, :3, 3] for r in records])
+    expected = np.linalg.norm(t - np.mean(t, axis=0), axis=1).mean()
+    assert baseline["val_translation_mm"] == pytest.approx(1e3 * expected, rel=1e-4)
+    # Every step of one episode the same, pure translation: nothing to beat.
+    still = dc.replace(samples[0], actions=np.tile(samples[0].actions[:1], (7, 1, 1)))
+    still.actions[:, :3, :3] = np.eye(3)
+    zero = constant_baseline([still], ActionNormalisation.from_records([still]))
+    assert zero == pytest.approx(
+        {"val_pose_mm": 0, "val_translation_mm": 0, "val_rotation_deg": 0}, abs=1e-3
+    )
 
 
 def test_train_config_validation_and_presets():

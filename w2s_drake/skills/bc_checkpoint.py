@@ -121,8 +121,11 @@ def save_metrics(out_dir: Path, metrics: dict) -> None:
     atomic_write_json(Path(out_dir) / METRICS, metrics)
 
 
-def save_curves(out_dir: Path, history: list[dict]) -> None:
-    """Loss and pose-error curves per epoch (training and validation) as a PNG."""
+def save_curves(
+    out_dir: Path, history: list[dict], baseline: dict | None = None
+) -> None:
+    """Loss and pose-error curves per epoch (training and validation) as a PNG, with
+    the validation error of an input-blind constant policy (``baseline``) dashed."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -140,6 +143,10 @@ def save_curves(out_dir: Path, history: list[dict]) -> None:
             ys = [h.get(f"{split}_{key}") for h in history]
             if any(y is not None for y in ys):
                 ax.plot(epochs, ys, marker=".", label=split)
+        if baseline and f"val_{key}" in baseline:
+            ax.axhline(
+                baseline[f"val_{key}"], color="grey", linestyle="--", label="constant"
+            )
         ax.set_xlabel("epoch")
         ax.set_title(label)
         ax.set_yscale("log")

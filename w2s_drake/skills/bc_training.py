@@ -30,7 +30,7 @@ from w2s_drake.skills.bc_dataset import (
     episode_batches,
     split_by_object,
 )
-from w2s_drake.skills.bc_loss import BCLossConfig, bc_loss
+from w2s_drake.skills.bc_loss import BCLossConfig, bc_loss, point_matching_loss
 from w2s_drake.skills.demo_dataset import DemoDataset
 from w2s_drake.skills.episode import TASKS, EpisodeRecord
 from w2s_drake.skills.policy_network import (
@@ -232,6 +232,26 @@ def evaluate(model, samples: list[EpisodeSamples], config: TrainConfig, norm) ->
     return _summarise(sums, "val") if sums else {}
 
 
+def constant_baseline(samples: list[EpisodeSamples], norm) -> dict:
+    """The validation errors of a policy that ignores its input: it always moves by
+    the mean training translation without turning (val_pose_mm, val_translation_mm,
+    val_rotation_deg). A trained network should beat these by a wide margin; how much
+    it does says how much it learnt from the point clouds."""
+    if not samples:
+        return {}
+    actions = torch.as_tensor(np.concatenate([s.actions for s in samples]))
+    constant = torch.eye(4, dtype=actions.dtype).expand_as(actions).clone()
+    constant[:, :3, 3] = torch.tensor(norm.translation_mean, dtype=actions.dtype)
+    trace = actions[:, :3, :3].diagonal(dim1=-2, dim2=-1).sum(-1)
+    angle = torch.acos(((trace - 1) / 2).clamp(-1, 1))
+    return {
+        "val_pose_mm": 1e3 * float(point_matching_loss(constant, actions).mean()),
+        "val_translation_mm": 1e3
+        * float((actions[:, :3, 3] - constant[:, :3, 3]).norm(dim=-1).mean()),
+        "val_rotation_deg": float(torch.rad2deg(angle).mean()),
+    }
+
+
 def train_skill(
     config: TrainConfig,
     out_dir: Path,
@@ -352,6 +372,7 @@ def train_skill(
             "train_steps": steps_per_epoch,
             "val_episodes": len(val_samples),
             "val_objects": sorted({s.object_key for s in val_samples}),
+            "val_constant_baseline": constant_baseline(val_samples, norm),
             "prepare_s": prepare_s,
             "train_s": meta["train_s"],
             "epochs": epoch,
@@ -359,7 +380,9 @@ def train_skill(
             "history": meta["history"],
         }
         ckpt.save_metrics(out_dir, metrics)
-        ckpt.save_curves(out_dir, meta["history"])
+        ckpt.save_curves(
+            out_dir, meta["history"], baseline=metrics["val_constant_baseline"]
+        )
     return ckpt_metrics(out_dir)
 
 
