@@ -53,7 +53,31 @@ def _train_command(cfg: dict, out: str, threads: int) -> str:
     )
 
 
-def write_record(ckpt: Path, data: Path, ev: Path | None, out: Path) -> str:
+def check_evaluated(ckpt: Path, ev: Path) -> None:
+    """Refuses an evaluation of other weights than the checkpoint's."""
+    from w2s_drake.evaluation.skill_evaluation import SkillEvalConfig, weights_digest
+
+    summary = json.loads((ev / "summary.json").read_text())
+    ecfg = yaml_load(filename=str(ev / "config.yaml"))
+    mine = weights_digest(
+        SkillEvalConfig(
+            task=ecfg["task"], checkpoint=str(ckpt), weights=ecfg["weights"]
+        )
+    )
+    if summary.get("weights_sha256") != mine:
+        raise SystemExit(
+            f"{ev} evaluated weights {summary.get('weights_sha256')}, but {ckpt}'s "
+            f"{ecfg['weights']} weights are {mine}: evaluate this checkpoint"
+        )
+
+
+def write_record(
+    ckpt: Path,
+    data: Path,
+    ev: Path | None,
+    out: Path,
+    note: Path | None = None,
+) -> str:
     cfg = yaml_load(filename=str(ckpt / "config.yaml"))
     metrics = json.loads((ckpt / "metrics.json").read_text())
     manifest = json.loads((data / "manifest.json").read_text())
@@ -70,7 +94,9 @@ def write_record(ckpt: Path, data: Path, ev: Path | None, out: Path) -> str:
         "",
         f"Written by `python scripts/ship_skill.py --checkpoint {ckpt} --data {data}"
         + (f" --eval {ev}" if ev else "")
-        + f" --name {out.name}`; every figure below comes from the files those "
+        + f" --name {out.name}"
+        + (f" --note {note}" if note else "")
+        + "`; every figure below comes from the files those "
         "commands wrote.",
         "",
         "## How it was made",
@@ -155,6 +181,8 @@ def write_record(ckpt: Path, data: Path, ev: Path | None, out: Path) -> str:
             "on the same episodes (`eval_summary.json`, per category in "
             "`success_by_category.png`).",
         ]
+    if note:
+        lines += ["", "## Notes", "", note.read_text().strip()]
     return "\n".join(lines) + "\n"
 
 
@@ -164,7 +192,12 @@ def main() -> None:
     parser.add_argument("--data", required=True, type=Path, help="its demo dataset")
     parser.add_argument("--eval", type=Path, default=None, help="w2s eval-skill --out")
     parser.add_argument("--name", required=True, help="e.g. grasp_cpu")
+    parser.add_argument(
+        "--note", type=Path, default=None, help="markdown file: MODEL.md's Notes"
+    )
     args = parser.parse_args()
+    if args.eval is not None:
+        check_evaluated(args.checkpoint, args.eval)
     out = ROOT / "models" / "skills" / args.name
     out.mkdir(parents=True, exist_ok=True)
     for name in SHIPPED:
@@ -174,7 +207,7 @@ def main() -> None:
         shutil.copy2(
             args.eval / "success_by_category.png", out / "success_by_category.png"
         )
-    record = write_record(args.checkpoint, args.data, args.eval, out)
+    record = write_record(args.checkpoint, args.data, args.eval, out, args.note)
     atomic_write_text(out / "MODEL.md", record)
     print(f"shipped {args.checkpoint} -> {out}")
 
