@@ -2,7 +2,7 @@ task: place
 episodes: 200
 seed: 1
 split: val
-out: data/oracle_val_place_v6
+out: data/oracle_val_place_v7
 shard_size: 50
 executor:
   backend: ray
