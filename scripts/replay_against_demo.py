@@ -6,6 +6,10 @@ where the learnt TCP was when it acted with the gripper relative to where the de
 was (distance, height difference, rotation), the step at which the learnt path first
 left the demo's by more than 5 mm, and the gripper logits of its last steps. With
 ``--logit-offset`` the policy's logit is lowered by that much before the threshold.
+With ``--teacher-forcing`` nothing is simulated: the policy is fed the demo's own
+observations and each line says how far its translations are from the demo's (mean,
+and over the steps where the demo moves mostly sideways / mostly forward, i.e. along
+the approach axis z_E) and at which step its gripper logit first crosses 0.
 
     python scripts/replay_against_demo.py --checkpoint ~/w2s_data/skills/grasp_cpu_v2 \
         --data ~/w2s_data/grasp_train_v2 --indices 1,3,9,17,21,22,23
@@ -56,6 +60,43 @@ def compare(X_demo: np.ndarray, X_learnt: np.ndarray) -> dict:
     }
 
 
+def teacher_forced(policy: BCSkillPolicy, demo) -> dict:
+    """The policy on a demo's observations (an h5py group) against its actions."""
+    from pydrake.math import RigidTransform
+
+    from w2s_drake.skills.skill_execution import Observation
+
+    clouds, raw = demo["obs/target_cloud_E"][()], demo["obs/target_raw_count"][()]
+    X_WE, actions = demo["obs/X_WE"][()], demo["actions"][()]
+    memory, errors, logits = policy.initial_memory(), [], []
+    for t in range(len(X_WE)):
+        obs = Observation(
+            target_cloud_E=clouds[t],
+            target_raw_count=int(raw[t]),
+            X_WE=RigidTransform(X_WE[t]),
+            step=t,
+        )
+        a, logit, memory = policy.act(obs, memory)
+        errors.append(np.linalg.norm(a.translation() - actions[t, :3, 3]))
+        logits.append(float(logit))
+    t_demo = actions[:-1, :3, 3]  # the last step is the gripper's (identity)
+    errors = 1e3 * np.array(errors[:-1])
+    sideways = np.linalg.norm(t_demo[:, :2], axis=1) > np.abs(t_demo[:, 2])
+    crossed = np.flatnonzero(np.array(logits) > 0)
+
+    def mean(mask):
+        return round(float(errors[mask].mean()), 2) if mask.any() else None
+
+    return {
+        "steps_demo": len(X_WE),
+        "translation_error_mm": mean(np.ones_like(sideways)),
+        "sideways_steps": int(sideways.sum()),
+        "error_sideways_mm": mean(sideways),
+        "error_forward_mm": mean(~sideways),
+        "logit_first_above_0_at": int(crossed[0]) if len(crossed) else -1,
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--checkpoint", required=True)
@@ -63,6 +104,7 @@ def main() -> None:
     parser.add_argument("--indices", required=True, help="comma-separated demo indices")
     parser.add_argument("--weights", default="best", choices=["best", "last"])
     parser.add_argument("--logit-offset", type=float, default=0.0)
+    parser.add_argument("--teacher-forcing", action="store_true")
     args = parser.parse_args()
     data = Path(args.data).expanduser()
     manifest = read_manifest(data)
@@ -77,6 +119,11 @@ def main() -> None:
     for index in (int(i) for i in args.indices.split(",")):
         if index not in shard_of:
             raise SystemExit(f"{data}: demo {index} is not in the dataset")
+        if args.teacher_forcing:
+            with h5py.File(data / shard_of[index]) as f:
+                row = teacher_forced(policy, f[f"data/demo_{index}"])
+            print(json.dumps({"index": index, **row}), flush=True)
+            continue
         spec = EpisodeSpec(
             task=run["task"],
             index=index,
