@@ -20,13 +20,13 @@ loss:
   alpha: 1.0
   beta: 0.001
   pos_weight: 10.0
-epochs: 6
+epochs: 12
 batch_episodes: 8
 chunk_len: 8
 lr: 0.0001
 seed: 0
 val_fraction: 0.1
-data: [/root/w2s_data/grasp_train]
-val_data: [data/oracle_val_grasp_v5]
+data: [/root/w2s_data/grasp_train_v2]
+val_data: [data/oracle_val_grasp_v6]
 num_threads: 2
 device: cpu
