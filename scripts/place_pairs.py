@@ -13,7 +13,6 @@ test episodes); it found the pans' cavity measured about the wrong centre.
 import argparse
 import csv
 import dataclasses as dc
-import json
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +21,9 @@ from pydrake.math import RigidTransform
 from tqdm import tqdm
 
 from w2s_drake.evaluation.outcome import ContainerGeometry
+from w2s_drake.fileio import atomic_write
 from w2s_drake.scenes.decomposition import DecompositionConfig
+from w2s_drake.skills.demo_dataset import read_manifest
 from w2s_drake.skills.demo_run import episode_seed
 from w2s_drake.skills.episode import EpisodeSpec
 from w2s_drake.skills.oracle_rollout import RolloutConfig
@@ -70,33 +71,38 @@ def main() -> None:
     parser.add_argument("--successes", type=int, default=200)
     parser.add_argument("--out", required=True, help="CSV file")
     args = parser.parse_args()
-    manifest = json.loads((Path(args.run) / "manifest.json").read_text())
+    manifest = read_manifest(Path(args.run).expanduser())
+    if manifest is None:
+        raise SystemExit(f"{args.run}: not a demo dataset (no manifest.json)")
     config = manifest["config"]
+    if config["task"] != "place":
+        raise SystemExit(f"{args.run}: a {config['task']} run, not a place run")
     failed = {f["index"]: f["reason"] for f in manifest["failed"]}
     succeeded = sorted(i for s in manifest["shards"] for i in s["indices"])
     rows = [(i, reason) for i, reason in sorted(failed.items())]
     rows += [(i, "") for i in succeeded[: args.successes]]
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     fields = ["index", "reason", "pair", *(f.name for f in dc.fields(PairSizes))]
-    with open(out.with_suffix(".tmp"), "w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(fields)
-        for index, reason in tqdm(rows, unit="episode"):
-            spec = EpisodeSpec(
-                task="place",
-                index=index,
-                seed=episode_seed(config["seed"], index),
-                split=config["split"],
-            )
-            rng = np.random.default_rng([spec.seed, 0x9A])
-            setup = _place_scene(rng, spec, RolloutConfig(), DecompositionConfig())
-            scene, held, box, X_WE0, _, _, geometry, X_GO, held_points = setup
-            sizes = pair_sizes(X_WE0 @ X_GO, held_points, geometry)
-            writer.writerow(
-                [index, reason, f"{held.source}->{box.source}", *dc.astuple(sizes)]
-            )
-    out.with_suffix(".tmp").replace(out)
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(fields)
+            for index, reason in tqdm(rows, unit="episode"):
+                spec = EpisodeSpec(
+                    task="place",
+                    index=index,
+                    seed=episode_seed(config["seed"], index),
+                    split=config["split"],
+                )
+                rng = np.random.default_rng([spec.seed, 0x9A])
+                setup = _place_scene(rng, spec, RolloutConfig(), DecompositionConfig())
+                _, held, box, X_WE0, _, _, geometry, X_GO, held_points = setup
+                sizes = pair_sizes(X_WE0 @ X_GO, held_points, geometry)
+                writer.writerow(
+                    [index, reason, f"{held.source}->{box.source}", *dc.astuple(sizes)]
+                )
+
+    atomic_write(Path(args.out), write)
 
 
 if __name__ == "__main__":

@@ -195,13 +195,18 @@ def run_batch(
             m = chunk.mask
             trans = (X_pred[..., :3, 3] - chunk.actions[..., :3, 3]).norm(dim=-1)
             R_err = X_pred[..., :3, :3].transpose(-1, -2) @ chunk.actions[..., :3, :3]
-            cos = ((R_err.diagonal(dim1=-2, dim2=-1).sum(-1) - 1) / 2).clamp(-1, 1)
             sums["trans"] += float(trans[m].sum())
-            sums["rot"] += float(torch.rad2deg(torch.acos(cos))[m].sum())
+            sums["rot"] += float(_angle_deg(R_err)[m].sum())
             for key in ("loss", "pose", "bce"):
                 sums[key] += float(losses[key]) * n
             sums["n"] += n
     return sums
+
+
+def _angle_deg(R: torch.Tensor) -> torch.Tensor:
+    """Rotation angles of (..., 3, 3) rotation matrices, degrees."""
+    cos = ((R.diagonal(dim1=-2, dim2=-1).sum(-1) - 1) / 2).clamp(-1, 1)
+    return torch.rad2deg(torch.acos(cos))
 
 
 def _summarise(sums: dict, prefix: str) -> dict:
@@ -242,13 +247,11 @@ def constant_baseline(samples: list[EpisodeSamples], norm) -> dict:
     actions = torch.as_tensor(np.concatenate([s.actions for s in samples]))
     constant = torch.eye(4, dtype=actions.dtype).expand_as(actions).clone()
     constant[:, :3, 3] = torch.tensor(norm.translation_mean, dtype=actions.dtype)
-    trace = actions[:, :3, :3].diagonal(dim1=-2, dim2=-1).sum(-1)
-    angle = torch.acos(((trace - 1) / 2).clamp(-1, 1))
     return {
         "val_pose_mm": 1e3 * float(point_matching_loss(constant, actions).mean()),
         "val_translation_mm": 1e3
         * float((actions[:, :3, 3] - constant[:, :3, 3]).norm(dim=-1).mean()),
-        "val_rotation_deg": float(torch.rad2deg(angle).mean()),
+        "val_rotation_deg": float(_angle_deg(actions[:, :3, :3]).mean()),
     }
 
 
@@ -331,6 +334,7 @@ def train_skill(
 
     # 3. Epochs: train on shuffled episode batches, validate, checkpoint.
     steps_per_epoch = sum(s.num_steps for s in train_samples)
+    baseline = constant_baseline(val_samples, norm)
     for epoch in range(meta["epoch"] + 1, config.epochs + 1):
         t_epoch = time.perf_counter()
         rng = np.random.default_rng([config.seed, epoch])
@@ -372,7 +376,7 @@ def train_skill(
             "train_steps": steps_per_epoch,
             "val_episodes": len(val_samples),
             "val_objects": sorted({s.object_key for s in val_samples}),
-            "val_constant_baseline": constant_baseline(val_samples, norm),
+            "val_constant_baseline": baseline,
             "prepare_s": prepare_s,
             "train_s": meta["train_s"],
             "epochs": epoch,
@@ -380,9 +384,7 @@ def train_skill(
             "history": meta["history"],
         }
         ckpt.save_metrics(out_dir, metrics)
-        ckpt.save_curves(
-            out_dir, meta["history"], baseline=metrics["val_constant_baseline"]
-        )
+        ckpt.save_curves(out_dir, meta["history"], baseline=baseline)
     return ckpt_metrics(out_dir)
 
 
