@@ -61,6 +61,14 @@ TARGET_BEARING = (-0.6, 0.6)
 # Start poses: TCP distance from the target (m), elevation of the view (rad).
 START_DISTANCE = (0.15, 0.40)
 START_ELEVATION = (np.deg2rad(35), np.deg2rad(80))
+# Grasp starts (approach_start_pose): how far behind the pre-grasp the TCP starts
+# along the approach axis (m), and the largest tilt of that axis about the grasp
+# point and twist about it (rad).
+APPROACH_BACKOFF = (0.04, 0.20)
+APPROACH_TILT = np.deg2rad(25.0)
+APPROACH_TWIST = np.deg2rad(20.0)
+# The target's centre must lie in this central fraction of the wrist image.
+VIEW_FRACTION = 0.7
 # Camera pose in the TCP frame.
 X_TcpCamera = panda.X_HandTcp.inverse() @ panda.X_HandCamera
 # Why a drawn library object is unusable, and the episode draws another: it does not
@@ -182,6 +190,47 @@ def start_pose(rng: np.random.Generator, p_WTarget: np.ndarray) -> RigidTransfor
     return X_WC @ X_TcpCamera.inverse()
 
 
+def approach_start_pose(
+    rng: np.random.Generator, X_WG: RigidTransform, pregrasp_distance: float
+) -> RigidTransform:
+    """A TCP start pose behind the pre-grasp of grasp X_WG: on its approach axis z_G
+    tilted by up to APPROACH_TILT about the grasp point, APPROACH_BACKOFF behind the
+    pre-grasp, the hand twisted about that axis by up to APPROACH_TWIST.
+
+    Why near the chosen grasp: from a start that merely looks at the target, the
+    oracle first turns towards its grasp's pre-grasp, rotation-limited, while moving
+    sideways, and a policy cloned from such demos cannot tell which grasp it heads
+    for (docs/skills.md, "What holds the grasp skill back"). From here the path is
+    mostly forward, and the fingers point at the grasp, so the camera sees it.
+    """
+    z = X_WG.rotation().col(2)
+    # A unit vector perpendicular to the approach axis, uniform in angle.
+    u = np.cross(z, rng.normal(size=3))
+    u /= np.linalg.norm(u)
+    R_tilt = RotationMatrix(AngleAxis(rng.uniform(0.0, APPROACH_TILT), u))
+    d = R_tilt @ z
+    R_twist = RotationMatrix(AngleAxis(rng.uniform(-APPROACH_TWIST, APPROACH_TWIST), d))
+    back = pregrasp_distance + rng.uniform(*APPROACH_BACKOFF)
+    return RigidTransform(
+        R_twist @ R_tilt @ X_WG.rotation(), X_WG.translation() - back * d
+    )
+
+
+def camera_sees(X_WE: RigidTransform, p_WT: np.ndarray, fraction=VIEW_FRACTION):
+    """True if point p_WT is in front of the wrist camera of a TCP at X_WE, beyond
+    its near depth, and within the central ``fraction`` of its image."""
+    camera = StationConfig().wrist_camera
+    p_CT = (X_WE @ X_TcpCamera).inverse() @ np.asarray(p_WT, float)
+    if p_CT[2] < camera.z_near:
+        return False
+    tan_x = camera.width / 2 / camera.focal_x()
+    tan_y = camera.height / 2 / camera.focal_y()
+    return bool(
+        abs(p_CT[0] / p_CT[2]) <= fraction * tan_x
+        and abs(p_CT[1] / p_CT[2]) <= fraction * tan_y
+    )
+
+
 @dc.dataclass(frozen=True)
 class RolloutConfig:
     """Oracle episode settings."""
@@ -250,27 +299,30 @@ def _grasp_setup(rng, spec, config, decomposition):
             reasons.append(f"{instance.source}: no grasp from above")
             continue
         validity = GraspValidityCache(cache, instance.source)
-        X_WE0, q0 = _reachable_start(rng, scene, config)
-        if q0 is None:
-            reasons.append(f"{instance.source}: no reachable start")
-            continue
-        candidates = order_grasps(
-            candidates, p_WCom=X_WO @ mesh.center_mass, X_WE0=X_WE0
+        robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+        p_WCom = X_WO @ mesh.center_mass
+        # The grasp is chosen before the start, as from a nominal start: the hand
+        # in its home orientation 30 cm above the centre of mass.
+        X_WNominal = RigidTransform(
+            _home_tcp_rotation(robot, model), p_WCom + [0.0, 0.0, 0.3]
         )
+        candidates = order_grasps(candidates, p_WCom=p_WCom, X_WE0=X_WNominal)
         diff_ik = oracle_diff_ik()
-        reachable = (
-            c for c in candidates if _oracle_reaches(diff_ik, c[1], q0, config)
-        )
         for _, X_WG in iter_valid_grasps(
-            reachable,
+            candidates,
             scene=scene,
             widths=[g.width for g in grasps],
             cache=validity,
             max_validations=config.max_grasp_validations,
         ):
-            scene.seed = spec.seed
-            return scene, instance, X_WG, q0
-        reasons.append(f"{instance.source}: no grasp survived physics validation")
+            q0 = _approach_start(rng, robot, model, X_WG, p_WCom, diff_ik, config)
+            if q0 is not None:
+                scene.seed = spec.seed
+                return scene, instance, X_WG, q0
+        reasons.append(
+            f"{instance.source}: no grasp that survived physics validation has a"
+            " reachable start"
+        )
     raise EpisodeSetupError("; ".join(reasons))
 
 
@@ -327,6 +379,31 @@ def start_ik(
     if np.any(q < panda.Q_LOWER + margin) or np.any(q > panda.Q_UPPER - margin):
         return None
     return q
+
+
+def _home_tcp_rotation(robot, model) -> RotationMatrix:
+    plant = robot.plant()
+    context = plant.CreateDefaultContext()
+    q = plant.GetPositions(context)
+    q[panda.arm_joint_indices(plant, model.instance)] = panda.Q_HOME
+    plant.SetPositions(context, q)
+    tcp = plant.GetFrameByName(model.tcp_frame, model.instance)
+    return tcp.CalcPoseInWorld(context).rotation()
+
+
+def _approach_start(rng, robot, model, X_WG, p_WT, diff_ik, config):
+    """Joint angles of a start from approach_start_pose for grasp X_WG: at least
+    12 cm above the table, the target's centre p_WT in view, IK-reachable clear of
+    the scene, and the oracle's path from it reaches the grasp; None if no try of
+    config.max_start_tries gives one."""
+    for _ in range(config.max_start_tries):
+        X_WE = approach_start_pose(rng, X_WG, PREGRASP)
+        if X_WE.translation()[2] < 0.12 or not camera_sees(X_WE, p_WT):
+            continue
+        q = start_ik(robot, model, X_WE, min_distance=0.01)
+        if q is not None and _oracle_reaches(diff_ik, X_WG, q, config):
+            return q
+    return None
 
 
 def _reachable_start(rng, scene, config):
