@@ -14,9 +14,9 @@ from w2s_drake.skills.oracle_rollout import (
     execute_skill_episode,
     grasp_oracle_completes,
     run_oracle_episode,
-    start_pose,
 )
 from w2s_drake.skills.oracles import OracleConfig, WaypointOracle, grasp_waypoints
+from w2s_drake.skills.start_pose import start_pose
 
 
 def _box_episode(seed=0):
@@ -78,6 +78,16 @@ def test_library_oracle_episode_runs_end_to_end(task):
     assert record.object_source
     if record.success:
         assert record.gripper[-1] == 1
+    if task == "grasp" and record.gripper[-1] == 1:
+        # The start is behind the grasp's pre-grasp with the fingers pointing at the
+        # grasp, where the TCP is when the gripper closes (within 2 mm): 12-28 cm
+        # from the start, straight ahead (IK and settling allow a few degrees).
+        p_start, p_grasp = record.X_WE[0, :3, 3], record.X_WE[-1, :3, 3]
+        distance = np.linalg.norm(p_grasp - p_start)
+        assert 0.12 - 0.01 < distance < 0.28 + 0.01
+        direction = (p_grasp - p_start) / distance
+        tilt = np.degrees(np.arccos(np.clip(record.X_WE[0, :3, 2] @ direction, -1, 1)))
+        assert tilt < 5.0
 
 
 def test_scene_oracle_rejects_an_ungraspable_target(tmp_path, monkeypatch):

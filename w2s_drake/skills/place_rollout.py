@@ -160,9 +160,9 @@ def _place_start(rng, spec, config, decomposition, held):
         oracle_diff_ik,
         oracle_reaches,
         start_ik,
-        start_pose,
         table_object,
     )
+    from w2s_drake.skills.start_pose import start_pose
 
     held_instance, held_obj, X_OG, width = held
     try:
