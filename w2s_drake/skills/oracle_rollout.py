@@ -56,7 +56,6 @@ from w2s_drake.skills.skill_execution import (
 from w2s_drake.skills.start_pose import (
     approach_start_pose,
     camera_sees,
-    start_pose,
 )
 
 TARGET_RGBA = [0.15, 0.75, 0.2, 1.0]
@@ -223,31 +222,41 @@ def _grasp_setup(rng, spec, config, decomposition):
             reasons.append(f"{instance.source}: no grasp from above")
             continue
         validity = GraspValidityCache(cache, instance.source)
-        robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
-        p_WCom = X_WO @ mesh.center_mass
-        # The grasp is chosen before the start, as from a nominal start: the hand
-        # in its home orientation 30 cm above the centre of mass.
-        X_WNominal = RigidTransform(
-            _home_tcp_rotation(robot, model), p_WCom + [0.0, 0.0, 0.3]
-        )
-        candidates = order_grasps(candidates, p_WCom=p_WCom, X_WE0=X_WNominal)
-        diff_ik = oracle_diff_ik()
-        for _, X_WG in iter_valid_grasps(
-            candidates,
-            scene=scene,
-            widths=[g.width for g in grasps],
-            cache=validity,
-            max_validations=config.max_grasp_validations,
-        ):
-            q0 = _approach_start(rng, robot, model, X_WG, p_WCom, diff_ik, config)
-            if q0 is not None:
-                scene.seed = spec.seed
-                return scene, instance, X_WG, q0
+        found = _grasp_and_start(rng, scene, candidates, grasps, mesh, validity, config)
+        if found is not None:
+            scene.seed = spec.seed
+            return scene, instance, *found
         reasons.append(
             f"{instance.source}: no grasp that survived physics validation has a"
             " reachable start"
         )
     raise EpisodeSetupError("; ".join(reasons))
+
+
+def _grasp_and_start(rng, scene, candidates, grasps, mesh, validity, config):
+    """(X_WG, q0): the first physically valid grasp among ``candidates`` in the
+    oracle's preference order that has a reachable approach start, and that start;
+    None if none has."""
+    robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+    p_WCom = scene.target.X_WO.GetDeterministicValue() @ mesh.center_mass
+    # The grasp is chosen before the start, as from a nominal start: the hand in its
+    # home orientation 30 cm above the centre of mass.
+    X_WNominal = RigidTransform(
+        _home_tcp_rotation(robot, model), p_WCom + [0.0, 0.0, 0.3]
+    )
+    candidates = order_grasps(candidates, p_WCom=p_WCom, X_WE0=X_WNominal)
+    diff_ik = oracle_diff_ik()
+    for _, X_WG in iter_valid_grasps(
+        candidates,
+        scene=scene,
+        widths=[g.width for g in grasps],
+        cache=validity,
+        max_validations=config.max_grasp_validations,
+    ):
+        q0 = _approach_start(rng, robot, model, X_WG, p_WCom, diff_ik, config)
+        if q0 is not None:
+            return X_WG, q0
+    return None
 
 
 def oracle_diff_ik() -> TcpDiffIk:
@@ -328,20 +337,6 @@ def _approach_start(rng, robot, model, X_WG, p_WT, diff_ik, config):
         if q is not None and _oracle_reaches(diff_ik, X_WG, q, config):
             return q
     return None
-
-
-def _reachable_start(rng, scene, config):
-    robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
-    p_WT = scene.target.X_WO.GetDeterministicValue().translation()
-    for _ in range(config.max_start_tries):
-        X_WE = start_pose(rng, p_WT)
-        if X_WE.translation()[2] < 0.12:
-            continue
-        q = start_ik(robot, model, X_WE, min_distance=0.01)
-        if q is None:
-            continue
-        return X_WE, q
-    return None, None
 
 
 def execute_skill_episode(
@@ -488,9 +483,10 @@ def grasp_oracle_completes(
     scene: sp.SceneSpec, config: RolloutConfig | None = None
 ) -> bool:
     """True if the grasp oracle grasps and lifts the scene's target without any
-    collision, from a start 15-40 cm away with the camera on the target. The scene
-    generator's oracle hook (``generate_scene(oracle=grasp_oracle_completes)``): the
-    oracle ignores obstacles, so a scene it completes is one a converged skill can.
+    collision, from a start behind the pre-grasp of its preferred grasp, as in the
+    demonstrations (start_pose.approach_start_pose). The scene generator's oracle
+    hook (``generate_scene(oracle=grasp_oracle_completes)``): the oracle ignores
+    obstacles, so a scene it completes is one a converged skill can.
     """
     if scene.task != "grasp":
         raise ValueError(
@@ -504,26 +500,13 @@ def grasp_oracle_completes(
     source = scene.target.source or f"mesh_{mesh_hash(mesh)[:16]}"
     grasps = load_or_sample_grasps(mesh=mesh, source=source, cache_root=cache)
     X_WO = scene.target.X_WO.GetDeterministicValue()
-    X_WE0, q0 = _reachable_start(rng, scene, config)
-    if q0 is None:
-        return False
-    p_WCom = X_WO @ mesh.center_mass
-    candidates = sorted(
-        world_grasps(grasps, X_WO),
-        key=lambda c: round(float(np.linalg.norm(c[1].translation() - p_WCom)) / 0.02),
-    )
-    diff_ik = oracle_diff_ik()
-    reachable = (c for c in candidates if _oracle_reaches(diff_ik, c[1], q0, config))
     # Validated in this very scene (clutter included), cached under its own key.
     scene_key = hashlib.sha256(sp.scene_to_yaml(scene).encode()).hexdigest()[:16]
     validity = GraspValidityCache(cache, f"{source}@scene_{scene_key}")
-    for _, X_WG in iter_valid_grasps(
-        reachable,
-        scene=scene,
-        widths=[g.width for g in grasps],
-        cache=validity,
-        max_validations=config.max_grasp_validations,
-    ):
+    candidates = world_grasps(grasps, X_WO)
+    found = _grasp_and_start(rng, scene, candidates, grasps, mesh, validity, config)
+    if found is not None:
+        X_WG, q0 = found
         record = execute_skill_episode(
             spec=EpisodeSpec(task="grasp", index=0, seed=scene.seed),
             scene=scene,
