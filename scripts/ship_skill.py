@@ -23,6 +23,11 @@ from pydrake.common.yaml import yaml_load
 
 from w2s_drake.cli.bench import cpu_model
 from w2s_drake.fileio import atomic_write_text
+from w2s_drake.skills.bc_checkpoint import (
+    GRIPPER,
+    gripper_logit_offset,
+    save_gripper_logit_offset,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = (
@@ -115,6 +120,11 @@ def write_record(
             f"--workers {ex['workers']}"
             + ("" if ecfg["oracle"] else " --no-oracle")
             + (f" --weights {ecfg['weights']}" if ecfg["weights"] != "best" else "")
+            + (
+                f" --gripper-logit-offset {ecfg['gripper_logit_offset']:g}"
+                if ecfg.get("gripper_logit_offset")
+                else ""
+            )
             + " --json"
         )
     lines += [
@@ -145,6 +155,14 @@ def write_record(
         f"{last.get('val_pose_mm', float('nan')):.2f} mm (train "
         f"{last['train_pose_mm']:.2f} mm); curves in `curves.png`.",
     ]
+    offset = gripper_logit_offset(out)
+    if offset:
+        lines.append(
+            f"- **Gripper:** `{GRIPPER}` lowers the gripper logit by {offset:g} "
+            "before the skill execution's threshold of 0, so the skill closes "
+            "later than at the weighted BCE's even odds (docs/skills.md, "
+            '"Gripper threshold").'
+        )
     if ev is None:
         lines += [
             "",
@@ -202,6 +220,16 @@ def main() -> None:
     out.mkdir(parents=True, exist_ok=True)
     for name in SHIPPED:
         shutil.copy2(args.checkpoint / name, out / name)
+    # The gripper logit offset the evaluation ran with ships with the weights, so
+    # the shipped skill acts as measured (none evaluated: the checkpoint's own).
+    offset = gripper_logit_offset(args.checkpoint)
+    if args.eval is not None:
+        offset = yaml_load(filename=str(args.eval / "config.yaml")).get(
+            "gripper_logit_offset", offset
+        )
+    (out / GRIPPER).unlink(missing_ok=True)
+    if offset:
+        save_gripper_logit_offset(out, offset)
     if args.eval is not None:
         shutil.copy2(args.eval / "summary.json", out / "eval_summary.json")
         shutil.copy2(

@@ -144,3 +144,22 @@ def test_a_real_checkpoint_runs_in_the_oracles_episode(tmp_path):
     assert learnt["object_source"] == oracle["object_source"] != ""
     assert learnt["num_steps"] > 0
     assert summary["oracle"]["succeeded"] == 1
+
+
+def test_the_gripper_offset_is_recorded_and_part_of_the_runs_identity(
+    tmp_path, checkpoint
+):
+    from pydrake.common.yaml import yaml_load_typed
+
+    from w2s_drake.skills.bc_checkpoint import save_gripper_logit_offset
+
+    # None resolves to the checkpoint's own offset, written into config.yaml.
+    save_gripper_logit_offset(checkpoint, 0.75)
+    ev.evaluate_skill(config(tmp_path, checkpoint))
+    path = tmp_path / "eval" / ev.CONFIG
+    saved = yaml_load_typed(schema=ev.SkillEvalConfig, filename=str(path))
+    assert saved.gripper_logit_offset == 0.75
+    # The same offset given explicitly resumes; another one is refused.
+    ev.evaluate_skill(config(tmp_path, checkpoint, gripper_logit_offset=0.75))
+    with pytest.raises(ValueError, match="gripper_logit_offset"):
+        ev.evaluate_skill(config(tmp_path, checkpoint, gripper_logit_offset=0.0))

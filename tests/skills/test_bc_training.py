@@ -259,3 +259,29 @@ def test_cli_trains_from_a_demo_dataset(tmp_path, capsys):
     place = ["train-skill", "--task", "place", "--out", str(tmp_path / "p"), *common]
     assert main(place) == 2
     assert "holds 'grasp' demos, training 'place'" in capsys.readouterr().err
+
+
+def test_gripper_logit_offset_lowers_the_logit_only(tmp_path):
+    records = _records()
+    train_skill(_config(epochs=1), tmp_path, records=records, progress=False)
+    record = records[0]
+    obs = Observation(
+        record.target_cloud_E[2], int(record.target_raw_count[2]), RigidTransform(), 2
+    )
+    plain = BCSkillPolicy(tmp_path)
+    assert plain.gripper_logit_offset == 0.0
+    a0, logit0, m0 = plain.act(obs, plain.initial_memory())
+    # From the checkpoint's gripper.json ...
+    ckpt.save_gripper_logit_offset(tmp_path, 1.5)
+    saved = BCSkillPolicy(tmp_path)
+    a1, logit1, m1 = saved.act(obs, saved.initial_memory())
+    assert logit1 == pytest.approx(logit0 - 1.5, abs=1e-6)
+    assert a1.IsExactlyEqualTo(a0) and np.array_equal(m1[1], m0[1])
+    # ... or given, which wins over the file.
+    given = BCSkillPolicy(tmp_path, gripper_logit_offset=-0.5)
+    assert given.act(obs, given.initial_memory())[1] == pytest.approx(logit0 + 0.5)
+    with pytest.raises(ValueError, match="finite"):
+        BCSkillPolicy(tmp_path, gripper_logit_offset=float("nan"))
+    (tmp_path / ckpt.GRIPPER).write_text('{"offset": 1}')
+    with pytest.raises(ValueError, match="logit_offset"):
+        BCSkillPolicy(tmp_path)

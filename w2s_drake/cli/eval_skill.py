@@ -33,6 +33,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--split", default="test", help="object split (default test)")
     p.add_argument("--out", required=True, help="results directory")
     p.add_argument("--no-oracle", action="store_true", help="learnt skill only")
+    p.add_argument(
+        "--gripper-logit-offset",
+        type=float,
+        default=None,
+        help="lower the learnt skill's gripper logit by this (default: the "
+        "checkpoint's gripper.json, else 0)",
+    )
     add_executor_arguments(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="JSON summary on the last line")
@@ -48,6 +55,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         split=args.split,
         oracle=not args.no_oracle,
+        gripper_logit_offset=args.gripper_logit_offset,
         out=args.out,
         executor=ExecutorConfig.from_arguments(args),
     )

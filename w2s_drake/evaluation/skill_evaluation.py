@@ -35,7 +35,15 @@ PLOT = "success_by_category.png"
 CONFIG = "config.yaml"
 EPISODE_FN = "w2s_drake.evaluation.skill_evaluation:run_eval_item"
 # Fields that must agree for a directory to be resumed.
-IDENTITY = ("task", "checkpoint", "weights", "seed", "split", "episode_fn")
+IDENTITY = (
+    "task",
+    "checkpoint",
+    "weights",
+    "gripper_logit_offset",
+    "seed",
+    "split",
+    "episode_fn",
+)
 
 
 @dc.dataclass
@@ -53,6 +61,9 @@ class SkillEvalConfig:
     seed: int = 0
     # Object split: "test" (never trained on), "val" or "train".
     split: str = "test"
+    # Lowers the learnt skill's gripper logit (None: the checkpoint's own setting,
+    # bc_checkpoint.GRIPPER).
+    gripper_logit_offset: Optional[float] = None
     # Also run the oracle on the same episodes.
     oracle: bool = True
     out: str = "out/eval"
@@ -79,6 +90,7 @@ class EvalItem:
     # The learnt skill's directory, or None for the oracle.
     checkpoint: Optional[str]
     weights: str = "best"
+    gripper_logit_offset: Optional[float] = None
 
     @property
     def policy_name(self) -> str:
@@ -86,11 +98,13 @@ class EvalItem:
 
 
 @functools.lru_cache(maxsize=4)
-def _learnt_policy(checkpoint: str, weights: str):
+def _learnt_policy(checkpoint: str, weights: str, offset: Optional[float]):
     from w2s_drake.skills.bc_policy import BCSkillPolicy
 
     # One torch thread: the worker's other core runs another episode.
-    return BCSkillPolicy(Path(checkpoint), weights=weights, num_threads=1)
+    return BCSkillPolicy(
+        Path(checkpoint), weights=weights, num_threads=1, gripper_logit_offset=offset
+    )
 
 
 def run_eval_item(item: EvalItem) -> dict:
@@ -100,7 +114,9 @@ def run_eval_item(item: EvalItem) -> dict:
     t0 = time.perf_counter()
     policy = None
     if item.checkpoint is not None:
-        policy = _learnt_policy(item.checkpoint, item.weights)
+        policy = _learnt_policy(
+            item.checkpoint, item.weights, item.gripper_logit_offset
+        )
         if policy.task != item.spec.task:
             raise ValueError(
                 f"{item.checkpoint} is a {policy.task} skill, not {item.spec.task}"
@@ -128,7 +144,14 @@ def _items(config: SkillEvalConfig) -> list[EvalItem]:
             seed=episode_seed(config.seed, i),
             split=config.split,
         )
-        items.append(EvalItem(spec, str(config.checkpoint), config.weights))
+        items.append(
+            EvalItem(
+                spec,
+                str(config.checkpoint),
+                config.weights,
+                config.gripper_logit_offset,
+            )
+        )
         if config.oracle:
             items.append(EvalItem(spec, None, config.weights))
     return items
@@ -171,6 +194,11 @@ def _check_resumable(config: SkillEvalConfig, out: Path, digest: str) -> None:
     if not path.is_file():
         return
     old = yaml_load_typed(schema=SkillEvalConfig, filename=str(path))
+    if old.gripper_logit_offset is None:
+        # Written before the offset existed: the checkpoint's own was in effect.
+        from w2s_drake.skills.bc_checkpoint import gripper_logit_offset
+
+        old.gripper_logit_offset = gripper_logit_offset(Path(old.checkpoint))
     for name in IDENTITY:
         if getattr(old, name) != getattr(config, name):
             raise ValueError(
@@ -190,6 +218,13 @@ def evaluate_skill(config: SkillEvalConfig, *, progress: bool = False) -> dict:
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
     digest = weights_digest(config)
+    if config.gripper_logit_offset is None:
+        # Resolved here, so config.yaml says which offset the results are of.
+        from w2s_drake.skills.bc_checkpoint import gripper_logit_offset
+
+        config = dc.replace(
+            config, gripper_logit_offset=gripper_logit_offset(Path(config.checkpoint))
+        )
     _check_resumable(config, out, digest)
     atomic_write_text(out / CONFIG, yaml_dump_typed(config))
     atomic_write_text(out / WEIGHTS_DIGEST, digest + "\n")

@@ -20,6 +20,7 @@ No pickles: tensors are safetensors, everything else YAML / JSON.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import torch
@@ -35,6 +36,30 @@ BEST_WEIGHTS = "best_weights.safetensors"
 TRAINING_STATE = "training_state.safetensors"
 METRICS = "metrics.json"
 CURVES = "curves.png"
+# Deployment settings of the learnt policy (optional): {"logit_offset": x}, the amount
+# BCSkillPolicy lowers its gripper logit by (docs/skills.md, "Gripper threshold").
+GRIPPER = "gripper.json"
+
+
+def gripper_logit_offset(checkpoint_dir: Path) -> float:
+    """The checkpoint's gripper logit offset (GRIPPER), 0 if it has none."""
+    path = Path(checkpoint_dir) / GRIPPER
+    if not path.is_file():
+        return 0.0
+    try:
+        offset = float(json.loads(path.read_text())["logit_offset"])
+    except (ValueError, KeyError, TypeError) as e:
+        raise ValueError(f'{path}: expected {{"logit_offset": number}} ({e})') from e
+    if not math.isfinite(offset):
+        raise ValueError(f"{path}: logit_offset must be finite, got {offset}")
+    return offset
+
+
+def save_gripper_logit_offset(checkpoint_dir: Path, offset: float) -> None:
+    """Writes GRIPPER (atomically); BCSkillPolicy then lowers its logit by offset."""
+    if not math.isfinite(offset):
+        raise ValueError(f"gripper logit offset must be finite, got {offset!r}")
+    atomic_write_json(Path(checkpoint_dir) / GRIPPER, {"logit_offset": float(offset)})
 
 
 def save_config(out_dir: Path, config) -> None:

@@ -37,6 +37,8 @@ class BCSkillPolicy:
         checkpoint_dir: written by ``train_skill``.
         weights: "best" (lowest validation loss, default) or "last".
         num_threads: torch threads to set (None: leave torch's setting).
+        gripper_logit_offset: lowers the gripper logit by this much, so the skill
+            acts with the gripper later (None: the checkpoint's gripper.json, else 0).
     """
 
     def __init__(
@@ -45,6 +47,7 @@ class BCSkillPolicy:
         *,
         weights: str = "best",
         num_threads: int | None = None,
+        gripper_logit_offset: float | None = None,
     ):
         if weights not in ("best", "last"):
             raise ValueError(f"weights must be 'best' or 'last', got {weights!r}")
@@ -54,6 +57,13 @@ class BCSkillPolicy:
         norm_path = self.checkpoint_dir / ckpt.NORMALISATION
         self.normalisation = ActionNormalisation(**_read_json(norm_path))
         self.network = PolicyNetwork(self.train_config.network)
+        if gripper_logit_offset is None:
+            gripper_logit_offset = ckpt.gripper_logit_offset(self.checkpoint_dir)
+        if not np.isfinite(gripper_logit_offset):
+            raise ValueError(
+                f"gripper_logit_offset must be finite, got {gripper_logit_offset!r}"
+            )
+        self.gripper_logit_offset = float(gripper_logit_offset)
         name = ckpt.BEST_WEIGHTS if weights == "best" else ckpt.WEIGHTS
         self.weights_metadata = ckpt.load_weights(
             self.checkpoint_dir / name, self.network
@@ -97,7 +107,7 @@ class BCSkillPolicy:
         t = self._mean + self._std * out["translation"][0, 0].numpy().astype(float)
         R = rotation_matrix_from_6d(out["rotation_6d"][0, 0].numpy().astype(float))
         a = RigidTransform(RotationMatrix(R), t)
-        logit = float(out["gripper_logit"][0, 0])
+        logit = float(out["gripper_logit"][0, 0]) - self.gripper_logit_offset
         return a, logit, (h.numpy().copy(), c.numpy().copy())
 
 
