@@ -1,7 +1,7 @@
 """How the grasp oracle's paths look: steps per demo, the share of steps that move
 mostly sideways (across the approach axis z_E rather than along it) and the share
 that turn at the oracle's rate limit. Behaviour cloning had trouble with exactly
-those (docs/skills.md, "What holds the grasp skill back").
+those (docs/skills.md, "How the grasp skill reached the bar").
 
 Either reads recorded demos or runs fresh oracle episodes with whatever w2s_drake is
 first on the path, so an older checkout can be measured on the same episodes:

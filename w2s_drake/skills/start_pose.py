@@ -62,7 +62,7 @@ def approach_start_pose(
     Why near the chosen grasp: from a start that merely looks at the target, the
     oracle first turns towards its grasp's pre-grasp, rotation-limited, while moving
     sideways, and a policy cloned from such demos cannot tell which grasp it heads
-    for (docs/skills.md, "What holds the grasp skill back"). From here the path is
+    for (docs/skills.md, "How the grasp skill reached the bar"). From here the path is
     mostly forward, and the fingers point at the grasp, so the camera sees it.
     """
     z = X_WG.rotation().col(2)
