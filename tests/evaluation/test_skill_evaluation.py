@@ -163,3 +163,12 @@ def test_the_gripper_offset_is_recorded_and_part_of_the_runs_identity(
     ev.evaluate_skill(config(tmp_path, checkpoint, gripper_logit_offset=0.75))
     with pytest.raises(ValueError, match="gripper_logit_offset"):
         ev.evaluate_skill(config(tmp_path, checkpoint, gripper_logit_offset=0.0))
+
+
+def test_a_non_finite_gripper_offset_is_a_clear_error(tmp_path, checkpoint, capsys):
+    with pytest.raises(ValueError, match="finite"):
+        config(tmp_path, checkpoint, gripper_logit_offset=float("inf"))
+    args = ["eval-skill", "--task", "grasp", "--checkpoint", checkpoint]
+    args += ["--out", str(tmp_path / "e"), "--gripper-logit-offset", "nan"]
+    assert main(args) == 2
+    assert "finite" in capsys.readouterr().err

@@ -16,6 +16,7 @@ import dataclasses as dc
 import functools
 import hashlib
 import json
+import math
 import os
 import time
 from collections import Counter, defaultdict
@@ -80,6 +81,9 @@ class SkillEvalConfig:
             raise ValueError(f"episodes must be >= 1, got {self.episodes!r}")
         if self.split not in ("train", "val", "test"):
             raise ValueError(f"split {self.split!r} is not train, val or test")
+        offset = self.gripper_logit_offset
+        if offset is not None and not math.isfinite(offset):
+            raise ValueError(f"gripper_logit_offset must be finite, got {offset!r}")
 
 
 @dc.dataclass(frozen=True)
