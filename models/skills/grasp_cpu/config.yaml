@@ -20,7 +20,7 @@ loss:
   alpha: 1.0
   beta: 0.001
   pos_weight: 10.0
-epochs: 12
+epochs: 20
 batch_episodes: 8
 chunk_len: 8
 lr: 0.0001
