@@ -222,11 +222,12 @@ def main() -> None:
         shutil.copy2(args.checkpoint / name, out / name)
     # The gripper logit offset the evaluation ran with ships with the weights, so
     # the shipped skill acts as measured (none evaluated: the checkpoint's own).
-    offset = gripper_logit_offset(args.checkpoint)
+    offset = None
     if args.eval is not None:
-        offset = yaml_load(filename=str(args.eval / "config.yaml")).get(
-            "gripper_logit_offset", offset
-        )
+        ecfg = yaml_load(filename=str(args.eval / "config.yaml"))
+        offset = ecfg.get("gripper_logit_offset")
+    if offset is None:
+        offset = gripper_logit_offset(args.checkpoint)
     (out / GRIPPER).unlink(missing_ok=True)
     if offset:
         save_gripper_logit_offset(out, offset)

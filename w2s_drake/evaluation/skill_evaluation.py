@@ -187,6 +187,16 @@ def weights_digest(config: SkillEvalConfig) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+def _with_offset(config: SkillEvalConfig) -> SkillEvalConfig:
+    """config with gripper_logit_offset None replaced by the checkpoint's own."""
+    if config.gripper_logit_offset is not None:
+        return config
+    from w2s_drake.skills.bc_checkpoint import gripper_logit_offset
+
+    offset = gripper_logit_offset(Path(config.checkpoint))
+    return dc.replace(config, gripper_logit_offset=offset)
+
+
 def _check_resumable(config: SkillEvalConfig, out: Path, digest: str) -> None:
     digest_path = out / WEIGHTS_DIGEST
     if digest_path.is_file() and digest_path.read_text().strip() != digest:
@@ -197,12 +207,8 @@ def _check_resumable(config: SkillEvalConfig, out: Path, digest: str) -> None:
     path = out / CONFIG
     if not path.is_file():
         return
-    old = yaml_load_typed(schema=SkillEvalConfig, filename=str(path))
-    if old.gripper_logit_offset is None:
-        # Written before the offset existed: the checkpoint's own was in effect.
-        from w2s_drake.skills.bc_checkpoint import gripper_logit_offset
-
-        old.gripper_logit_offset = gripper_logit_offset(Path(old.checkpoint))
+    # A config.yaml written before the offset existed ran the checkpoint's own.
+    old = _with_offset(yaml_load_typed(schema=SkillEvalConfig, filename=str(path)))
     for name in IDENTITY:
         if getattr(old, name) != getattr(config, name):
             raise ValueError(
@@ -222,13 +228,8 @@ def evaluate_skill(config: SkillEvalConfig, *, progress: bool = False) -> dict:
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
     digest = weights_digest(config)
-    if config.gripper_logit_offset is None:
-        # Resolved here, so config.yaml says which offset the results are of.
-        from w2s_drake.skills.bc_checkpoint import gripper_logit_offset
-
-        config = dc.replace(
-            config, gripper_logit_offset=gripper_logit_offset(Path(config.checkpoint))
-        )
+    # Resolved here, so config.yaml says which offset the results are of.
+    config = _with_offset(config)
     _check_resumable(config, out, digest)
     atomic_write_text(out / CONFIG, yaml_dump_typed(config))
     atomic_write_text(out / WEIGHTS_DIGEST, digest + "\n")
