@@ -8,9 +8,9 @@ from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
-from w2s_drake.diagrams import MakeStation, StationConfig
 from w2s_drake.robot import panda
 from w2s_drake.scenes import spec as sp
+from w2s_drake.station.station import MakeStation, StationConfig
 
 
 def main() -> None:

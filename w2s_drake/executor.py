@@ -6,8 +6,8 @@ unpicklable (a Drake diagram, say) ever crosses a process boundary: the item car
 spec and the function rebuilds what it needs from it.
 
     config = ExecutorConfig(backend="ray", workers=2)
-    for item, outcome in map_unordered("w2s_drake.skills.oracle_rollout:run", specs,
-                                       config=config, progress=True):
+    fn = "w2s_drake.oracles.oracle_episode:run_oracle_episode"
+    for item, outcome in map_unordered(fn, specs, config=config, progress=True):
         if outcome.ok:
             use(outcome.value)
         else:

@@ -7,7 +7,7 @@ table:
 target:
   name: target
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_lego_brick_6_0.obj
+    path: ~/.cache/w2s_drake/library/v1_lego_brick_6_0.obj
     scale: 1.0
   X_WO:
     translation: [0.48938567144196754, 0.22100297361583418, 0.015465951124289317]
@@ -31,7 +31,7 @@ obstacles:
   source: ''
 - name: obstacle_1
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_bottle_1_0.obj
+    path: ~/.cache/w2s_drake/library/v1_bottle_1_0.obj
     scale: 1.0
   X_WO:
     translation: [0.6226417784375979, -0.0797035758333708, 0.08134689411458773]
@@ -43,7 +43,7 @@ obstacles:
   source: bottle/1/0
 - name: obstacle_2
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_spray_bottle_3_0.obj
+    path: ~/.cache/w2s_drake/library/v1_spray_bottle_3_0.obj
     scale: 1.0
   X_WO:
     translation: [0.25524344886424544, -0.036468624887453976, 0.07938219286160357]

@@ -7,7 +7,7 @@ table:
 target:
   name: target
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_pyramid_5_0.obj
+    path: ~/.cache/w2s_drake/library/v1_pyramid_5_0.obj
     scale: 1.0
   X_WO:
     translation: [0.29096866532213594, -0.4013720878082319, 0.02549699704896225]
@@ -45,7 +45,7 @@ structure: []
 container:
   name: container
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_square_bin_1_0.obj
+    path: ~/.cache/w2s_drake/library/v1_square_bin_1_0.obj
     scale: 1.0
   X_WO:
     translation: [0.3752703661789806, 0.26287391418850503, 0.07553061686127696]

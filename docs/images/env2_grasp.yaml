@@ -7,7 +7,7 @@ table:
 target:
   name: target
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_wedge_0_0.obj
+    path: ~/.cache/w2s_drake/library/v1_wedge_0_0.obj
     scale: 1.0
   X_WO:
     translation: [0.499742527270031, 0.07161318736852133, 0.022384863356444455]
@@ -20,7 +20,7 @@ target:
 obstacles:
 - name: obstacle_0
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_capsule_6_0.obj
+    path: ~/.cache/w2s_drake/library/v1_capsule_6_0.obj
     scale: 1.0
   X_WO:
     translation: [0.397872807365922, 0.14399182120393667, 0.019062657310716498]
@@ -32,7 +32,7 @@ obstacles:
   source: capsule/6/0
 - name: obstacle_1
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_gear_2_0.obj
+    path: ~/.cache/w2s_drake/library/v1_gear_2_0.obj
     scale: 1.0
   X_WO:
     translation: [0.38132475800636295, -0.050363627329115604, 0.014790113113893956]
@@ -56,7 +56,7 @@ obstacles:
   source: ''
 - name: obstacle_3
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_jar_4_0.obj
+    path: ~/.cache/w2s_drake/library/v1_jar_4_0.obj
     scale: 1.0
   X_WO:
     translation: [0.5545451458894616, -0.14691300661936973, 0.05075281741578311]
@@ -80,7 +80,7 @@ obstacles:
   source: ''
 - name: obstacle_5
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_frustum_2_0.obj
+    path: ~/.cache/w2s_drake/library/v1_frustum_2_0.obj
     scale: 1.0
   X_WO:
     translation: [0.42942724205669436, 0.2610362156758817, 0.048465610547495624]

@@ -7,7 +7,7 @@ table:
 target:
   name: target
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_wedge_3_0.obj
+    path: ~/.cache/w2s_drake/library/v1_wedge_3_0.obj
     scale: 1.0
   X_WO:
     translation: [0.32601577999639664, 0.4254198554084917, 0.015850477346058593]
@@ -54,7 +54,7 @@ obstacles:
   source: ''
 - name: obstacle_3
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_wedge_5_0.obj
+    path: ~/.cache/w2s_drake/library/v1_wedge_5_0.obj
     scale: 1.0
   X_WO:
     translation: [0.48291359042798687, -0.09036178559392004, 0.02783748721558227]
@@ -88,7 +88,7 @@ obstacles:
   source: ''
 - name: obstacle_6
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_vase_1_0.obj
+    path: ~/.cache/w2s_drake/library/v1_vase_1_0.obj
     scale: 1.0
   X_WO:
     translation: [0.43320394046094324, -0.1846603314925332, 0.06491336613714623]
@@ -102,7 +102,7 @@ structure: []
 container:
   name: container
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_hex_bin_5_0.obj
+    path: ~/.cache/w2s_drake/library/v1_hex_bin_5_0.obj
     scale: 1.0
   X_WO:
     translation: [0.5179557947056859, -0.2923354043412732, 0.057247462139999074]

@@ -7,7 +7,7 @@ table:
 target:
   name: target
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_l_profile_6_0.obj
+    path: ~/.cache/w2s_drake/library/v1_l_profile_6_0.obj
     scale: 1.0
   X_WO:
     translation: [0.5645484224571338, -0.1492875006740257, 0.013855692942694633]
@@ -20,7 +20,7 @@ target:
 obstacles:
 - name: obstacle_0
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_cup_4_0.obj
+    path: ~/.cache/w2s_drake/library/v1_cup_4_0.obj
     scale: 1.0
   X_WO:
     translation: [0.3987688595708023, -0.13728786445853636, 0.052718461162404764]

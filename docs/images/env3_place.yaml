@@ -7,7 +7,7 @@ table:
 target:
   name: target
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_tube_0_0.obj
+    path: ~/.cache/w2s_drake/library/v1_tube_0_0.obj
     scale: 1.0
   X_WO:
     translation: [0.33190791087873667, -0.42890170608618533, 0.050305163769173385]
@@ -55,7 +55,7 @@ structure:
 container:
   name: container
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_pan_5_0.obj
+    path: ~/.cache/w2s_drake/library/v1_pan_5_0.obj
     scale: 1.0
   X_WO:
     translation: [0.44589934666288744, 0.07154823050088037, 0.027833657877688392]

@@ -7,7 +7,7 @@ table:
 target:
   name: target
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_handle_bar_6_0.obj
+    path: ~/.cache/w2s_drake/library/v1_handle_bar_6_0.obj
     scale: 1.0
   X_WO:
     translation: [0.4776953165568643, -0.05094582108815879, 0.03096166348565868]
@@ -20,7 +20,7 @@ target:
 obstacles:
 - name: obstacle_0
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_oct_prism_1_0.obj
+    path: ~/.cache/w2s_drake/library/v1_oct_prism_1_0.obj
     scale: 1.0
   X_WO:
     translation: [0.4083117986780287, -0.08267800592547105, 0.024968534286605552]

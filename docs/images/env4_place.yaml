@@ -7,7 +7,7 @@ table:
 target:
   name: target
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_pyramid_6_0.obj
+    path: ~/.cache/w2s_drake/library/v1_pyramid_6_0.obj
     scale: 1.0
   X_WO:
     translation: [0.3347900394829976, -0.41086740238249286, 0.04502908353282596]
@@ -31,7 +31,7 @@ obstacles:
   source: ''
 - name: obstacle_1
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_cone_2_0.obj
+    path: ~/.cache/w2s_drake/library/v1_cone_2_0.obj
     scale: 1.0
   X_WO:
     translation: [0.4031697118974714, 0.3817760879272839, 0.0363334813128367]
@@ -112,7 +112,7 @@ structure:
 container:
   name: container
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_pan_2_0.obj
+    path: ~/.cache/w2s_drake/library/v1_pan_2_0.obj
     scale: 1.0
   X_WO:
     translation: [0.5980561354948541, 0.07482309498161396, 0.017918768976220162]

@@ -7,7 +7,7 @@ table:
 target:
   name: target
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_cone_5_0.obj
+    path: ~/.cache/w2s_drake/library/v1_cone_5_0.obj
     scale: 1.0
   X_WO:
     translation: [0.5534125220821853, -0.017353280247271716, 0.1792544499918352]
@@ -20,7 +20,7 @@ target:
 obstacles:
 - name: obstacle_0
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_wine_bottle_1_0.obj
+    path: ~/.cache/w2s_drake/library/v1_wine_bottle_1_0.obj
     scale: 1.0
   X_WO:
     translation: [0.1265809094287013, -0.27845655086275495, 0.11793669766800666]

@@ -7,7 +7,7 @@ table:
 target:
   name: target
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_teardrop_1_0.obj
+    path: ~/.cache/w2s_drake/library/v1_teardrop_1_0.obj
     scale: 1.0
   X_WO:
     translation: [0.3196351628396962, 0.38130029126686316, 0.060290989999999996]
@@ -77,7 +77,7 @@ structure:
 container:
   name: container
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_tapered_bin_6_0.obj
+    path: ~/.cache/w2s_drake/library/v1_tapered_bin_6_0.obj
     scale: 1.0
   X_WO:
     translation: [0.4769016045558198, -0.3842486787986776, 0.10882047042822507]

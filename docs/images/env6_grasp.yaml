@@ -7,7 +7,7 @@ table:
 target:
   name: target
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_handle_bar_2_0.obj
+    path: ~/.cache/w2s_drake/library/v1_handle_bar_2_0.obj
     scale: 1.0
   X_WO:
     translation: [0.446601153307298, 0.10721459889380691, 0.11466283005727854]
@@ -20,7 +20,7 @@ target:
 obstacles:
 - name: obstacle_0
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_cone_2_0.obj
+    path: ~/.cache/w2s_drake/library/v1_cone_2_0.obj
     scale: 1.0
   X_WO:
     translation: [0.4953049063976721, 0.19301829358407654, 0.11622556624905893]
@@ -32,7 +32,7 @@ obstacles:
   source: cone/2/0
 - name: obstacle_1
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_mallet_6_0.obj
+    path: ~/.cache/w2s_drake/library/v1_mallet_6_0.obj
     scale: 1.0
   X_WO:
     translation: [0.41749256058252204, 0.21449397744946055, 0.1006767415656818]

@@ -7,7 +7,7 @@ table:
 target:
   name: target
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_wedge_5_0.obj
+    path: ~/.cache/w2s_drake/library/v1_wedge_5_0.obj
     scale: 1.0
   X_WO:
     translation: [0.2952576100189245, -0.3955959645047383, 0.027791036699784236]
@@ -89,7 +89,7 @@ structure:
 container:
   name: container
   shape: !Mesh
-    path: /root/.cache/w2s_drake/library/v1_pan_4_0.obj
+    path: ~/.cache/w2s_drake/library/v1_pan_4_0.obj
     scale: 1.0
   X_WO:
     translation: [0.5121545690412023, 0.3083187058046695, 0.0904861522948191]

@@ -2,7 +2,7 @@ task: grasp
 episodes: 1000
 seed: 0
 split: train
-out: /root/w2s_data/grasp_train
+out: ~/w2s_data/grasp_train
 shard_size: 50
 executor:
   backend: ray

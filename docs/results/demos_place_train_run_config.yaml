@@ -2,7 +2,7 @@ task: place
 episodes: 1000
 seed: 0
 split: train
-out: /root/w2s_data/place_train
+out: ~/w2s_data/place_train
 shard_size: 50
 executor:
   backend: ray

@@ -2,7 +2,7 @@ task: grasp
 episodes: 200
 seed: 1
 split: val
-out: /root/w2s_data/oracle_val_grasp_v8
+out: ~/w2s_data/oracle_val_grasp_v8
 shard_size: 50
 executor:
   backend: ray

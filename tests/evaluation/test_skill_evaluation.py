@@ -6,8 +6,8 @@ import json
 import pytest
 
 from w2s_drake.cli.main import main
+from w2s_drake.datasets.demo_run import episode_seed
 from w2s_drake.evaluation import skill_evaluation as ev
-from w2s_drake.skills.demo_run import episode_seed
 
 FN = "w2s_test_eval:synthetic_eval"
 
@@ -111,10 +111,10 @@ def test_a_real_checkpoint_runs_in_the_oracles_episode(tmp_path):
 
     import numpy as np
 
-    from w2s_drake.skills.bc_benchmarks import synthetic_approach_episode
-    from w2s_drake.skills.bc_training import TrainConfig, train_skill
-    from w2s_drake.skills.pointnet2 import SetAbstractionConfig
-    from w2s_drake.skills.policy_network import PolicyNetworkConfig
+    from w2s_drake.learning.bc_training import TrainConfig, train_skill
+    from w2s_drake.learning.pointnet2 import SetAbstractionConfig
+    from w2s_drake.learning.policy_network import PolicyNetworkConfig
+    from w2s_drake.skills.benchmarks import synthetic_approach_episode
 
     tiny = PolicyNetworkConfig(
         preset="custom",
@@ -151,7 +151,7 @@ def test_the_gripper_offset_is_recorded_and_part_of_the_runs_identity(
 ):
     from pydrake.common.yaml import yaml_load_typed
 
-    from w2s_drake.skills.bc_checkpoint import save_gripper_logit_offset
+    from w2s_drake.learning.checkpoint import save_gripper_logit_offset
 
     # None resolves to the checkpoint's own offset, written into config.yaml.
     save_gripper_logit_offset(checkpoint, 0.75)

@@ -5,11 +5,11 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from w2s_drake.diagrams import MakeStation, StationConfig
 from w2s_drake.planning.execution import AddPlanCommand, check_executed_motion
 from w2s_drake.planning.planner import MakePandaCollisionChecker, plan
 from w2s_drake.planning.planner_config import PlannerConfig
 from w2s_drake.robot.panda import FINGER_MAX
+from w2s_drake.station.station import MakeStation, StationConfig
 
 
 def test_station_follows_the_plan_around_the_wall(wall_scene, q_left, q_right):

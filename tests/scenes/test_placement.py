@@ -58,7 +58,7 @@ def test_settling_leaves_the_object_out_of_the_table():
 def test_scene_objects_are_rigid_hydroelastic_and_finger_pads_soft():
     from pydrake.geometry import Role
 
-    from w2s_drake.diagrams import MakeRobotDiagram
+    from w2s_drake.station.station import MakeRobotDiagram
 
     scene = sp.SceneSpec(
         target=sp.SceneObject(

@@ -8,6 +8,7 @@ import imageio.v3 as iio
 import numpy as np
 
 from w2s_drake.cli.main import main
+from w2s_drake.scenes import scene_file
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.render import RenderConfig, render_scene
 
@@ -32,7 +33,7 @@ def test_generate_render_validate(tmp_path, decomposition, capsys):
     assert code == 0
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert summary["env_type"] == 4 and summary["validation"]["ok"]
-    scene = sp.load_scene(out)
+    scene = scene_file.load_scene(out)
     assert scene.env_type == 4 and len(scene.structure) == 4
     image = iio.imread(png)
     assert image.shape == (600, 800, 3)

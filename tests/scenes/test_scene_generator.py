@@ -7,6 +7,7 @@ import dataclasses as dc
 import numpy as np
 import pytest
 
+from w2s_drake.scenes import scene_file
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.generator import (
     OBSTACLE_COUNTS,
@@ -49,7 +50,7 @@ def test_same_seed_same_scene_and_yaml_round_trip(generator_config):
     b = generate_scene(env_type=3, seed=7, config=generator_config)
     text = sp.scene_to_yaml(a)
     assert text == sp.scene_to_yaml(b)
-    assert sp.scene_to_yaml(sp.scene_from_yaml(text)) == text
+    assert sp.scene_to_yaml(scene_file.scene_from_yaml(text)) == text
     c = generate_scene(env_type=3, seed=8, config=generator_config)
     assert sp.scene_to_yaml(c) != text
 

@@ -6,6 +6,7 @@ import textwrap
 
 import pytest
 
+from w2s_drake.scenes import scene_file
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.validation import validate_scene
 
@@ -37,20 +38,20 @@ HAND_WRITTEN = textwrap.dedent(
 def test_hand_written_primitive_yaml_loads_and_is_valid(tmp_path):
     path = tmp_path / "scene.yaml"
     path.write_text(HAND_WRITTEN)
-    scene = sp.load_scene(path)
+    scene = scene_file.load_scene(path)
     assert [o.name for o in scene.all_objects()] == ["target", "can", "ball", "wall"]
     assert isinstance(scene.obstacles[0].shape, sp.Cylinder)
     report = validate_scene(scene)
     assert report.ok, report.problems()
     # Round trip through our own writer.
     sp.save_scene(scene, tmp_path / "again.yaml")
-    assert sp.scene_to_yaml(sp.load_scene(tmp_path / "again.yaml")) == sp.scene_to_yaml(
-        scene
-    )
+    assert sp.scene_to_yaml(
+        scene_file.load_scene(tmp_path / "again.yaml")
+    ) == sp.scene_to_yaml(scene)
 
 
 def test_validation_reports_overlap_and_unreachable_targets():
-    scene = sp.scene_from_yaml(HAND_WRITTEN)
+    scene = scene_file.scene_from_yaml(HAND_WRITTEN)
     scene.obstacles[1].X_WO.translation = [0.55, 0.04, 0.06]  # into the target
     scene.target.X_WO.translation = [1.05, 0.0, 0.06]  # beyond the arm's reach
     scene.obstacles[1].X_WO.translation = [1.05, 0.04, 0.06]
@@ -79,12 +80,12 @@ def test_validation_reports_overlap_and_unreachable_targets():
 )
 def test_malformed_yaml_names_the_field(text, field):
     with pytest.raises(sp.SceneSpecError, match=field):
-        sp.scene_from_yaml(text)
+        scene_file.scene_from_yaml(text)
 
 
 def test_missing_scene_file(tmp_path):
     with pytest.raises(sp.SceneSpecError, match="does not exist"):
-        sp.load_scene(tmp_path / "nope.yaml")
+        scene_file.load_scene(tmp_path / "nope.yaml")
 
 
 def test_library_mesh_is_rebuilt_from_its_source(tmp_path, monkeypatch):
@@ -95,6 +96,25 @@ def test_library_mesh_is_rebuilt_from_its_source(tmp_path, monkeypatch):
         "  shape: !Mesh {path: /elsewhere/v1_bottle_2_5.obj}\n  source: bottle/2/5\n",
         1,
     )
-    scene = sp.scene_from_yaml(text)
+    scene = scene_file.scene_from_yaml(text)
     assert scene.target.shape.path.startswith(str(tmp_path / "cache"))
     assert scene.target.shape.path.endswith("v1_bottle_2_5.obj")
+
+
+def test_a_mesh_path_under_home_reads_as_written_in_shipped_files(
+    tmp_path, monkeypatch
+):
+    import trimesh
+
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    mesh = tmp_path / "home" / "meshes" / "cube.obj"
+    mesh.parent.mkdir(parents=True)
+    trimesh.creation.box([0.05, 0.05, 0.12]).export(mesh)
+    text = HAND_WRITTEN.replace(
+        "shape: !Box {size: [0.05, 0.05, 0.12]}",
+        "shape: !Mesh {path: ~/meshes/cube.obj}",
+        1,
+    )
+    assert "~/meshes" in text
+    scene = scene_file.scene_from_yaml(text, base_dir=tmp_path / "elsewhere")
+    assert scene.target.shape.path == str(mesh)

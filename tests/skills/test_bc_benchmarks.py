@@ -1,6 +1,6 @@
 import pytest
 
-from w2s_drake.skills import bc_benchmarks
+from w2s_drake.skills import benchmarks as bc_benchmarks
 
 
 @pytest.mark.slow

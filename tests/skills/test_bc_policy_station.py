@@ -4,12 +4,14 @@ import numpy as np
 import pytest
 import torch
 
+from w2s_drake.datasets.episode import EpisodeSpec
+from w2s_drake.learning.bc_training import train_preset, train_skill
+from w2s_drake.oracles.episode_setup import RolloutConfig
+from w2s_drake.oracles.grasp_episode import _grasp_setup
 from w2s_drake.scenes.decomposition import DecompositionConfig
-from w2s_drake.skills import oracle_rollout
-from w2s_drake.skills.bc_benchmarks import synthetic_approach_episode
 from w2s_drake.skills.bc_policy import BCSkillPolicy
-from w2s_drake.skills.bc_training import train_preset, train_skill
-from w2s_drake.skills.episode import EpisodeSpec
+from w2s_drake.skills.benchmarks import synthetic_approach_episode
+from w2s_drake.skills.skill_episode import execute_skill_episode
 from w2s_drake.skills.skill_execution import ExecutionConfig
 
 torch.set_num_threads(1)
@@ -27,16 +29,16 @@ def test_bc_policy_runs_in_the_station_and_each_episode_starts_fresh(tmp_path):
         policy.network.gripper_head.bias.fill_(-20.0)
     execution = ExecutionConfig(task="grasp", max_steps=15)
     spec = EpisodeSpec(task="grasp", index=0, seed=11)
-    setup = oracle_rollout._grasp_setup(
+    setup = _grasp_setup(
         np.random.default_rng([spec.seed, 0xD3]),
         spec,
-        oracle_rollout.RolloutConfig(),
+        RolloutConfig(),
         DecompositionConfig(),
     )
     scene, instance, _, q0 = setup
 
     def episode():
-        return oracle_rollout.execute_skill_episode(
+        return execute_skill_episode(
             spec=spec,
             scene=scene,
             q0=q0,

@@ -4,16 +4,16 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
-from w2s_drake.evaluation.outcome import (
-    ContainerGeometry,
-    grasp_succeeded,
-    placed_in_container,
-)
-from w2s_drake.skills.episode import relative_actions
+from w2s_drake.datasets.episode import relative_actions
 from w2s_drake.skills.skill_execution import (
     ExecutionConfig,
     step_towards,
     twist_from_relative,
+)
+from w2s_drake.station.outcome import (
+    ContainerGeometry,
+    grasp_succeeded,
+    placed_in_container,
 )
 
 

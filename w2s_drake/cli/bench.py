@@ -1,7 +1,8 @@
 """``w2s bench``: the project's performance benchmarks.
 
-Each package with benchmarks has a ``benchmarks.py`` whose ``run(quick: bool)`` returns
-a dict of figures whose keys name the figure and its unit (``perception_160x120_ms``).
+Each package with benchmarks has a ``benchmarks.py`` whose ``run(quick: bool)`` (or the
+function a group names after a colon) returns a dict of figures whose keys name the
+figure and its unit (``perception_160x120_ms``).
 """
 
 from __future__ import annotations
@@ -12,14 +13,15 @@ import json
 import os
 import platform
 
-# group -> module with run(quick) -> dict[str, float | int | str]
+# group -> "module[:function]", the function (default run) taking quick and returning
+# dict[str, float | int | str]
 GROUPS = {
-    "perception": "w2s_drake.perception.benchmarks",
-    "station": "w2s_drake.station_benchmarks",
+    "perception": "w2s_drake.station.benchmarks:run_perception",
+    "station": "w2s_drake.station.benchmarks",
     "scenes": "w2s_drake.scenes.benchmarks",
     "planning": "w2s_drake.planning.benchmarks",
-    "skills": "w2s_drake.skills.benchmarks",
-    "bc": "w2s_drake.skills.bc_benchmarks",
+    "skills": "w2s_drake.datasets.benchmarks",
+    "bc": "w2s_drake.skills.benchmarks",
 }
 
 
@@ -54,8 +56,9 @@ def run(args: argparse.Namespace) -> int:
         "cpu_count": os.cpu_count(),
     }
     for group in groups:
-        module = importlib.import_module(GROUPS[group])
-        results = module.run(quick=args.quick)
+        module, _, function = GROUPS[group].partition(":")
+        bench = getattr(importlib.import_module(module), function or "run")
+        results = bench(quick=args.quick)
         for key, value in results.items():
             print(f"{key:48s} {value}")
         figures.update(results)

@@ -13,9 +13,9 @@ from __future__ import annotations
 import argparse
 import json
 
+from w2s_drake.datasets.demo_run import DEFAULT_EPISODE_FN, DemoRunConfig, run_demos
+from w2s_drake.datasets.episode import TASKS
 from w2s_drake.executor import ExecutorConfig, add_executor_arguments
-from w2s_drake.skills.demo_run import DEFAULT_EPISODE_FN, DemoRunConfig, run_demos
-from w2s_drake.skills.episode import TASKS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

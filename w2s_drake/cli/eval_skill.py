@@ -14,9 +14,9 @@ from __future__ import annotations
 import argparse
 import json
 
+from w2s_drake.datasets.episode import TASKS
 from w2s_drake.evaluation.skill_evaluation import SkillEvalConfig, evaluate_skill
 from w2s_drake.executor import ExecutorConfig, add_executor_arguments
-from w2s_drake.skills.episode import TASKS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -22,7 +22,8 @@ from w2s_drake.planning.planner import (
 )
 from w2s_drake.planning.planner_config import SMOOTHING, PlannerConfig
 from w2s_drake.robot.panda import Q_HOME
-from w2s_drake.scenes.spec import SceneSpecError, load_scene
+from w2s_drake.scenes.scene_file import load_scene
+from w2s_drake.scenes.spec import SceneSpecError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -15,6 +15,7 @@ import json
 import sys
 import time
 
+from w2s_drake.scenes import scene_file
 from w2s_drake.scenes import spec as sp
 
 
@@ -83,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     start = time.perf_counter()
     if args.input:
-        scene = sp.load_scene(args.input)
+        scene = scene_file.load_scene(args.input)
     else:
         config = GeneratorConfig(
             max_attempts=args.max_attempts,
@@ -98,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
         if args.oracle:
             if args.task != "grasp":
                 raise ValueError("--oracle: only grasp scenes have an oracle check yet")
-            from w2s_drake.skills.oracle_rollout import grasp_oracle_completes
+            from w2s_drake.oracles.grasp_episode import grasp_oracle_completes
 
             oracle = grasp_oracle_completes
         scene = generate_scene(

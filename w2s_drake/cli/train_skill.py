@@ -12,8 +12,8 @@ with ``--resume`` (and, if wanted, more ``--epochs``) to continue. Exit status: 
 import argparse
 import json
 
-from w2s_drake.skills.episode import TASKS
-from w2s_drake.skills.policy_network import PRESET_NAMES
+from w2s_drake.datasets.episode import TASKS
+from w2s_drake.learning.policy_network import PRESET_NAMES
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -51,7 +51,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from w2s_drake.skills.bc_training import train_preset, train_skill
+    from w2s_drake.learning.bc_training import train_preset, train_skill
 
     overrides = {
         "task": args.task,

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import imageio.v2 as imageio
 
+from w2s_drake.datasets.episode import EpisodeSpec
 from w2s_drake.fileio import atomic_write
-from w2s_drake.skills.episode import EpisodeSpec
 
 MODELS = Path(__file__).resolve().parents[2] / "models" / "skills"
 
@@ -48,8 +48,8 @@ def run_skill_demo(
     config: SkillDemoConfig, *, video: Path | None
 ) -> list[SkillDemoEpisode]:
     """Runs the grasp then the place episode; writes ``video`` (MP4) if given."""
+    from w2s_drake.oracles.oracle_episode import run_oracle_episode
     from w2s_drake.skills.bc_policy import BCSkillPolicy
-    from w2s_drake.skills.oracle_rollout import run_oracle_episode
 
     episodes, parts = [], []
     for task in config.tasks:

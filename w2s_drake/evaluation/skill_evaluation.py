@@ -25,10 +25,10 @@ from typing import Optional
 
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
+from w2s_drake.datasets.demo_run import episode_seed
+from w2s_drake.datasets.episode import TASKS, EpisodeSpec
 from w2s_drake.executor import ExecutorConfig, map_unordered
 from w2s_drake.fileio import atomic_write, atomic_write_json, atomic_write_text
-from w2s_drake.skills.demo_run import episode_seed
-from w2s_drake.skills.episode import TASKS, EpisodeSpec
 
 RESULTS = "results.jsonl"
 SUMMARY = "summary.json"
@@ -113,7 +113,7 @@ def _learnt_policy(checkpoint: str, weights: str, offset: Optional[float]):
 
 def run_eval_item(item: EvalItem) -> dict:
     """Runs one episode (in a worker); returns its outcome as a JSON-able dict."""
-    from w2s_drake.skills.oracle_rollout import run_oracle_episode
+    from w2s_drake.oracles.oracle_episode import run_oracle_episode
 
     t0 = time.perf_counter()
     policy = None
@@ -191,7 +191,7 @@ def _with_offset(config: SkillEvalConfig) -> SkillEvalConfig:
     """config with gripper_logit_offset None replaced by the checkpoint's own."""
     if config.gripper_logit_offset is not None:
         return config
-    from w2s_drake.skills.bc_checkpoint import gripper_logit_offset
+    from w2s_drake.learning.checkpoint import gripper_logit_offset
 
     offset = gripper_logit_offset(Path(config.checkpoint))
     return dc.replace(config, gripper_logit_offset=offset)

@@ -16,16 +16,16 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
 from pydrake.trajectories import PiecewisePolynomial
 
-from w2s_drake.diagrams import (
-    MakeRobotDiagram,
-    MakeStation,
-    MakeTrajectoryFollowingDiagram,
-    StationConfig,
-    video_camera,
-)
 from w2s_drake.robot import panda
 from w2s_drake.robot.inverse_kinematics import solve_tcp_ik
 from w2s_drake.scenes import spec as sp
+from w2s_drake.station.diagrams import MakeTrajectoryFollowingDiagram
+from w2s_drake.station.station import (
+    MakeRobotDiagram,
+    MakeStation,
+    StationConfig,
+    video_camera,
+)
 
 
 @dc.dataclass

@@ -45,7 +45,6 @@ from pydrake.planning import (
     SceneGraphCollisionChecker,
 )
 
-from w2s_drake.diagrams import MakeRobotDiagram
 from w2s_drake.planning.planner_config import PlannerConfig
 from w2s_drake.robot.panda import (
     ARM_JOINTS,
@@ -56,6 +55,7 @@ from w2s_drake.robot.panda import (
     arm_joint_indices,
 )
 from w2s_drake.scenes.spec import SceneSpec
+from w2s_drake.station.station import MakeRobotDiagram
 
 
 @dc.dataclass(frozen=True)

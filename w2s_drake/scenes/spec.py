@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Optional, Union
 
 from pydrake.common.schema import Transform
-from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+from pydrake.common.yaml import yaml_dump_typed
 
 from w2s_drake.fileio import atomic_write_text
 
@@ -205,45 +205,8 @@ def _validate_object(field: str, obj: SceneObject) -> None:
         raise SceneSpecError(f"{field}.X_WO.translation: need 3 finite values, got {p}")
 
 
-def load_scene(path: str | Path) -> SceneSpec:
-    """Loads and validates a scene YAML; relative mesh paths resolve against its dir."""
-    path = Path(path)
-    if not path.is_file():
-        raise SceneSpecError(f"scene file {str(path)!r} does not exist")
-    return scene_from_yaml(path.read_text(), base_dir=path.parent)
-
-
-def scene_from_yaml(text: str, *, base_dir: Path | None = None) -> SceneSpec:
-    """Parses and validates scene YAML text."""
-    try:
-        scene = yaml_load_typed(schema=SceneSpec, data=text)
-    except RuntimeError as e:  # Drake's yaml reader names the bad key in its message.
-        raise SceneSpecError(f"malformed scene YAML: {e}") from None
-    if base_dir is not None:
-        for obj in scene.all_objects():
-            if isinstance(obj.shape, Mesh) and not Path(obj.shape.path).is_absolute():
-                obj.shape.path = str((base_dir / obj.shape.path).resolve())
-    _restore_library_meshes(scene)
-    scene.validate()
-    return scene
-
-
-def _restore_library_meshes(scene: SceneSpec) -> None:
-    """Regenerates missing library meshes from their provenance (``source``).
-
-    A scene written on another machine names library meshes in that machine's cache;
-    ``source: category/index/seed`` rebuilds the same mesh in the local cache.
-    """
-    for obj in scene.all_objects():
-        missing = isinstance(obj.shape, Mesh) and not Path(obj.shape.path).is_file()
-        if missing and obj.source.count("/") == 2:
-            from w2s_drake.scenes.library import parse_source
-
-            obj.shape.path = str(parse_source(obj.source).obj_path())
-
-
 def scene_to_yaml(scene: SceneSpec) -> str:
-    """Serialises a scene to YAML text (round-trips through scene_from_yaml)."""
+    """Serialises a scene to YAML text (scene_file.scene_from_yaml reads it back)."""
     return yaml_dump_typed(scene)
 
 

@@ -22,11 +22,11 @@ import numpy as np
 import torch
 from pydrake.math import RigidTransform, RotationMatrix
 
-from w2s_drake.skills import bc_checkpoint as ckpt
-from w2s_drake.skills.bc_dataset import ActionNormalisation, step_cloud
-from w2s_drake.skills.bc_training import TrainConfig
-from w2s_drake.skills.pointnet2 import compute_sampling
-from w2s_drake.skills.policy_network import PolicyNetwork
+from w2s_drake.learning import checkpoint as ckpt
+from w2s_drake.learning.bc_dataset import ActionNormalisation, step_cloud
+from w2s_drake.learning.bc_training import TrainConfig
+from w2s_drake.learning.pointnet2 import compute_sampling
+from w2s_drake.learning.policy_network import PolicyNetwork
 from w2s_drake.skills.skill_execution import Observation
 
 

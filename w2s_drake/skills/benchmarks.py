@@ -1,96 +1,133 @@
-"""Skill benchmarks: demonstration throughput, serial and with 1 and 2 Ray workers.
+"""Skill-policy benchmarks: policy step latency and training throughput, one thread.
 
-Every timed run is a real ``run_demos`` (episodes, HDF5 shards, manifest) into a
-temporary directory, on the same seeded episodes, so the runs do the same work. The
-processes are warmed up first (imports, caches, first diagram build), so the figures
-measure steady-state throughput and the speed-up measures scaling, not start-up.
+The policy step is BCSkillPolicy.act on a 512-point target cloud (the station's size):
+FPS to the network's N, sampling indices, the network and the action, as in the
+diagram. The networks are untrained (latency does not depend on the weights). Training
+throughput is real training steps (forward, loss, backward, Adam) on synthetic
+episodes, counted in demo steps per second.
 """
 
 import tempfile
 import time
 from pathlib import Path
 
-from w2s_drake.executor import ExecutorConfig, resolve
-from w2s_drake.skills.demo_run import DEFAULT_EPISODE_FN, DemoRunConfig, run_demos
+import numpy as np
+import torch
+from pydrake.math import RigidTransform
 
-# The episode sample of every timed run.
-BENCH_SEED = 20221
-BENCH_TASK = "grasp"
-
-
-def _timed_run(
-    root: Path, name: str, episodes: int, fn: str, executor, seed: int = BENCH_SEED
-) -> dict:
-    config = DemoRunConfig(
-        task=BENCH_TASK,
-        episodes=episodes,
-        seed=seed,
-        split="train",
-        out=str(root / name),
-        shard_size=max(1, episodes // 2),
-        executor=executor,
-        episode_fn=fn,
-    )
-    t0 = time.perf_counter()
-    summary = run_demos(config)
-    summary["wall_s"] = time.perf_counter() - t0
-    return summary
+from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec, relative_actions
+from w2s_drake.learning.bc_dataset import ActionNormalisation, Batch, build_samples
+from w2s_drake.learning.bc_training import (
+    make_model,
+    run_batch,
+    train_preset,
+    write_initial_checkpoint,
+)
+from w2s_drake.skills.bc_policy import BCSkillPolicy
+from w2s_drake.skills.skill_execution import Observation
 
 
-def run(quick: bool, *, episode_fn: str = DEFAULT_EPISODE_FN) -> dict:
-    """Demo episodes per minute (serial, 1 and 2 Ray workers) and the Ray speed-up.
+def synthetic_approach_episode(
+    rng: np.random.Generator, *, steps: int = 40, points: int = 512, index: int = 0
+) -> EpisodeRecord:
+    """A gripper approaching a box-shaped cloud and closing at the end.
 
-    Args:
-        quick: 4 episodes per timed run instead of 12.
-        episode_fn: the episode function (the oracle rollout by default; tests pass a
-            synthetic one, whose figures say nothing about the oracle).
-
-    Raises:
-        ValueError: the episode function cannot be imported.
+    A 6 cm box about 30 cm ahead (E's axes are the world's), off to the side by up to
+    5 cm; each step moves a tenth of the way to its centre, so the action is a
+    function of the cloud. Plausible shapes and magnitudes, no physics: for benchmarks
+    and tests only, never for a reported quality figure.
     """
-    try:
-        resolve(episode_fn)
-    except ValueError as e:
-        raise ValueError(
-            f"skills benchmark: the episode function is not available ({e})"
-        ) from e
-    import ray
+    centre_W = np.array([*rng.uniform(-0.05, 0.05, 2), 0.3])
+    X_WE = np.tile(np.eye(4), (steps, 1, 1))
+    for t in range(1, steps):
+        X_WE[t, :3, 3] = X_WE[t - 1, :3, 3] + 0.1 * (centre_W - X_WE[t - 1, :3, 3])
+    box_W = rng.uniform(-0.03, 0.03, (points, 3)) + centre_W
+    clouds = np.stack([box_W - X[:3, 3] for X in X_WE]).astype(np.float32)
+    clouds += rng.normal(0, 0.001, clouds.shape).astype(np.float32)
+    gripper = np.zeros(steps, np.uint8)
+    gripper[-1] = 1
+    raw = np.full(steps, points, np.int32)
+    raw[0] = 0  # one step where the camera saw nothing
+    clouds[0] = 0.0
+    return EpisodeRecord(
+        spec=EpisodeSpec(task="grasp", index=index, seed=index),
+        scene_yaml="",
+        object_source=f"box/{index % 3}/{index}",
+        success=True,
+        collision=False,
+        failure_reason="",
+        target_cloud_E=clouds,
+        target_raw_count=raw,
+        X_WE=X_WE,
+        actions=relative_actions(X_WE),
+        gripper=gripper,
+        q=np.zeros((steps, 7)),
+    )
 
-    episodes = 4 if quick else 12
-    started_here = not ray.is_initialized()
-    if started_here:
-        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+
+def _policy_step_ms(preset: str, reps: int, root: Path) -> tuple[float, float]:
+    """Median wall-clock and this thread's CPU time per policy step, ms."""
+    config = train_preset(preset)
+    write_initial_checkpoint(config, root / preset, ActionNormalisation())
+    policy = BCSkillPolicy(root / preset)
+    rng = np.random.default_rng(0)
+    record = synthetic_approach_episode(rng, steps=2)
+    obs = Observation(record.target_cloud_E[1], 512, RigidTransform(), 1)
+    memory = policy.initial_memory()
+    for _ in range(5):
+        policy.act(obs, memory)
+    wall, cpu = [], []
+    for _ in range(reps):
+        t0, c0 = time.perf_counter(), time.thread_time()
+        _, _, memory = policy.act(obs, memory)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.thread_time() - c0)
+    return 1e3 * float(np.median(wall)), 1e3 * float(np.median(cpu))
+
+
+def _train_samples_per_s(preset: str, batches: int, steps: int) -> float:
+    config = train_preset(preset)
+    rng = np.random.default_rng(0)
+    records = [
+        synthetic_approach_episode(rng, steps=steps, index=i)
+        for i in range(config.batch_episodes)
+    ]
+    samples = build_samples(records, config.network)
+    norm = ActionNormalisation.from_records(records)
+    model = make_model(config)
+    optimiser = torch.optim.Adam(model.parameters(), lr=config.lr)
+    batch = Batch.collate(samples)
+    run_batch(model, batch, config, norm, optimiser)  # warm-up
+    t0 = time.perf_counter()
+    steps = 0.0
+    for _ in range(batches):
+        steps += run_batch(model, batch, config, norm, optimiser)["n"]
+    return steps / (time.perf_counter() - t0)
+
+
+def run(quick: bool) -> dict:
+    """bc_policy_step_{cpu,paper}_ms (median wall clock, one thread), the same as
+    the thread's CPU time (``..._thread_ms``: what the step costs when other processes
+    share the core), and bc_train_samples_per_s (cpu preset, one thread; plus the
+    paper preset's unless quick)."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
     try:
-        with tempfile.TemporaryDirectory(prefix="w2s_bench_demos_") as tmp:
+        reps = 30 if quick else 200
+        with tempfile.TemporaryDirectory(prefix="w2s_bench_bc_") as tmp:
             root = Path(tmp)
-            ray2 = ExecutorConfig(backend="ray", workers=2)
-            # Warm-up: one episode in each of the two worker processes, and one in
-            # this process (imports, caches, first diagram build), on other episodes
-            # than the timed ones so no per-object cache is warm for those.
-            warm = BENCH_SEED + 1
-            _timed_run(root, "warmup", 2, episode_fn, ray2, seed=warm)
-            _timed_run(root, "warmup_serial", 1, episode_fn, ExecutorConfig(), warm)
-            serial = _timed_run(root, "serial", episodes, episode_fn, ExecutorConfig())
-            one = _timed_run(
-                root, "ray1", episodes, episode_fn, ExecutorConfig("ray", workers=1)
+            figures = {}
+            for preset in ("cpu", "paper"):
+                wall, cpu = _policy_step_ms(preset, reps, root)
+                figures[f"bc_policy_step_{preset}_ms"] = round(wall, 3)
+                figures[f"bc_policy_step_{preset}_thread_ms"] = round(cpu, 3)
+        figures["bc_train_samples_per_s"] = round(
+            _train_samples_per_s("cpu", 1 if quick else 3, steps=40), 1
+        )
+        if not quick:
+            figures["bc_train_samples_per_s_paper"] = round(
+                _train_samples_per_s("paper", 1, steps=16), 1
             )
-            two = _timed_run(root, "ray2", episodes, episode_fn, ray2)
     finally:
-        if started_here:
-            ray.shutdown()
-
-    def per_min(summary: dict) -> float:
-        return 60.0 * summary["ran"] / summary["wall_s"]
-
-    return {
-        "demos_bench_episodes": episodes,
-        "demos_episodes_per_min_serial": round(per_min(serial), 2),
-        "demos_episodes_per_min_1worker": round(per_min(one), 2),
-        "demos_episodes_per_min_2workers": round(per_min(two), 2),
-        "demos_episodes_per_min_per_worker_2workers": round(per_min(two) / 2, 2),
-        "demos_ray_speedup_2workers": round(per_min(two) / per_min(one), 3),
-        # Share of the 2 workers' wall time spent inside episodes: near 1 means the
-        # executor keeps both busy and any shortfall in speed-up is the machine's.
-        "demos_ray_utilisation_2workers": round(two["busy_s"] / (2 * two["wall_s"]), 3),
-        "demos_bench_success_rate": round(serial["success_rate"], 3),
-    }
+        torch.set_num_threads(threads)
+    return figures

@@ -26,9 +26,9 @@ from pydrake.multibody.inverse_kinematics import (
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+from w2s_drake.datasets.episode import TASKS
 from w2s_drake.perception.point_cloud import SegmentedClouds
 from w2s_drake.robot import panda
-from w2s_drake.skills.episode import TASKS
 
 PHASES = ("wait", "skill", "gripper", "post", "hold", "done")
 

@@ -7,8 +7,8 @@ import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
-from w2s_drake.diagrams import StationConfig
 from w2s_drake.robot import panda
+from w2s_drake.station.station import StationConfig
 
 # Start poses: TCP distance from the target (m), elevation of the view (rad).
 START_DISTANCE = (0.15, 0.40)

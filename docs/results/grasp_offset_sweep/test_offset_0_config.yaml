@@ -1,11 +1,11 @@
 task: grasp
-checkpoint: /root/w2s_data/skills/grasp_cpu_v3
+checkpoint: ~/w2s_data/skills/grasp_cpu_v3
 weights: best
 episodes: 200
 seed: 0
 split: test
 oracle: true
-out: /root/w2s_data/eval/grasp_cpu_v3
+out: ~/w2s_data/eval/grasp_cpu_v3
 executor:
   backend: ray
   workers: 2

@@ -1,12 +1,12 @@
 task: grasp
-checkpoint: /root/w2s_data/skills/grasp_cpu_v3_e20
+checkpoint: ~/w2s_data/skills/grasp_cpu_v3_e20
 weights: best
 episodes: 50
 seed: 1
 split: val
 gripper_logit_offset: 1.0
 oracle: false
-out: /root/w2s_data/eval/grasp_cpu_v3_e20_val_off1
+out: ~/w2s_data/eval/grasp_cpu_v3_e20_val_off1
 executor:
   backend: ray
   workers: 2

@@ -1,12 +1,12 @@
 task: grasp
-checkpoint: /root/w2s_data/skills/grasp_cpu_v3
+checkpoint: ~/w2s_data/skills/grasp_cpu_v3
 weights: best
 episodes: 50
 seed: 1
 split: val
 gripper_logit_offset: 1.5
 oracle: false
-out: /root/w2s_data/eval/grasp_cpu_v3_val_off1.5
+out: ~/w2s_data/eval/grasp_cpu_v3_val_off1.5
 executor:
   backend: ray
   workers: 2

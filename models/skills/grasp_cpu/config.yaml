@@ -26,7 +26,7 @@ chunk_len: 8
 lr: 0.0001
 seed: 0
 val_fraction: 0.1
-data: [/root/w2s_data/grasp_train_v3]
-val_data: [/root/w2s_data/oracle_val_grasp_v8]
+data: [~/w2s_data/grasp_train_v3]
+val_data: [~/w2s_data/oracle_val_grasp_v8]
 num_threads: 2
 device: cpu

@@ -26,7 +26,7 @@ chunk_len: 8
 lr: 0.0001
 seed: 0
 val_fraction: 0.1
-data: [/root/w2s_data/place_train]
+data: [~/w2s_data/place_train]
 val_data: [data/oracle_val_place_v6]
 num_threads: 2
 device: cpu

@@ -1,0 +1,219 @@
+"""A demonstration run: N oracle episodes, in parallel, into a resumable dataset.
+
+A run *attempts* ``episodes`` episodes with indices 0..N-1; the successful ones become
+demos, the rest are counted as failed attempts with their reasons. (It does not keep
+going until N demos: the success rate over a fixed, seeded sample of episodes is a
+figure we report, and a fixed sample keeps runs comparable and resumable.)
+
+Episode ``i`` gets the seed ``episode_seed(run_seed, i)``, so the episode sample depends
+on the run seed only, not on the backend, the worker count or the order episodes
+finish in; and a run with more episodes extends one with fewer.
+
+Running the same config into the same directory again resumes it: episodes the
+manifest records (as demos or as failed attempts) are not run again.
+"""
+
+import dataclasses as dc
+import time
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+
+from w2s_drake.datasets.demo_dataset import DemoWriter, read_manifest
+from w2s_drake.datasets.episode import TASKS, EpisodeRecord, EpisodeSpec
+from w2s_drake.executor import ExecutorConfig, map_unordered
+from w2s_drake.fileio import atomic_write_text
+
+DEFAULT_EPISODE_FN = "w2s_drake.oracles.oracle_episode:run_oracle_episode"
+# Episode functions recorded under a module path that has since moved (the layout of
+# docs/architecture.md), read as their new path so old runs still resume.
+MOVED_EPISODE_FNS = {
+    "w2s_drake.skills.oracle_rollout:run_oracle_episode": DEFAULT_EPISODE_FN,
+}
+RUN_CONFIG = "run_config.yaml"
+# Fields that must agree for a directory to be resumed (the rest say how to run).
+IDENTITY = ("task", "seed", "split", "episode_fn")
+
+
+@dc.dataclass
+class DemoRunConfig:
+    """One demonstration run. Round-trips through YAML (``yaml_dump_typed``)."""
+
+    # "grasp" or "place".
+    task: str = "grasp"
+    # Episodes attempted (indices 0..episodes-1); the successful ones become demos.
+    episodes: int = 10
+    # Run seed; episode i's seed is episode_seed(seed, i).
+    seed: int = 0
+    # Object split the episodes draw from: "train", "val" or "test".
+    split: str = "train"
+    # Dataset directory (demo_dataset.py describes its layout).
+    out: str = "out/demos"
+    # Demos per shard file.
+    shard_size: int = 50
+    # How episodes are run in parallel.
+    executor: ExecutorConfig = dc.field(default_factory=ExecutorConfig)
+    # "module:function" taking an EpisodeSpec and returning an EpisodeRecord.
+    episode_fn: str = DEFAULT_EPISODE_FN
+
+    def __post_init__(self):
+        if self.task not in TASKS:
+            raise ValueError(f"DemoRunConfig.task: {self.task!r} is not one of {TASKS}")
+        if not isinstance(self.episodes, int) or self.episodes < 1:
+            raise ValueError(
+                f"DemoRunConfig.episodes: must be >= 1, got {self.episodes!r}"
+            )
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"DemoRunConfig.seed: must be >= 0, got {self.seed!r}")
+        if self.split not in ("train", "val", "test"):
+            raise ValueError(
+                f"DemoRunConfig.split: {self.split!r} is not train, val or test"
+            )
+        if not isinstance(self.shard_size, int) or self.shard_size < 1:
+            raise ValueError(
+                f"DemoRunConfig.shard_size: must be >= 1, got {self.shard_size!r}"
+            )
+        if not self.out:
+            raise ValueError("DemoRunConfig.out: must name a directory")
+        if self.episode_fn.count(":") != 1:
+            raise ValueError(
+                f"DemoRunConfig.episode_fn: {self.episode_fn!r} is not "
+                "'package.module:function'"
+            )
+
+
+def dump_config(config: DemoRunConfig) -> str:
+    return yaml_dump_typed(config)
+
+
+def load_config(path: Path) -> DemoRunConfig:
+    config = yaml_load_typed(schema=DemoRunConfig, filename=str(path))
+    return dc.replace(config, episode_fn=current_episode_fn(config.episode_fn))
+
+
+def current_episode_fn(episode_fn: str) -> str:
+    """The episode function's path today (MOVED_EPISODE_FNS maps moved ones)."""
+    return MOVED_EPISODE_FNS.get(episode_fn, episode_fn)
+
+
+def episode_seed(run_seed: int, index: int) -> int:
+    """Episode ``index``'s seed: a 32-bit draw of SeedSequence(run_seed, (index,))."""
+    state = np.random.SeedSequence(entropy=run_seed, spawn_key=(index,))
+    return int(state.generate_state(1, dtype=np.uint32)[0])
+
+
+def episode_specs(config: DemoRunConfig) -> list[EpisodeSpec]:
+    """The run's N episode specs, in index order."""
+    return [
+        EpisodeSpec(
+            task=config.task,
+            index=i,
+            seed=episode_seed(config.seed, i),
+            split=config.split,
+        )
+        for i in range(config.episodes)
+    ]
+
+
+def check_resumable(config: DemoRunConfig, manifest: dict) -> None:
+    """Raises ValueError unless ``config`` may resume the run ``manifest`` records."""
+    old = dict(manifest["config"])
+    old["episode_fn"] = current_episode_fn(old.get("episode_fn", ""))
+    new = dc.asdict(config)
+    diffs = [
+        f"{key} {old.get(key)!r} -> {new[key]!r}"
+        for key in IDENTITY
+        if old.get(key) != new[key]
+    ]
+    if diffs:
+        raise ValueError(
+            f"{config.out} holds a different run ({', '.join(diffs)}); "
+            "use another --out or the same settings"
+        )
+    recorded = {i for s in manifest["shards"] for i in s["indices"]}
+    recorded |= {f["index"] for f in manifest["failed"]}
+    if recorded and max(recorded) >= config.episodes:
+        raise ValueError(
+            f"{config.out} already records episode {max(recorded)}; "
+            f"--episodes {config.episodes} would drop it (use >= {max(recorded) + 1})"
+        )
+
+
+def _check_result(spec: EpisodeSpec, record: object) -> str:
+    """Why the episode function's result is unusable, or "" if it is fine."""
+    if not isinstance(record, EpisodeRecord):
+        return f"episode function returned {type(record).__name__}, not EpisodeRecord"
+    if record.spec != spec:
+        return f"episode function returned the record of {record.spec}, not {spec}"
+    if record.success:
+        try:
+            record.validate()
+        except ValueError as e:
+            return str(e)
+    return ""
+
+
+def run_demos(config: DemoRunConfig, *, progress: bool = False) -> dict:
+    """Runs (or resumes) a demonstration run; returns its summary.
+
+    Writes ``run_config.yaml`` and the dataset into ``config.out``. Episodes whose
+    function raised, or whose worker died more than ``executor.max_retries`` times,
+    are recorded as failed attempts with reason ``"error: ..."``.
+
+    Returns:
+        ``attempted``, ``succeeded``, ``failed``, ``success_rate``,
+        ``failure_reasons`` (category -> count) over the whole run; ``ran`` (episodes
+        run by this call), ``wall_s`` and ``episodes_per_minute`` (of this call).
+
+    Raises:
+        ValueError: ``config.out`` holds a different run, or the episode function
+            cannot be imported.
+    """
+    t0 = time.perf_counter()
+    out = Path(config.out)
+    manifest = read_manifest(out)
+    if manifest is not None:
+        check_resumable(config, manifest)
+    with DemoWriter(
+        out, task=config.task, shard_size=config.shard_size, config=dc.asdict(config)
+    ) as writer:
+        atomic_write_text(out / RUN_CONFIG, dump_config(config))
+        recorded = writer.recorded
+        todo = [s for s in episode_specs(config) if s.index not in recorded]
+        ran, busy_s = 0, 0.0
+        try:
+            results = map_unordered(
+                config.episode_fn,
+                todo,
+                config=config.executor,
+                progress=progress,
+                desc=f"{config.task} demos"
+                + (f" (resumed; {len(recorded)} recorded)" if recorded else ""),
+            )
+            for spec, outcome in results:
+                ran += 1
+                busy_s += outcome.seconds
+                if not outcome.ok:
+                    writer.add_failure(spec, f"error: {outcome.error}")
+                    continue
+                problem = _check_result(spec, outcome.value)
+                if problem:
+                    writer.add_failure(spec, f"error: {problem}")
+                else:
+                    writer.add(outcome.value)
+        finally:
+            # On an orderly stop (Ctrl-C) keep what is done; a kill -9 loses only
+            # the buffered demos, which a resumed run makes again.
+            done = len(writer.recorded) + writer.buffered
+            writer.flush(complete=done == config.episodes)
+        counts = writer.counts()
+    wall_s = time.perf_counter() - t0
+    return {
+        **counts,
+        "ran": ran,
+        "wall_s": wall_s,
+        "busy_s": busy_s,
+        "episodes_per_minute": 60.0 * ran / wall_s if wall_s > 0 else 0.0,
+        "out": str(out),
+    }

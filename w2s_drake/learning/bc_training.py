@@ -1,0 +1,405 @@
+"""Behaviour-cloning training of a skill policy (paper supplementary §1.2).
+
+``train_skill(config, out_dir)`` reads the demo datasets, caches FPS / grouping per
+step (bc_dataset.py), trains with Adam at a constant learning rate on truncated-BPTT
+chunks, validates on held-out objects after every epoch and writes the checkpoint
+directory (bc_checkpoint.py) after every epoch; ``resume=True`` continues from it.
+
+Determinism: on CPU, the same config (seed included) gives bit-identical weights, and
+a run resumed at an epoch boundary gives the same weights as one that never stopped:
+the initial weights come from the seed, and each epoch's episode order from
+(seed, epoch), never from a global generator's history.
+"""
+
+import dataclasses as dc
+import json
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from w2s_drake.datasets.demo_dataset import DemoDataset
+from w2s_drake.datasets.episode import TASKS, EpisodeRecord
+from w2s_drake.learning import checkpoint as ckpt
+from w2s_drake.learning.bc_dataset import (
+    ActionNormalisation,
+    Batch,
+    EpisodeSamples,
+    build_samples,
+    episode_batches,
+    split_by_object,
+)
+from w2s_drake.learning.bc_loss import BCLossConfig, bc_loss, point_matching_loss
+from w2s_drake.learning.policy_network import (
+    PRESET_NAMES,
+    PolicyNetwork,
+    PolicyNetworkConfig,
+    count_parameters,
+    policy_preset,
+)
+from w2s_drake.learning.rotation import transform_from_translation_6d
+
+
+@dc.dataclass
+class TrainConfig:
+    """One skill-training run. Round-trips through YAML (config.yaml)."""
+
+    task: str = "grasp"
+    network: PolicyNetworkConfig = dc.field(default_factory=PolicyNetworkConfig)
+    loss: BCLossConfig = dc.field(default_factory=BCLossConfig)
+    # Passes over the training episodes.
+    epochs: int = 100
+    # Episodes per batch (each batch is cut into chunks of chunk_len steps; one Adam
+    # step per chunk).
+    batch_episodes: int = 8
+    # Truncated-BPTT length, steps.
+    chunk_len: int = 8
+    # Adam's learning rate, constant.
+    lr: float = 1e-4
+    seed: int = 0
+    # Share of the objects held out for validation when val_data is empty.
+    val_fraction: float = 0.1
+    # Demo dataset directories to train on, and to validate on (if given).
+    data: list[str] = dc.field(default_factory=list)
+    val_data: list[str] = dc.field(default_factory=list)
+    # torch threads (0: leave torch's setting).
+    num_threads: int = 0
+    # torch device to train on ("cpu", "cuda", "cuda:1"); bit-for-bit determinism is
+    # promised on the CPU only.
+    device: str = "cpu"
+
+    def __post_init__(self):
+        if self.task not in TASKS:
+            raise ValueError(f"TrainConfig.task {self.task!r} not in {TASKS}")
+        for name in ("epochs", "batch_episodes", "chunk_len"):
+            if getattr(self, name) < 1:
+                raise ValueError(
+                    f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}"
+                )
+        if not self.lr > 0:
+            raise ValueError(f"TrainConfig.lr must be > 0, got {self.lr}")
+        if not self.device.startswith(("cpu", "cuda")):
+            raise ValueError(f"TrainConfig.device {self.device!r}: not cpu or cuda")
+        if self.num_threads < 0:
+            raise ValueError(
+                f"TrainConfig.num_threads must be >= 0: {self.num_threads}"
+            )
+
+
+# TrainConfig fields a resumed run may change.
+RESUME_MAY_CHANGE = ("epochs", "num_threads", "device")
+
+
+def train_preset(name: str, **overrides) -> TrainConfig:
+    """The training config of a preset; ``overrides`` replace its fields.
+
+    ``cpu``: the cpu network, 8 episodes x 8-step chunks, 12 epochs (about 53 min
+    on 1000 grasp demos with 2 threads on the 2-core machine: 4.4 min an epoch, plus
+    5 min of sampling). ``paper``: the
+    paper's network, 16 episodes x 16-step chunks, 100 epochs.
+    """
+    if name not in PRESET_NAMES:
+        raise ValueError(f"unknown preset {name!r}; known: {PRESET_NAMES}")
+    batch, chunk, epochs = {"cpu": (8, 8, 12), "paper": (16, 16, 100)}[name]
+    base = TrainConfig(
+        network=policy_preset(name),
+        batch_episodes=batch,
+        chunk_len=chunk,
+        epochs=epochs,
+    )
+    return dc.replace(base, **overrides)
+
+
+def read_demos(dirs: list[str], task: str) -> tuple[Iterator[EpisodeRecord], int]:
+    """(every demo of the datasets, read one at a time in directory then index order,
+    their number).
+
+    Raises:
+        ValueError: a dataset holds demos of another task.
+    """
+    datasets = [DemoDataset(Path(d)) for d in dirs]
+    for ds in datasets:
+        if ds.task != task:
+            raise ValueError(f"{ds.root}: holds {ds.task!r} demos, training {task!r}")
+    return (r for ds in datasets for r in ds), sum(len(ds) for ds in datasets)
+
+
+def _given(records: list[EpisodeRecord], task: str):
+    tasks = {r.spec.task for r in records}
+    if tasks - {task}:
+        raise ValueError(f"demos are of tasks {sorted(tasks)}, training {task!r}")
+    return iter(records), len(records)
+
+
+def make_model(config: TrainConfig) -> PolicyNetwork:
+    """The network with its initial weights, drawn from ``config.seed`` only."""
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(config.seed)
+        return PolicyNetwork(config.network).to(config.device)
+
+
+def write_initial_checkpoint(
+    config: TrainConfig, out_dir: Path, norm: ActionNormalisation
+) -> None:
+    """A loadable checkpoint of the untrained network (benchmarks and tests: its
+    actions mean nothing)."""
+    out_dir = Path(out_dir)
+    model = make_model(config)
+    ckpt.save_config(out_dir, config)
+    ckpt.atomic_write_json(out_dir / ckpt.NORMALISATION, dc.asdict(norm))
+    for name in (ckpt.WEIGHTS, ckpt.BEST_WEIGHTS):
+        ckpt.save_weights(out_dir / name, model, {"epoch": 0})
+
+
+def predicted_transforms(out: dict, norm: ActionNormalisation) -> torch.Tensor:
+    """The network outputs as relative transforms in metres: (..., 4, 4)."""
+    return transform_from_translation_6d(
+        norm.denormalise(out["translation"]), out["rotation_6d"]
+    )
+
+
+def run_batch(
+    model: PolicyNetwork,
+    batch: Batch,
+    config: TrainConfig,
+    norm: ActionNormalisation,
+    optimiser: torch.optim.Optimizer | None = None,
+) -> dict:
+    """Runs one batch chunk by chunk, carrying the LSTM state (one Adam step per
+    chunk if ``optimiser``); returns metric sums over the real steps (``n``)."""
+    sums = {"loss": 0.0, "pose": 0.0, "bce": 0.0, "trans": 0.0, "rot": 0.0, "n": 0.0}
+    state = None
+    for chunk in batch.chunks(config.chunk_len):
+        out, state = model(
+            chunk.points, chunk.empty, chunk.sampling, state, valid=chunk.mask
+        )
+        X_pred = predicted_transforms(out, norm)
+        losses = bc_loss(
+            X_pred,
+            out["gripper_logit"],
+            chunk.actions,
+            chunk.gripper,
+            chunk.mask,
+            config.loss,
+        )
+        if optimiser is not None:
+            optimiser.zero_grad(set_to_none=True)
+            losses["loss"].backward()
+            optimiser.step()
+            state = (state[0].detach(), state[1].detach())
+        with torch.no_grad():
+            n = float(chunk.mask.sum())
+            m = chunk.mask
+            trans = (X_pred[..., :3, 3] - chunk.actions[..., :3, 3]).norm(dim=-1)
+            R_err = X_pred[..., :3, :3].transpose(-1, -2) @ chunk.actions[..., :3, :3]
+            sums["trans"] += float(trans[m].sum())
+            sums["rot"] += float(_angle_deg(R_err)[m].sum())
+            for key in ("loss", "pose", "bce"):
+                sums[key] += float(losses[key]) * n
+            sums["n"] += n
+    return sums
+
+
+def _angle_deg(R: torch.Tensor) -> torch.Tensor:
+    """Rotation angles of (..., 3, 3) rotation matrices, degrees."""
+    cos = ((R.diagonal(dim1=-2, dim2=-1).sum(-1) - 1) / 2).clamp(-1, 1)
+    return torch.rad2deg(torch.acos(cos))
+
+
+def _summarise(sums: dict, prefix: str) -> dict:
+    n = max(sums["n"], 1.0)
+    return {
+        f"{prefix}_loss": sums["loss"] / n,
+        f"{prefix}_pose_mm": 1e3 * sums["pose"] / n,
+        f"{prefix}_bce": sums["bce"] / n,
+        f"{prefix}_translation_mm": 1e3 * sums["trans"] / n,
+        f"{prefix}_rotation_deg": sums["rot"] / n,
+    }
+
+
+def _add(a: dict, b: dict) -> dict:
+    return {k: a.get(k, 0.0) + v for k, v in b.items()}
+
+
+def evaluate(model, samples: list[EpisodeSamples], config: TrainConfig, norm) -> dict:
+    """Validation metrics (val_loss, val_pose_mm, ...) over whole episodes."""
+    model.eval()
+    sums: dict = {}
+    with torch.no_grad():
+        for start in range(0, len(samples), config.batch_episodes):
+            batch = Batch.collate(samples[start : start + config.batch_episodes])
+            batch = batch.to(config.device)
+            sums = _add(sums, run_batch(model, batch, config, norm))
+    model.train()
+    return _summarise(sums, "val") if sums else {}
+
+
+def constant_baseline(samples: list[EpisodeSamples], norm) -> dict:
+    """The validation errors of a policy that ignores its input: it always moves by
+    the mean training translation without turning (val_pose_mm, val_translation_mm,
+    val_rotation_deg). A trained network should beat these by a wide margin; how much
+    it does says how much it learnt from the point clouds."""
+    if not samples:
+        return {}
+    actions = torch.as_tensor(np.concatenate([s.actions for s in samples]))
+    constant = torch.eye(4, dtype=actions.dtype).expand_as(actions).clone()
+    constant[:, :3, 3] = torch.tensor(norm.translation_mean, dtype=actions.dtype)
+    return {
+        "val_pose_mm": 1e3 * float(point_matching_loss(constant, actions).mean()),
+        "val_translation_mm": 1e3
+        * float((actions[:, :3, 3] - constant[:, :3, 3]).norm(dim=-1).mean()),
+        "val_rotation_deg": float(_angle_deg(actions[:, :3, :3]).mean()),
+    }
+
+
+def train_skill(
+    config: TrainConfig,
+    out_dir: Path,
+    *,
+    resume: bool = False,
+    progress: bool = True,
+    records: list[EpisodeRecord] | None = None,
+    val_records: list[EpisodeRecord] | None = None,
+) -> dict:
+    """Trains (or resumes training of) a skill policy; returns the final metrics.
+
+    Args:
+        config: the run; ``config.data`` / ``val_data`` name the demo datasets unless
+            ``records`` / ``val_records`` are given (tests).
+        out_dir: the checkpoint directory (bc_checkpoint.py).
+        resume: continue from ``out_dir``'s training state (start afresh if it has
+            none); the stored config must match ``config`` except for
+            RESUME_MAY_CHANGE. A finished run resumed with more ``epochs`` goes on.
+
+    Raises:
+        ValueError: no demos, a task mismatch, a checkpoint in the way (without
+            resume) or a config that differs from the checkpoint's.
+    """
+    out_dir = Path(out_dir)
+    has_state = (out_dir / ckpt.TRAINING_STATE).exists()
+    if has_state and not resume:
+        raise ValueError(f"{out_dir}: holds a checkpoint; pass resume to continue it")
+    if resume and has_state:
+        stored = ckpt.load_config(out_dir, TrainConfig)
+        free = {f: getattr(config, f) for f in RESUME_MAY_CHANGE}
+        if dc.replace(stored, **free) != config:
+            raise ValueError(
+                f"{out_dir}: its config.yaml differs from this run's (only "
+                f"{', '.join(RESUME_MAY_CHANGE)} may change on resume)"
+            )
+    if config.num_threads:
+        torch.set_num_threads(config.num_threads)
+
+    # 1. Data: demos -> cached samples; validation held out by object.
+    t0 = time.perf_counter()
+    if records is None:
+        source, total = read_demos(config.data, config.task)
+    else:
+        source, total = _given(records, config.task)
+    samples = build_samples(source, config.network, progress=progress, total=total)
+    if not samples:
+        raise ValueError(f"no demos in {config.data}")
+    if val_records is None and config.val_data:
+        source, total = read_demos(config.val_data, config.task)
+    elif val_records is not None:
+        source, total = _given(val_records, config.task)
+    else:
+        source = None
+    if source is not None:
+        train_samples = samples
+        val_samples = build_samples(
+            source, config.network, progress=progress, total=total
+        )
+    else:
+        rng = np.random.default_rng([config.seed, 0xBC])
+        train_idx, val_idx = split_by_object(samples, config.val_fraction, rng)
+        train_samples = [samples[i] for i in train_idx]
+        val_samples = [samples[i] for i in val_idx]
+    norm = ActionNormalisation.from_records(train_samples)
+    prepare_s = time.perf_counter() - t0
+
+    # 2. Model and optimiser, or the state to resume.
+    model = make_model(config)
+    optimiser = torch.optim.Adam(model.parameters(), lr=config.lr)
+    meta = {"epoch": 0, "history": [], "best": None, "train_s": 0.0}
+    if resume and has_state:
+        meta = ckpt.load_training_state(out_dir, model, optimiser)
+        norm = ActionNormalisation(**meta["normalisation"])
+    out_dir.mkdir(parents=True, exist_ok=True)
+    ckpt.save_config(out_dir, config)
+    ckpt.atomic_write_json(out_dir / ckpt.NORMALISATION, dc.asdict(norm))
+
+    # 3. Epochs: train on shuffled episode batches, validate, checkpoint.
+    steps_per_epoch = sum(s.num_steps for s in train_samples)
+    baseline = constant_baseline(val_samples, norm)
+    for epoch in range(meta["epoch"] + 1, config.epochs + 1):
+        t_epoch = time.perf_counter()
+        rng = np.random.default_rng([config.seed, epoch])
+        batches = episode_batches(len(train_samples), config.batch_episodes, rng)
+        sums: dict = {}
+        bar = tqdm(
+            batches,
+            desc=f"epoch {epoch}/{config.epochs}",
+            unit="batch",
+            disable=not progress,
+            leave=False,
+        )
+        for idx in bar:
+            batch = Batch.collate([train_samples[i] for i in idx]).to(config.device)
+            sums = _add(sums, run_batch(model, batch, config, norm, optimiser))
+            bar.set_postfix(pose_mm=f"{1e3 * sums['pose'] / max(sums['n'], 1):.2f}")
+        train_s = time.perf_counter() - t_epoch
+        row = {"epoch": epoch, **_summarise(sums, "train")}
+        row.update(evaluate(model, val_samples, config, norm))
+        row["epoch_s"] = time.perf_counter() - t_epoch
+        row["train_samples_per_s"] = steps_per_epoch / max(train_s, 1e-9)
+        meta["history"].append(row)
+        meta["epoch"] = epoch
+        meta["train_s"] += row["epoch_s"]
+        key = "val_loss" if "val_loss" in row else "train_loss"
+        if meta["best"] is None or row[key] < meta["best"]["value"]:
+            meta["best"] = {"epoch": epoch, "key": key, "value": row[key]}
+            ckpt.save_weights(out_dir / ckpt.BEST_WEIGHTS, model, {"epoch": epoch})
+        meta["normalisation"] = dc.asdict(norm)
+        ckpt.save_training_state(out_dir, model, optimiser, meta)
+        ckpt.save_weights(out_dir / ckpt.WEIGHTS, model, {"epoch": epoch})
+        if progress:
+            tqdm.write(_epoch_line(row))
+        metrics = {
+            "task": config.task,
+            "preset": config.network.preset,
+            "parameters": count_parameters(model),
+            "train_episodes": len(train_samples),
+            "train_steps": steps_per_epoch,
+            "val_episodes": len(val_samples),
+            "val_objects": sorted({s.object_key for s in val_samples}),
+            "val_constant_baseline": baseline,
+            "prepare_s": prepare_s,
+            "train_s": meta["train_s"],
+            "epochs": epoch,
+            "best": meta["best"],
+            "history": meta["history"],
+        }
+        ckpt.save_metrics(out_dir, metrics)
+        ckpt.save_curves(out_dir, meta["history"], baseline=baseline)
+    return ckpt_metrics(out_dir)
+
+
+def ckpt_metrics(out_dir: Path) -> dict:
+    """The metrics.json of a checkpoint directory."""
+    return json.loads((Path(out_dir) / ckpt.METRICS).read_text())
+
+
+def _epoch_line(row: dict) -> str:
+    parts = [f"epoch {row['epoch']}", f"train pose {row['train_pose_mm']:.2f} mm"]
+    if "val_pose_mm" in row:
+        parts.append(
+            f"val pose {row['val_pose_mm']:.2f} mm "
+            f"(t {row['val_translation_mm']:.2f} mm, "
+            f"R {row['val_rotation_deg']:.2f} deg, bce {row['val_bce']:.3f})"
+        )
+    parts.append(f"{row['train_samples_per_s']:.0f} samples/s")
+    return ", ".join(parts)

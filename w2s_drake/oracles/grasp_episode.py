@@ -1,0 +1,206 @@
+"""The grasp oracle's episode: a library target alone on the table, a physically
+validated grasp chosen first, a start behind its pre-grasp, the scripted expert run
+through the skill execution; and ``grasp_oracle_completes``, the scene generator's
+oracle check for a cluttered grasp scene.
+"""
+
+import hashlib
+import time
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+
+from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
+from w2s_drake.oracles.episode_setup import (
+    UNUSABLE_OBJECT,
+    EpisodeSetupError,
+    RolloutConfig,
+    open_grasp_scene,
+    oracle_diff_ik,
+    oracle_reaches,
+    start_ik,
+    target_mesh,
+    world_grasps,
+)
+from w2s_drake.oracles.grasp_annotations import load_or_sample_grasps
+from w2s_drake.oracles.grasp_validation import (
+    PREGRASP,
+    GraspValidityCache,
+    iter_valid_grasps,
+)
+from w2s_drake.oracles.waypoint_oracle import (
+    WaypointOracle,
+    grasp_waypoints,
+    order_grasps,
+)
+from w2s_drake.robot import panda
+from w2s_drake.scenes import library as lib
+from w2s_drake.scenes import spec as sp
+from w2s_drake.scenes.decomposition import DecompositionConfig
+from w2s_drake.scenes.mesh import mesh_hash
+from w2s_drake.skills.skill_episode import execute_skill_episode
+from w2s_drake.skills.start_pose import (
+    approach_start_pose,
+    camera_sees,
+)
+from w2s_drake.station.station import (
+    MakeRobotDiagram,
+)
+
+
+def _grasp_setup(rng, spec, config, decomposition):
+    reasons = []
+    for _ in range(config.max_object_tries):
+        try:
+            scene, instance = open_grasp_scene(
+                rng, split=spec.split, decomposition=decomposition
+            )
+        except UNUSABLE_OBJECT as e:
+            reasons.append(str(e))
+            continue
+        mesh = lib.LibraryObject.mesh(instance)
+        cache = decomposition.cache_root()
+        grasps = load_or_sample_grasps(
+            mesh=mesh, source=instance.source, cache_root=cache
+        )
+        X_WO = scene.target.X_WO.GetDeterministicValue()
+        candidates = world_grasps(grasps, X_WO)
+        if not candidates:
+            reasons.append(f"{instance.source}: no grasp from above")
+            continue
+        validity = GraspValidityCache(cache, instance.source)
+        found = _grasp_and_start(rng, scene, candidates, grasps, mesh, validity, config)
+        if found is not None:
+            scene.seed = spec.seed
+            return scene, instance, *found
+        reasons.append(
+            f"{instance.source}: no grasp that survived physics validation has a"
+            " reachable start"
+        )
+    raise EpisodeSetupError("; ".join(reasons))
+
+
+def _grasp_and_start(rng, scene, candidates, grasps, mesh, validity, config):
+    """(X_WG, q0): the first physically valid grasp among ``candidates`` in the
+    oracle's preference order that has a reachable approach start, and that start;
+    None if none has."""
+    robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+    p_WCom = scene.target.X_WO.GetDeterministicValue() @ mesh.center_mass
+    # The grasp is chosen before the start, as from a nominal start: the hand in its
+    # home orientation 30 cm above the centre of mass.
+    X_WNominal = RigidTransform(
+        _home_tcp_rotation(robot, model), p_WCom + [0.0, 0.0, 0.3]
+    )
+    candidates = order_grasps(candidates, p_WCom=p_WCom, X_WE0=X_WNominal)
+    diff_ik = oracle_diff_ik()
+    for _, X_WG in iter_valid_grasps(
+        candidates,
+        scene=scene,
+        widths=[g.width for g in grasps],
+        cache=validity,
+        max_validations=config.max_grasp_validations,
+    ):
+        q0 = _approach_start(rng, robot, model, X_WG, p_WCom, diff_ik, config)
+        if q0 is not None:
+            return X_WG, q0
+    return None
+
+
+def _oracle_reaches(diff_ik, X_WG, q0, config) -> bool:
+    """oracle_reaches for the grasp oracle at X_WG. Arriving pressed against a limit
+    leaves no room to correct for tracking error, hence the 0.1 rad margin."""
+    policy = WaypointOracle(grasp_waypoints(X_WG, PREGRASP), config.oracle)
+    return oracle_reaches(diff_ik, policy, q0, limit_margin=0.1)
+
+
+def _home_tcp_rotation(robot, model) -> RotationMatrix:
+    plant = robot.plant()
+    context = plant.CreateDefaultContext()
+    q = plant.GetPositions(context)
+    q[panda.arm_joint_indices(plant, model.instance)] = panda.Q_HOME
+    plant.SetPositions(context, q)
+    tcp = plant.GetFrameByName(model.tcp_frame, model.instance)
+    return tcp.CalcPoseInWorld(context).rotation()
+
+
+def _approach_start(rng, robot, model, X_WG, p_WT, diff_ik, config):
+    """Joint angles of a start from approach_start_pose for grasp X_WG: at least
+    12 cm above the table, the target's centre p_WT in view, IK-reachable clear of
+    the scene, and the oracle's path from it reaches the grasp; None if no try of
+    config.max_start_tries gives one."""
+    for _ in range(config.max_start_tries):
+        X_WE = approach_start_pose(rng, X_WG, PREGRASP)
+        if X_WE.translation()[2] < 0.12 or not camera_sees(X_WE, p_WT):
+            continue
+        q = start_ik(robot, model, X_WE, min_distance=0.01)
+        if q is not None and _oracle_reaches(diff_ik, X_WG, q, config):
+            return q
+    return None
+
+
+def grasp_oracle_completes(
+    scene: sp.SceneSpec, config: RolloutConfig | None = None
+) -> bool:
+    """True if the grasp oracle grasps and lifts the scene's target without any
+    collision, from a start behind the pre-grasp of its preferred grasp, as in the
+    demonstrations (start_pose.approach_start_pose). The scene generator's oracle
+    hook (``generate_scene(oracle=grasp_oracle_completes)``): the oracle ignores
+    obstacles, so a scene it completes is one a converged skill can.
+    """
+    if scene.task != "grasp":
+        raise ValueError(
+            f"grasp_oracle_completes needs a grasp scene, got {scene.task!r}"
+        )
+    config = config or RolloutConfig()
+    rng = np.random.default_rng([scene.seed, 0x0AC1E])
+    decomposition = DecompositionConfig()
+    cache = decomposition.cache_root()
+    mesh = target_mesh(scene.target)
+    source = scene.target.source or f"mesh_{mesh_hash(mesh)[:16]}"
+    grasps = load_or_sample_grasps(mesh=mesh, source=source, cache_root=cache)
+    X_WO = scene.target.X_WO.GetDeterministicValue()
+    # Validated in this very scene (clutter included), cached under its own key.
+    scene_key = hashlib.sha256(sp.scene_to_yaml(scene).encode()).hexdigest()[:16]
+    validity = GraspValidityCache(cache, f"{source}@scene_{scene_key}")
+    candidates = world_grasps(grasps, X_WO)
+    found = _grasp_and_start(rng, scene, candidates, grasps, mesh, validity, config)
+    if found is not None:
+        X_WG, q0 = found
+        record = execute_skill_episode(
+            spec=EpisodeSpec(task="grasp", index=0, seed=scene.seed),
+            scene=scene,
+            q0=q0,
+            policy=WaypointOracle(grasp_waypoints(X_WG, PREGRASP), config.oracle),
+            object_source=source,
+            timings={},
+        )
+        return record.success and not record.collision
+    return False
+
+
+def run_grasp_oracle_episode(
+    spec: EpisodeSpec,
+    config: RolloutConfig,
+    *,
+    video_path: str | None = None,
+    policy=None,
+) -> EpisodeRecord:
+    """One grasp episode (see run_oracle_episode): an open scene, a validated grasp,
+    a start behind its pre-grasp, the oracle (or ``policy``) from there."""
+    timings: dict[str, float] = {}
+    start = time.perf_counter()
+    rng = np.random.default_rng([spec.seed, 0xD3])
+    decomposition = DecompositionConfig()
+    setup = _grasp_setup(rng, spec, config, decomposition)
+    timings["setup_s"] = time.perf_counter() - start
+    scene, instance, X_WG, q0 = setup
+    record = execute_skill_episode(
+        spec=spec,
+        scene=scene,
+        q0=q0,
+        policy=policy or WaypointOracle(grasp_waypoints(X_WG, PREGRASP), config.oracle),
+        object_source=instance.source,
+        timings=timings,
+        video_path=video_path,
+    )
+    return record

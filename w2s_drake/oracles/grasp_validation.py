@@ -1,0 +1,155 @@
+"""Physics re-validation of grasp annotations in the station: reach, close, lift,
+shake, then the grasp oracle itself through the skill execution. Results are cached
+per object and grasp, next to the annotations.
+
+The seed re-validated ACRONYM's grasps in physics for its gripper; we do the same for
+ours: the arm goes by IK to the pre-grasp, moves in to the grasp, closes with the
+station's force limit, lifts 10 cm and shakes the wrist; the grasp is valid iff the
+object is still 5 cm above its start at the end and the hand touched nothing else,
+and the closed-loop grasp oracle, started at the pre-grasp, succeeds with it too.
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.systems.analysis import Simulator
+from pydrake.trajectories import PiecewisePolynomial
+
+from w2s_drake.datasets.episode import EpisodeSpec
+from w2s_drake.fileio import atomic_write_json
+from w2s_drake.oracles.grasp_annotations import ANNOTATION_VERSION
+from w2s_drake.oracles.waypoint_oracle import (
+    OracleConfig,
+    WaypointOracle,
+    grasp_waypoints,
+)
+from w2s_drake.robot import panda
+from w2s_drake.robot.inverse_kinematics import IkError, solve_tcp_ik
+from w2s_drake.scenes import spec as sp
+from w2s_drake.skills.skill_episode import execute_skill_episode
+from w2s_drake.station.diagrams import MakeTrajectoryFollowingDiagram
+from w2s_drake.station.station import MakeRobotDiagram, MakeStation, StationConfig
+
+PREGRASP = 0.08
+# Bump when the validation or the contact physics changes, so cached verdicts are
+# not reused (3: soft hydroelastic finger pads).
+VALIDATION_VERSION = 3
+
+
+def validate_grasp_in_station(
+    scene: sp.SceneSpec, X_WG: RigidTransform, *, width: float
+) -> tuple[bool, str]:
+    """Runs reach-close-lift-shake on the scene's target; (valid, reason)."""
+    robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+    X_WPre = X_WG @ RigidTransform([0, 0, -PREGRASP])
+    try:
+        q_pre = solve_tcp_ik(
+            robot=robot,
+            model=model,
+            X_WTcp=X_WPre,
+            q_seed=panda.Q_HOME,
+            min_distance=0.005,
+        )
+        q_grasp = solve_tcp_ik(robot=robot, model=model, X_WTcp=X_WG, q_seed=q_pre)
+        X_WLift = RigidTransform([0, 0, 0.1]) @ X_WG
+        q_lift = solve_tcp_ik(robot=robot, model=model, X_WTcp=X_WLift, q_seed=q_grasp)
+    except IkError as e:
+        return False, f"unreachable: {e}"
+    shake = q_lift.copy()
+    shake[6] = np.clip(shake[6] + 0.6, panda.Q_LOWER[6], panda.Q_UPPER[6])
+    shake2 = q_lift.copy()
+    shake2[6] = np.clip(shake2[6] - 0.6, panda.Q_LOWER[6], panda.Q_UPPER[6])
+    shake2[5] = np.clip(shake2[5] + 0.3, panda.Q_LOWER[5], panda.Q_UPPER[5])
+    t = np.array([0.0, 0.8, 1.4, 2.2, 2.6, 3.0, 3.4])
+    q_knots = np.column_stack([q_pre, q_grasp, q_grasp, q_lift, shake, shake2, q_lift])
+    q_traj = PiecewisePolynomial.CubicHermite(t, q_knots, np.zeros_like(q_knots))
+    w_open = min(2 * panda.FINGER_MAX, width + 0.02)
+    width_traj = PiecewisePolynomial.FirstOrderHold(
+        [0.0, 0.8, 1.2, 3.4], np.array([[w_open, w_open, 0.0, 0.0]])
+    )
+    config = StationConfig(q0=list(q_pre), gripper_width0=w_open)
+    try:
+        station = MakeStation(scene=scene, config=config)
+    except sp.SceneSpecError as e:
+        return False, f"start in collision: {e}"
+    diagram, _ = MakeTrajectoryFollowingDiagram(
+        station=station, q_traj=q_traj, width_traj=width_traj
+    )
+    context = diagram.CreateDefaultContext()
+    station.set_default_state(context)
+    plant_context = station.plant.GetMyContextFromRoot(context)
+    body = station.plant.get_body(station.scene_bodies.target)
+    z0 = body.EvalPoseInWorld(plant_context).translation()[2]
+    Simulator(diagram, context).AdvanceTo(t[-1])
+    z1 = body.EvalPoseInWorld(plant_context).translation()[2]
+    if z1 < z0 + 0.05:
+        return False, f"object not held after the shake (lifted {z1 - z0:.3f} m)"
+    return _closed_loop_check(scene, X_WG, q_pre)
+
+
+def _closed_loop_check(scene, X_WG, q_pre) -> tuple[bool, str]:
+    """The grasp oracle itself, from the pre-grasp, through the shared skill
+    execution: a grasp that survives the shake but slips when the closed-loop
+    approach and the executor's gripper close on it is no use to the oracle."""
+    # Imported here: the oracle modules import this one.
+
+    record = execute_skill_episode(
+        spec=EpisodeSpec(task="grasp", index=0, seed=0),
+        scene=scene,
+        q0=q_pre,
+        policy=WaypointOracle(grasp_waypoints(X_WG, PREGRASP), OracleConfig()),
+        object_source="grasp validation",
+        timings={},
+    )
+    if not record.success:
+        return False, f"closed-loop oracle failed: {record.failure_reason}"
+    return True, ""
+
+
+class GraspValidityCache:
+    """Per-object JSON of {grasp index: [valid, reason]} in the cache folder."""
+
+    def __init__(self, cache_root: Path, source: str):
+        name = source.replace("/", "_")
+        version = f"v{ANNOTATION_VERSION}.{VALIDATION_VERSION}"
+        self.path = cache_root / "grasps" / f"{version}_{name}_valid.json"
+        self._data = json.loads(self.path.read_text()) if self.path.is_file() else {}
+
+    def get(self, index: int):
+        value = self._data.get(str(index))
+        return None if value is None else (bool(value[0]), str(value[1]))
+
+    def put(self, index: int, valid: bool, reason: str) -> None:
+        self._data[str(index)] = [valid, reason]
+        # Re-read and merge, so parallel workers on the same object lose nothing.
+        if self.path.is_file():
+            on_disk = json.loads(self.path.read_text())
+            on_disk.update(self._data)
+            self._data = on_disk
+        atomic_write_json(self.path, self._data)
+
+
+def iter_valid_grasps(
+    candidates,
+    *,
+    scene: sp.SceneSpec,
+    widths: list[float],
+    cache: GraspValidityCache,
+    max_validations: int,
+):
+    """Yields the (index, X_WG) candidates that are physically valid, in order:
+    cached verdicts are reused, unknown ones validated in the station (at most
+    ``max_validations`` of them, then the search stops)."""
+    validations = 0
+    for index, X_WG in candidates:
+        known = cache.get(index)
+        if known is None:
+            if validations >= max_validations:
+                return
+            validations += 1
+            known = validate_grasp_in_station(scene, X_WG, width=widths[index])
+            cache.put(index, *known)
+        if known[0]:
+            yield index, X_WG

@@ -1,0 +1,108 @@
+"""The diagrams that drive the station: a joint trajectory, or a skill's SkillExecutor
+(skills/skill_execution.py) with a ContactMonitor and an optional video recorder. The
+pipeline diagram (observe -> choose start -> reach -> skill) is wired in pipeline.py,
+above the layers whose systems it connects.
+"""
+
+from __future__ import annotations
+
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import (
+    Demultiplexer,
+    TrajectorySource,
+)
+from pydrake.trajectories import Trajectory
+
+from w2s_drake.station.station import Station
+from w2s_drake.station.video import VideoRecorder
+
+
+def MakeTrajectoryFollowingDiagram(
+    *,
+    station: Station,
+    q_traj: Trajectory,
+    width_traj: Trajectory,
+    video_camera_name: str | None = None,
+) -> tuple[Diagram, VideoRecorder | None]:
+    """The station driven by a joint trajectory (7 arm joints, rad) and a gripper
+    width trajectory (m), optionally recording a scene camera.
+
+    The joint velocity command is the trajectory's derivative.
+    """
+    if q_traj.rows() != 7 or width_traj.rows() != 1:
+        raise ValueError(
+            f"q_traj must have 7 rows and width_traj 1, got {q_traj.rows()}"
+            f" and {width_traj.rows()}"
+        )
+    builder = DiagramBuilder()
+    plant_station = builder.AddNamedSystem("station", station.diagram)
+    q_source = builder.AddNamedSystem(
+        "q_trajectory", TrajectorySource(q_traj, output_derivative_order=1)
+    )
+    split = builder.AddNamedSystem("q_v_split", Demultiplexer([7, 7]))
+    builder.Connect(q_source.get_output_port(), split.get_input_port())
+    builder.Connect(
+        split.get_output_port(0), plant_station.GetInputPort("panda_q_desired")
+    )
+    builder.Connect(
+        split.get_output_port(1), plant_station.GetInputPort("panda_v_desired")
+    )
+    width_source = builder.AddNamedSystem(
+        "width_trajectory", TrajectorySource(width_traj)
+    )
+    builder.Connect(
+        width_source.get_output_port(),
+        plant_station.GetInputPort("gripper_width_desired"),
+    )
+    recorder = _add_recorder(builder, station, plant_station, video_camera_name)
+    return builder.Build(), recorder
+
+
+def MakeSkillDiagram(
+    *,
+    station: Station,
+    executor,
+    monitor=None,
+    video_camera_name: str | None = None,
+) -> tuple[Diagram, VideoRecorder | None]:
+    """The station driven by a SkillExecutor (skills/skill_execution.py), with an
+    optional ContactMonitor (evaluation/outcome.py) and video recorder."""
+    builder = DiagramBuilder()
+    plant_station = builder.AddNamedSystem("station", station.diagram)
+    builder.AddNamedSystem("skill_executor", executor)
+    builder.Connect(
+        plant_station.GetOutputPort("panda_state"), executor.GetInputPort("panda_state")
+    )
+    builder.Connect(
+        plant_station.GetOutputPort("segmented_clouds"),
+        executor.GetInputPort("segmented_clouds"),
+    )
+    for port in ("panda_q_desired", "panda_v_desired", "gripper_width_desired"):
+        builder.Connect(executor.GetOutputPort(port), plant_station.GetInputPort(port))
+    if monitor is not None:
+        builder.AddNamedSystem("contact_monitor", monitor)
+        builder.Connect(
+            plant_station.GetOutputPort("contact_results"),
+            monitor.GetInputPort("contact_results"),
+        )
+    recorder = _add_recorder(builder, station, plant_station, video_camera_name)
+    return builder.Build(), recorder
+
+
+def _add_recorder(builder, station, plant_station, video_camera_name):
+    if video_camera_name is None:
+        return None
+    camera = next(
+        (c for c in station.config.scene_cameras if c.name == video_camera_name), None
+    )
+    if camera is None:
+        raise ValueError(f"the station has no scene camera {video_camera_name!r}")
+    recorder = builder.AddNamedSystem(
+        "video_recorder",
+        VideoRecorder(width=camera.width, height=camera.height, fps=camera.fps),
+    )
+    builder.Connect(
+        plant_station.GetOutputPort(f"{video_camera_name}_rgb_image"),
+        recorder.GetInputPort("rgb_image"),
+    )
+    return recorder
