@@ -6,6 +6,7 @@ the baselines.
 import time
 
 import numpy as np
+from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
 from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
@@ -20,6 +21,7 @@ from w2s_drake.station.outcome import ContactMonitor, grasp_succeeded
 from w2s_drake.station.station import (
     MakeRobotDiagram,
     MakeStation,
+    SetPandaPositions,
     StationConfig,
     video_camera,
 )
@@ -27,12 +29,203 @@ from w2s_drake.station.station import (
 # An object slower than this is at rest, m/s; how long a placed object may take to
 # come to rest after the retreat, s (objects rock in bowls and roll in trays).
 REST_SPEED = 0.01
-
-
 REST_WAIT_S = 5.0
-
-
 REST_WINDOW_S = 0.2
+
+
+class SkillEpisodeRunner:
+    """A scene's station, skill executor and contact monitor, built once; each
+    ``run`` starts a fresh context from a given start, so many starts in one scene
+    (the affordance rollouts, an evaluation's methods) pay for one build.
+
+    Args:
+        scene: the scene (its target is the object grasped, or held when placing).
+        policy: a SkillPolicy (oracle, learnt skill, baseline).
+        task: "grasp" or "place".
+        execution: the skill execution's timing (default: ExecutionConfig(task)).
+        initial_width: the fingers' opening at the start, m (default fully open).
+        judge: ``judge(station, plant_context, speed) -> (success, reason)`` decides
+            a place episode; speed is the object's mean speed over the last
+            REST_WINDOW_S, m/s.
+        X_EHeld: place: the held object's pose in the TCP frame E; each run puts it
+            there for its start (None: where the scene says).
+        video: add the scene camera, so runs can be filmed.
+        q_build: the arm's joint angles when the station is built and checked for
+            interpenetration (default: the station's home configuration).
+    """
+
+    def __init__(
+        self,
+        *,
+        scene: sp.SceneSpec,
+        policy,
+        task: str,
+        execution: ExecutionConfig | None = None,
+        initial_width: float | None = None,
+        judge=None,
+        X_EHeld: RigidTransform | None = None,
+        video: bool = False,
+        q_build: np.ndarray | None = None,
+    ):
+        t0 = time.perf_counter()
+        if task == "place" and judge is None:
+            raise ValueError("a place episode needs a judge of the placement")
+        self.scene, self.task, self._judge = scene, task, judge
+        self.execution = execution or ExecutionConfig(task=task)
+        self._width0 = 2 * panda.FINGER_MAX if initial_width is None else initial_width
+        self._X_EHeld = X_EHeld
+        station_config = StationConfig(
+            **({} if q_build is None else {"q0": list(q_build)}),
+            gripper_width0=self._width0,
+            scene_cameras=[video_camera()] if video else [],
+        )
+        self.station = MakeStation(scene=scene, config=station_config)
+        robot, model = MakeRobotDiagram(scene=None)
+        self.executor = SkillExecutor(
+            policy=policy,
+            plant=robot.plant(),
+            model=model,
+            config=self.execution,
+            initial_width=0.0 if task == "place" else None,
+        )
+        bodies = self.station.scene_bodies
+        self.monitor = ContactMonitor(
+            plant=self.station.plant,
+            robot_instance=self.station.panda.instance,
+            allowed_bodies={bodies.target},
+            table_body=bodies.bodies["table"],
+            fingers_may_touch_table=task == "grasp",
+        )
+        self.diagram, self._recorder = MakeSkillDiagram(
+            station=self.station,
+            executor=self.executor,
+            monitor=self.monitor,
+            video_camera_name="video" if video else None,
+        )
+        self._body = self.station.plant.get_body(bodies.target)
+        self._scene_yaml = sp.scene_to_yaml(scene)
+        self.build_s = time.perf_counter() - t0
+
+    def _start(self, q0: np.ndarray, seed: int):
+        """A fresh context: the scene as specified, the arm at q0, noise seeded."""
+        station, plant = self.station, self.station.plant
+        context = self.diagram.CreateDefaultContext()
+        station.start_episode(context, seed=seed)
+        plant_context = plant.GetMyMutableContextFromRoot(context)
+        SetPandaPositions(
+            plant=plant,
+            plant_context=plant_context,
+            model=station.panda,
+            q=q0,
+            gripper_width=self._width0,
+        )
+        if self._X_EHeld is not None:
+            X_WE = self.executor.tcp_pose(q0)
+            plant.SetFreeBodyPose(plant_context, self._body, X_WE @ self._X_EHeld)
+        self.executor.initialize(self.executor.GetMyMutableContextFromRoot(context), q0)
+        return context
+
+    def run(
+        self,
+        *,
+        spec: EpisodeSpec,
+        q0: np.ndarray,
+        object_source: str,
+        timings: dict[str, float] | None = None,
+        video_path: str | None = None,
+    ) -> EpisodeRecord:
+        """Runs the policy from q0 (7 joint angles, rad) and judges the outcome."""
+        if video_path and self._recorder is None:
+            raise ValueError("this runner was built without video=True")
+        timings = {} if timings is None else timings
+        timings.setdefault("build_s", self.build_s)
+        q0 = np.asarray(q0, dtype=float)
+        context = self._start(q0, spec.seed)
+        if self._recorder is not None:
+            self._recorder.clear()
+        execution, executor, monitor = self.execution, self.executor, self.monitor
+        executor_context = executor.GetMyMutableContextFromRoot(context)
+        monitor_context = monitor.GetMyContextFromRoot(context)
+        plant_context = self.station.plant.GetMyContextFromRoot(context)
+        body = self._body
+        z0 = body.EvalPoseInWorld(plant_context).translation()[2]
+
+        t1 = time.perf_counter()
+        simulator = Simulator(self.diagram, context)
+        limit = execution.settle_s + (execution.max_steps + 2) / execution.rate_hz
+        limit += execution.duration_after_skill() + 0.5
+        z_hold = []
+        dt = 0.1
+        while executor.phase(executor_context) != "done" and context.get_time() < limit:
+            simulator.AdvanceTo(context.get_time() + dt)
+            if executor.phase(executor_context) in ("hold", "done"):
+                z_hold.append(body.EvalPoseInWorld(plant_context).translation()[2])
+            if monitor.collision(monitor_context):
+                break  # the episode has failed: no need to simulate the rest
+        rest_speed = np.inf
+        if self.task == "place" and not monitor.collision(monitor_context):
+            # "Comes to rest": give a rocking or rolling object up to REST_WAIT_S more.
+            # Rest is judged on the mean speed over a window: the instantaneous speed
+            # of an object resting on many convex pieces jitters in discrete contact.
+            t_end = context.get_time() + REST_WAIT_S
+            while True:
+                p0 = body.EvalPoseInWorld(plant_context).translation()
+                simulator.AdvanceTo(context.get_time() + REST_WINDOW_S)
+                p1 = body.EvalPoseInWorld(plant_context).translation()
+                rest_speed = float(np.linalg.norm(p1 - p0)) / REST_WINDOW_S
+                if rest_speed < REST_SPEED or context.get_time() >= t_end:
+                    break
+        timings["rollout_s"] = time.perf_counter() - t1
+        timings["sim_s"] = context.get_time()
+
+        collision = monitor.collision(monitor_context)
+        end = executor.end_reason(executor_context)
+        if collision:
+            success, reason = False, f"collision: {collision}"
+        elif end != "gripper":
+            success, reason = False, end or "did not finish"
+        elif self.task == "grasp":
+            success = grasp_succeeded(np.array(z_hold), z0)
+            reason = "" if success else "object not held after the lift"
+        else:
+            success, reason = self._judge(self.station, plant_context, rest_speed)
+        if video_path and self._recorder.num_frames:
+            self._recorder.save(video_path)
+        return _record(
+            spec,
+            self._scene_yaml,
+            object_source,
+            executor.log,
+            timings,
+            success=bool(success),
+            collision=bool(collision),
+            reason=reason,
+        )
+
+
+def _record(
+    spec, scene_yaml, object_source, log, timings, *, success, collision, reason
+) -> EpisodeRecord:
+    """The episode's record from the executor's step log."""
+    n_points = max((len(s.target_cloud_E) for s in log), default=0)
+    clouds = np.zeros((len(log), n_points, 3), np.float32)
+    for i, s in enumerate(log):
+        clouds[i, : len(s.target_cloud_E)] = s.target_cloud_E
+    return EpisodeRecord(
+        spec=spec,
+        scene_yaml=scene_yaml,
+        object_source=object_source,
+        success=success,
+        collision=collision,
+        failure_reason=reason,
+        target_cloud_E=clouds,
+        target_raw_count=np.array([s.target_raw_count for s in log], np.int32),
+        X_WE=np.array([s.X_WE for s in log]).reshape(-1, 4, 4),
+        actions=np.array([s.action for s in log]).reshape(-1, 4, 4),
+        gripper=np.array([s.gripper for s in log], np.uint8),
+        q=np.array([s.q for s in log]).reshape(-1, 7),
+        timings=timings,
+    )
 
 
 def execute_skill_episode(
@@ -49,109 +242,21 @@ def execute_skill_episode(
     video_path: str | None = None,
 ) -> EpisodeRecord:
     """Runs ``policy`` through the skill execution in the station from q0 and judges
-    the outcome. Shared by oracles, learnt skills and baselines. ``judge(station,
-    plant_context, speed) -> (success, reason)`` decides a place episode; speed is
-    the object's mean speed over the last REST_WINDOW_S, m/s."""
-    t0 = time.perf_counter()
-    execution = execution or ExecutionConfig(task=spec.task)
-    width0 = 2 * panda.FINGER_MAX if initial_width is None else initial_width
-    station_config = StationConfig(
-        q0=list(q0),
-        gripper_width0=width0,
-        scene_cameras=[video_camera()] if video_path else [],
-    )
-    station = MakeStation(scene=scene, config=station_config)
-    robot, model = MakeRobotDiagram(scene=None)
-    executor = SkillExecutor(
+    the outcome: one SkillEpisodeRunner, one run (its arguments say what each is)."""
+    runner = SkillEpisodeRunner(
+        scene=scene,
         policy=policy,
-        plant=robot.plant(),
-        model=model,
-        config=execution,
-        initial_width=0.0 if spec.task == "place" else None,
+        task=spec.task,
+        execution=execution or ExecutionConfig(task=spec.task),
+        initial_width=initial_width,
+        judge=judge,
+        video=bool(video_path),
+        q_build=q0,
     )
-    bodies = station.scene_bodies
-    allowed = {bodies.target}
-    monitor = ContactMonitor(
-        plant=station.plant,
-        robot_instance=station.panda.instance,
-        allowed_bodies=allowed,
-        table_body=bodies.bodies["table"],
-        fingers_may_touch_table=spec.task == "grasp",
-    )
-    diagram, recorder = MakeSkillDiagram(
-        station=station,
-        executor=executor,
-        monitor=monitor,
-        video_camera_name="video" if video_path else None,
-    )
-    context = diagram.CreateDefaultContext()
-    station.start_episode(context, seed=spec.seed)
-    executor_context = executor.GetMyMutableContextFromRoot(context)
-    executor.initialize(executor_context, np.asarray(q0))
-    plant_context = station.plant.GetMyContextFromRoot(context)
-    body = station.plant.get_body(bodies.target)
-    z0 = body.EvalPoseInWorld(plant_context).translation()[2]
-    timings["build_s"] = time.perf_counter() - t0
-
-    t1 = time.perf_counter()
-    simulator = Simulator(diagram, context)
-    limit = execution.settle_s + (execution.max_steps + 2) / execution.rate_hz
-    limit += execution.duration_after_skill() + 0.5
-    z_hold = []
-    dt = 0.1
-    while executor.phase(executor_context) != "done" and context.get_time() < limit:
-        simulator.AdvanceTo(context.get_time() + dt)
-        if executor.phase(executor_context) in ("hold", "done"):
-            z_hold.append(body.EvalPoseInWorld(plant_context).translation()[2])
-        if monitor.collision(monitor.GetMyContextFromRoot(context)):
-            break
-    if spec.task == "place" and not monitor.collision(
-        monitor.GetMyContextFromRoot(context)
-    ):
-        # "Comes to rest": give a rocking or rolling object up to REST_WAIT_S more.
-        # Rest is judged on the mean speed over a window: the instantaneous speed of
-        # an object resting on many convex pieces jitters in the discrete contact.
-        t_end = context.get_time() + REST_WAIT_S
-        while True:
-            p0 = body.EvalPoseInWorld(plant_context).translation()
-            simulator.AdvanceTo(context.get_time() + REST_WINDOW_S)
-            p1 = body.EvalPoseInWorld(plant_context).translation()
-            rest_speed = float(np.linalg.norm(p1 - p0)) / REST_WINDOW_S
-            if rest_speed < REST_SPEED or context.get_time() >= t_end:
-                break
-    timings["rollout_s"] = time.perf_counter() - t1
-    timings["sim_s"] = context.get_time()
-
-    collision = monitor.collision(monitor.GetMyContextFromRoot(context))
-    end = executor.end_reason(executor_context)
-    if collision:
-        success, reason = False, f"collision: {collision}"
-    elif end != "gripper":
-        success, reason = False, end or "did not finish"
-    elif spec.task == "grasp":
-        success = grasp_succeeded(np.array(z_hold), z0)
-        reason = "" if success else "object not held after the lift"
-    else:
-        success, reason = judge(station, plant_context, rest_speed)
-    if recorder is not None and recorder.num_frames:
-        recorder.save(video_path)
-    log = executor.log
-    n_points = max((len(s.target_cloud_E) for s in log), default=0)
-    clouds = np.zeros((len(log), n_points, 3), np.float32)
-    for i, s in enumerate(log):
-        clouds[i, : len(s.target_cloud_E)] = s.target_cloud_E
-    return EpisodeRecord(
+    return runner.run(
         spec=spec,
-        scene_yaml=sp.scene_to_yaml(scene),
+        q0=q0,
         object_source=object_source,
-        success=bool(success),
-        collision=bool(collision),
-        failure_reason=reason,
-        target_cloud_E=clouds,
-        target_raw_count=np.array([s.target_raw_count for s in log], np.int32),
-        X_WE=np.array([s.X_WE for s in log]).reshape(-1, 4, 4),
-        actions=np.array([s.action for s in log]).reshape(-1, 4, 4),
-        gripper=np.array([s.gripper for s in log], np.uint8),
-        q=np.array([s.q for s in log]).reshape(-1, 7),
         timings=timings,
+        video_path=video_path,
     )

@@ -40,6 +40,10 @@ class VideoRecorder(LeafSystem):
         image = self._image_port.Eval(context)
         self._frames.append(np.array(image.data[:, :, :3], copy=True))
 
+    def clear(self) -> None:
+        """Forgets the frames grabbed so far (a new episode begins)."""
+        self._frames = []
+
     @property
     def num_frames(self) -> int:
         return len(self._frames)

@@ -1,0 +1,62 @@
+"""SkillEpisodeRunner: one scene built once, each start a fresh episode, identical to
+an episode built on its own."""
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform, RotationMatrix
+
+from w2s_drake.datasets.episode import EpisodeSpec
+from w2s_drake.evaluation.station_demo import StationDemoConfig, demo_scene
+from w2s_drake.oracles.waypoint_oracle import (
+    OracleConfig,
+    WaypointOracle,
+    grasp_waypoints,
+)
+from w2s_drake.robot import panda
+from w2s_drake.robot.inverse_kinematics import solve_tcp_ik
+from w2s_drake.skills.skill_episode import SkillEpisodeRunner, execute_skill_episode
+from w2s_drake.station.station import MakeRobotDiagram
+
+
+@pytest.fixture(scope="module")
+def box_grasp():
+    """The demo box, a top-down grasp of it, and two starts above it."""
+    scene = demo_scene(StationDemoConfig(box_yaw_deg=0.0))
+    p_WO = scene.target.X_WO.GetDeterministicValue().translation()
+    R_WG = RotationMatrix(np.array([[0, 1, 0], [1, 0, 0], [0, 0, -1.0]]))
+    X_WG = RigidTransform(R_WG, p_WO + [0, 0, 0.03])
+    robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+    starts = [
+        solve_tcp_ik(
+            robot=robot,
+            model=model,
+            X_WTcp=RigidTransform(R_WG, p_WO + offset),
+            q_seed=panda.Q_HOME,
+        )
+        for offset in ([0.0, 0.0, 0.25], [0.05, -0.05, 0.2])
+    ]
+    policy = WaypointOracle(grasp_waypoints(X_WG, 0.08), OracleConfig())
+    return scene, policy, starts
+
+
+def test_a_runner_resets_every_start_and_matches_a_fresh_build(box_grasp):
+    scene, policy, (q_a, q_b) = box_grasp
+    spec = EpisodeSpec(task="grasp", index=0, seed=5)
+    fresh = execute_skill_episode(
+        spec=spec, scene=scene, q0=q_a, policy=policy, object_source="box", timings={}
+    )
+    runner = SkillEpisodeRunner(scene=scene, policy=policy, task="grasp")
+    other = runner.run(spec=spec, q0=q_b, object_source="box")
+    again = runner.run(spec=spec, q0=q_a, object_source="box")
+    assert fresh.success and other.success and again.success
+    np.testing.assert_allclose(other.q[0], q_b, atol=1e-9)
+    # The second start in the same runner is the episode built on its own.
+    np.testing.assert_array_equal(again.X_WE, fresh.X_WE)
+    np.testing.assert_array_equal(again.target_cloud_E, fresh.target_cloud_E)
+    assert again.timings["build_s"] == runner.build_s
+
+
+def test_a_place_runner_needs_a_judge(box_grasp):
+    scene, policy, _ = box_grasp
+    with pytest.raises(ValueError, match="needs a judge"):
+        SkillEpisodeRunner(scene=scene, policy=policy, task="place")
