@@ -89,11 +89,11 @@ def test_accepted_starts_keep_the_margin_and_see_the_target(cluttered):
         # Drake's own distances, outside the sampler's checker.
         assert robot_env_distance(scene, start.q) >= MARGIN - 1e-3
         assert start.target_pixels >= StartSamplerConfig().min_target_pixels
-        assert start.target_pixels == sampler.target_pixels(start.q)
+        assert start.target_pixels == sampler.view.target_pixels(start.q)
         # Within the domain widened by `beyond` (0.5).
         assert lo - 0.075 - 1e-9 <= start.distance_m <= hi + 0.075 + 1e-9
         assert start.view_angle_rad <= 1.5 * DOMAIN.view_angle_rad + 1e-9
-        assert sampler.view_of_target(start.q) == pytest.approx(
+        assert sampler.view.view_of_target(start.q) == pytest.approx(
             (start.distance_m, start.view_angle_rad)
         )
 
@@ -109,16 +109,15 @@ def test_the_same_seed_draws_the_same_starts(cluttered):
 def test_an_object_between_camera_and_target_hides_it(cluttered):
     scene, sampler, starts, _ = cluttered
     q = starts[0].q
-    X_WTcp, _ = sampler.checker.tcp_pose_and_jacobian(q)
-    p_WC = (X_WTcp @ X_TcpCamera).translation()
-    p_WT = sampler.p_WT
+    p_WC = sampler.view.X_WCamera(q).translation()
+    p_WT = sampler.view.p_WT
     # A 6 cm cube halfway along the line of sight.
     mid = p_WC + 0.5 * (p_WT - p_WC)
     blocker = box("blocker", mid, [0.06, 0.06, 0.06], fixed=True)
     hidden = StartSampler(
         scene=grasp_scene(obstacles=[*scene.obstacles, blocker]), domain=DOMAIN
     )
-    assert hidden.target_pixels(q) < 0.5 * starts[0].target_pixels
+    assert hidden.view.target_pixels(q) < 0.5 * starts[0].target_pixels
 
 
 def test_camera_away_negatives_do_not_see_the_target(cluttered):
@@ -126,7 +125,7 @@ def test_camera_away_negatives_do_not_see_the_target(cluttered):
     away, _ = sampler.sample(np.random.default_rng(2), 3, looking_away=True)
     for start in away:
         assert start.looking_away and start.target_pixels == 0
-        assert sampler.target_pixels(start.q) == 0
+        assert sampler.view.target_pixels(start.q) == 0
 
 
 def test_a_scene_with_no_start_says_why():

@@ -28,7 +28,6 @@ which the target is out of the image (no target pixel).
 
 from __future__ import annotations
 
-import copy
 import dataclasses as dc
 import json
 from collections import Counter
@@ -37,23 +36,14 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis
-from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform, RotationMatrix
 
 from w2s_drake.datasets.episode import TASKS, EpisodeRecord
 from w2s_drake.fileio import atomic_write_json
-from w2s_drake.planning.planner import MakePandaCollisionChecker
-from w2s_drake.planning.planner_config import PlannerConfig
 from w2s_drake.robot import panda
-from w2s_drake.robot.inverse_kinematics import IkError, solve_tcp_ik
 from w2s_drake.scenes import spec as sp
+from w2s_drake.skills.kinematic_view import KinematicView
 from w2s_drake.skills.start_pose import X_TcpCamera
-from w2s_drake.station.station import (
-    MakeRobotDiagram,
-    MakeStation,
-    SetPandaPositions,
-    StationConfig,
-)
 
 START_DOMAIN = "start_domain.json"
 # Demo-start statistics: the central 90 % of distances, the 95th percentile angle.
@@ -204,31 +194,11 @@ class SamplingReport:
         )
 
 
-def skill_target(scene: sp.SceneSpec) -> sp.SceneObject:
-    """The object the skill's camera must see: the target, or the container."""
-    if scene.task == "place":
-        if scene.container is None:
-            raise ValueError("a place scene needs a container")
-        return scene.container
-    return scene.target
-
-
-def _without_held_object(scene: sp.SceneSpec) -> sp.SceneSpec:
-    """A place scene's held object travels with the hand: it is no obstacle for the
-    start checks, so it is moved far behind the robot (its own clearance is judged
-    in physics by the rollout, not here)."""
-    if scene.task != "place":
-        return scene
-    scene = copy.deepcopy(scene)
-    scene.target.X_WO = Transform(RigidTransform([-3.0, 0.0, 0.5]))
-    return scene
-
-
 class StartSampler:
     """Draws start configurations for one skill in one scene.
 
-    Builds, once: the planner's collision checker for the scene (margin_m), the
-    robot alone for IK, and a station whose wrist camera renders the label image.
+    The checks run in a KinematicView of the scene (the planner's collision checker
+    at margin_m, IK, the wrist camera's label image), built once.
     """
 
     def __init__(
@@ -245,46 +215,10 @@ class StartSampler:
             )
         self.scene, self.domain = scene, domain
         self.config = config or StartSamplerConfig()
-        target = skill_target(scene)
-        self.p_WT = np.asarray(target.X_WO.GetDeterministicValue().translation())
-        checked = _without_held_object(scene)
-        self.checker = MakePandaCollisionChecker(
-            scene=checked, config=PlannerConfig(clearance=self.config.margin_m)
-        )
-        self._robot, self._model = MakeRobotDiagram(scene=None)
-        self._station = MakeStation(scene=checked, config=StationConfig())
-        self._context = self._station.diagram.CreateDefaultContext()
-        self._station.set_default_state(self._context)
-        self._plant_context = self._station.plant.GetMyMutableContextFromRoot(
-            self._context
-        )
-        self._sensor_context = self._station.wrist_sensor.GetMyContextFromRoot(
-            self._context
-        )
-        self._target_label = int(self._station.scene_bodies.bodies[target.name])
+        #: The kinematic scene the checks run in (shared with the scene observation).
+        self.view = KinematicView(scene=scene, margin_m=self.config.margin_m)
 
     # --- the checks ---------------------------------------------------------------
-    def target_pixels(self, q: np.ndarray) -> int:
-        """Target pixels in the wrist label image with the arm at q (occlusion by
-        any other object included)."""
-        SetPandaPositions(
-            plant=self._station.plant,
-            plant_context=self._plant_context,
-            model=self._station.panda,
-            q=q,
-            gripper_width=2 * panda.FINGER_MAX,
-        )
-        port = self._station.wrist_sensor.label_image_output_port()
-        labels = port.Eval(self._sensor_context).data
-        return int(np.count_nonzero(labels == self._target_label))
-
-    def view_of_target(self, q: np.ndarray) -> tuple[float, float]:
-        """(distance m, angle rad) of the target centre from the camera at q."""
-        X_WTcp, _ = self.checker.tcp_pose_and_jacobian(q)
-        p_CT = (X_WTcp @ X_TcpCamera).inverse() @ self.p_WT
-        angle = float(np.arctan2(np.linalg.norm(p_CT[:2]), p_CT[2]))
-        return float(np.linalg.norm(p_CT)), angle
-
     def _in_limits(self, q: np.ndarray) -> bool:
         m = self.config.limit_margin_rad
         return bool(np.all(q > panda.Q_LOWER + m) and np.all(q < panda.Q_UPPER - m))
@@ -295,7 +229,7 @@ class StartSampler:
         pad = self.config.beyond * max(hi - lo, 0.05)
         distance = (max(0.05, lo - pad), hi + pad)
         if looking_away:
-            camera = self._station.config.wrist_camera
+            camera = self.view.station.config.wrist_camera
             half_fov = np.arctan(
                 np.hypot(camera.width, camera.height) / 2 / camera.focal_x()
             )
@@ -310,7 +244,7 @@ class StartSampler:
             u /= np.linalg.norm(u)
             if np.arcsin(u[2]) >= self.config.min_elevation_rad:
                 break
-        p_WC = self.p_WT + rng.uniform(*distance) * u
+        p_WC = self.view.p_WT + rng.uniform(*distance) * u
         z = -u
         x = np.cross(z, [0.0, 0.0, 1.0])
         x = x / np.linalg.norm(x) if np.linalg.norm(x) > 1e-6 else np.array([1.0, 0, 0])
@@ -328,23 +262,15 @@ class StartSampler:
         X_WE = self._camera_pose(rng, distance, angles) @ X_TcpCamera.inverse()
         if X_WE.translation()[2] < 0.02:
             return "TCP below the table", None
-        try:
-            q = solve_tcp_ik(
-                robot=self._robot,
-                model=self._model,
-                X_WTcp=X_WE,
-                q_seed=panda.Q_HOME,
-                position_tolerance=5e-3,
-                angle_tolerance=0.05,
-            )
-        except IkError:
+        q = self.view.ik(X_WE)
+        if q is None:
             return "unreachable (IK)", None
         if not self._in_limits(q):
             return "near a joint limit", None
-        if not self.checker.check_config(q):
+        if not self.view.collision_free(q):
             return "in collision (margin)", None
-        d, angle = self.view_of_target(q)
-        pixels = self.target_pixels(q)
+        d, angle = self.view.view_of_target(q)
+        pixels = self.view.target_pixels(q)
         if looking_away:
             if pixels:
                 return "target in view", None
