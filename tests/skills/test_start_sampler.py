@@ -181,6 +181,15 @@ def test_the_domain_is_measured_from_demos_and_round_trips(tmp_path):
         np.quantile([0.1, 0.2, 0.2, 0.3], 0.95)
     )
     assert domain.view_angle_rad == pytest.approx(np.quantile([0, 0, 0, 0.3], 0.95))
+    # X_WE is the identity: the camera's elevation above each target is that of
+    # p_TcpCamera - p_ET in E.
+    elevations = []
+    for r in records:
+        p_TC = X_TcpCamera.translation() - r.target_cloud_E[0].mean(axis=0)
+        elevations.append(np.arcsin(p_TC[2] / np.linalg.norm(p_TC)))
+    assert domain.elevation_rad == pytest.approx(
+        [np.quantile(elevations, 0.05), np.quantile(elevations, 0.95)], abs=1e-6
+    )
     domain.save(tmp_path / "start_domain.json")
     assert StartDomain.load(tmp_path) == domain
     with pytest.raises(FileNotFoundError, match="measure the skill's start domain"):

@@ -14,13 +14,14 @@ A start is the 7 arm joint angles q such that
 - q is inside the joint limits by ``limit_margin_rad`` (the skill needs room).
 
 Where the skill works from (``StartDomain``) is measured from its demonstrations
-(the camera-to-target distance and the target's angle off the optical axis at each
-demo's first step), not set by hand. Samples are drawn across that domain and beyond
-it (``beyond``), since the affordance model must also learn where the skill stops
-working. Camera directions around the target are uniform over the half-space above
-the table's plane tilted by ``min_elevation_rad``; IK (Drake's InverseKinematics)
-turns each drawn camera pose into q, and the checks above run on the q it returns,
-so a sample's recorded distance and angle are those of the real configuration.
+(the camera-to-target distance, the target's angle off the optical axis and the
+camera's elevation above the target at each demo's first step), not set by hand.
+Samples are drawn across that domain and beyond it (``beyond``), since the
+affordance model must also learn where the skill stops working: the camera's azimuth
+about the target is uniform, its elevation uniform over the demos' range widened
+(never below ``min_elevation_rad``). IK (Drake's InverseKinematics) turns each drawn
+camera pose into q, and the checks above run on the q it returns, so a sample's
+recorded distance and angle are those of the real configuration.
 
 ``looking_away=True`` draws the camera-away negatives: collision-free starts from
 which the target is out of the image (no target pixel).
@@ -64,6 +65,9 @@ class StartDomain:
     distance_m: list[float]
     # The target centre's angle off the camera's optical axis, rad (a quantile).
     view_angle_rad: float
+    # The camera's elevation above the target centre's horizontal plane, rad:
+    # [low, high] quantiles (where the demos look from).
+    elevation_rad: list[float] = dc.field(default_factory=lambda: [-0.2, 1.5])
     # Demonstrations measured, and where they came from.
     episodes: int = 0
     source: str = ""
@@ -76,6 +80,12 @@ class StartDomain:
             raise ValueError(
                 f"StartDomain.distance_m: need 0 < low <= high, got {lo, hi}"
             )
+        lo, hi = self.elevation_rad
+        if not -np.pi / 2 <= lo <= hi <= np.pi / 2:
+            raise ValueError(
+                f"StartDomain.elevation_rad: need -pi/2 <= low <= high <= pi/2, got "
+                f"{lo, hi}"
+            )
         if not 0 <= self.view_angle_rad < np.pi / 2:
             raise ValueError(
                 f"StartDomain.view_angle_rad: need [0, pi/2), got {self.view_angle_rad}"
@@ -87,8 +97,9 @@ class StartDomain:
     ) -> StartDomain:
         """Measures the domain from demonstrations: each record's first step with a
         target in view (its cloud in E_t, expressed in the camera frame)."""
-        tasks, distances, angles = set(), [], []
+        tasks, distances, angles, elevations = set(), [], [], []
         X_CameraTcp = X_TcpCamera.inverse()
+        p_TcpCamera = X_TcpCamera.translation()
         for record in records:
             seen = np.flatnonzero(record.target_raw_count > 0)
             if not len(seen):
@@ -98,6 +109,10 @@ class StartDomain:
             p_CT = X_CameraTcp @ p_ET
             distances.append(float(np.linalg.norm(p_CT)))
             angles.append(float(np.arctan2(np.linalg.norm(p_CT[:2]), p_CT[2])))
+            # The camera seen from the target, in the world: p_WC - p_WT.
+            R_WE = record.X_WE[seen[0], :3, :3]
+            p_TC_W = R_WE @ (p_TcpCamera - p_ET)
+            elevations.append(float(np.arcsin(p_TC_W[2] / np.linalg.norm(p_TC_W))))
         if len(tasks) != 1:
             raise ValueError(
                 "StartDomain.from_records: need demos of one task with a target in "
@@ -107,6 +122,9 @@ class StartDomain:
             task=tasks.pop(),
             distance_m=[float(np.quantile(distances, q)) for q in DISTANCE_QUANTILES],
             view_angle_rad=float(np.quantile(angles, ANGLE_QUANTILE)),
+            elevation_rad=[
+                float(np.quantile(elevations, q)) for q in DISTANCE_QUANTILES
+            ],
             episodes=len(distances),
             source=source,
         )
@@ -224,26 +242,45 @@ class StartSampler:
         return bool(np.all(q > panda.Q_LOWER + m) and np.all(q < panda.Q_UPPER - m))
 
     # --- drawing ------------------------------------------------------------------
-    def _ranges(self, looking_away: bool) -> tuple[tuple[float, float], tuple]:
+    def _ranges(self, looking_away: bool) -> dict[str, tuple[float, float]]:
+        """The widened domain: distance (m), angle off the axis and elevation (rad)."""
+        beyond = self.config.beyond
         lo, hi = self.domain.distance_m
-        pad = self.config.beyond * max(hi - lo, 0.05)
-        distance = (max(0.05, lo - pad), hi + pad)
+        pad = beyond * max(hi - lo, 0.05)
+        lo_el, hi_el = self.domain.elevation_rad
+        pad_el = beyond * max(hi_el - lo_el, 0.2)
+        ranges = {
+            "distance": (max(0.05, lo - pad), hi + pad),
+            "elevation": (
+                max(self.config.min_elevation_rad, lo_el - pad_el),
+                min(np.pi / 2, hi_el + pad_el),
+            ),
+            "angle": (0.0, self.domain.view_angle_rad * (1 + beyond)),
+        }
         if looking_away:
             camera = self.view.station.config.wrist_camera
             half_fov = np.arctan(
                 np.hypot(camera.width, camera.height) / 2 / camera.focal_x()
             )
-            return distance, (half_fov + 0.1, half_fov + 0.9)
-        return distance, (0.0, self.domain.view_angle_rad * (1 + self.config.beyond))
+            ranges["angle"] = (half_fov + 0.1, half_fov + 0.9)
+        return ranges
 
-    def _camera_pose(self, rng, distance, angles) -> RigidTransform:
-        """X_WC: the camera at a random direction around the target, its optical
-        axis off the target by a random angle, rolled at random."""
-        while True:
-            u = rng.normal(size=3)
-            u /= np.linalg.norm(u)
-            if np.arcsin(u[2]) >= self.config.min_elevation_rad:
-                break
+    def _camera_pose(self, rng, ranges) -> RigidTransform:
+        """X_WC: the camera at a random azimuth and elevation around the target, at
+        a random distance, its optical axis off the target by a random angle, rolled
+        at random."""
+        azimuth, elevation = (
+            rng.uniform(-np.pi, np.pi),
+            rng.uniform(*ranges["elevation"]),
+        )
+        u = np.array(
+            [
+                np.cos(elevation) * np.cos(azimuth),
+                np.cos(elevation) * np.sin(azimuth),
+                np.sin(elevation),
+            ]
+        )
+        distance, angles = ranges["distance"], ranges["angle"]
         p_WC = self.view.p_WT + rng.uniform(*distance) * u
         z = -u
         x = np.cross(z, [0.0, 0.0, 1.0])
@@ -256,10 +293,8 @@ class StartSampler:
         R_WC = R_WC @ RotationMatrix.MakeZRotation(rng.uniform(-np.pi, np.pi))
         return RigidTransform(R_WC, p_WC)
 
-    def _try(
-        self, rng, distance, angles, looking_away
-    ) -> tuple[str, StartSample | None]:
-        X_WE = self._camera_pose(rng, distance, angles) @ X_TcpCamera.inverse()
+    def _try(self, rng, ranges, looking_away) -> tuple[str, StartSample | None]:
+        X_WE = self._camera_pose(rng, ranges) @ X_TcpCamera.inverse()
         if X_WE.translation()[2] < 0.02:
             return "TCP below the table", None
         q = self.view.ik(X_WE)
@@ -274,7 +309,9 @@ class StartSampler:
         if looking_away:
             if pixels:
                 return "target in view", None
-        elif angle > angles[1] or not distance[0] <= d <= distance[1]:
+        elif angle > ranges["angle"][1] or not (
+            ranges["distance"][0] <= d <= ranges["distance"][1]
+        ):
             return "off the domain after IK", None
         elif pixels < self.config.min_target_pixels:
             return "target occluded or too small", None
@@ -287,12 +324,12 @@ class StartSampler:
         were rejected. Raises NoStartError if not one start was found."""
         if n < 1:
             raise ValueError(f"n: must be >= 1, got {n}")
-        distance, angles = self._ranges(looking_away)
+        ranges = self._ranges(looking_away)
         report = SamplingReport(requested=n)
         out: list[StartSample] = []
         while len(out) < n and report.tries < n * self.config.max_tries_per_start:
             report.tries += 1
-            reason, sample = self._try(rng, distance, angles, looking_away)
+            reason, sample = self._try(rng, ranges, looking_away)
             if sample is None:
                 report.rejections[reason] += 1
             else:
