@@ -11,7 +11,6 @@ rollout replays from its record: the scene seed regenerates the scene, the start
 stored as q, and the rollout's seed seeds its sensor noise.
 """
 
-from __future__ import annotations
 
 import dataclasses as dc
 import functools
@@ -21,14 +20,15 @@ from pathlib import Path
 import numpy as np
 
 from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
+from w2s_drake.datasets.rollout_dataset import SceneRollouts
 from w2s_drake.oracles.grasp_episode import grasp_oracle_completes
 from w2s_drake.scenes import spec as sp
-from w2s_drake.scenes.generator import GeneratorConfig, generate_scene
+from w2s_drake.scenes.generator import GenerationError, GeneratorConfig, generate_scene
 from w2s_drake.scenes.scene_file import scene_from_yaml
 from w2s_drake.skills.bc_policy import BCSkillPolicy
 from w2s_drake.skills.scene_observation import (
     ObservationConfig,
-    SceneObservation,
+    TargetNotVisibleError,
     observe_scene,
 )
 from w2s_drake.skills.skill_episode import SkillEpisodeRunner
@@ -63,6 +63,17 @@ class RolloutSceneSpec:
     observation: ObservationConfig = dc.field(default_factory=ObservationConfig)
     gripper_logit_offset: float | None = None
 
+    def settings(self) -> dict:
+        """What a scene record keeps of its work item (JSON-able)."""
+        return {
+            "skill": self.skill,
+            "starts": self.starts,
+            "away": self.away,
+            "gripper_logit_offset": self.gripper_logit_offset,
+            "sampler": dc.asdict(self.sampler),
+            "observation": dc.asdict(self.observation),
+        }
+
     def __post_init__(self):
         if self.task not in sp.TASKS:
             raise ValueError(f"RolloutSceneSpec.task: {self.task!r} not in {sp.TASKS}")
@@ -70,39 +81,6 @@ class RolloutSceneSpec:
             raise ValueError(f"RolloutSceneSpec.env_type: {self.env_type!r}")
         if self.starts < 1 or self.away < 0:
             raise ValueError("RolloutSceneSpec: starts >= 1 and away >= 0")
-
-
-@dc.dataclass
-class SceneRollouts:
-    """What one scene's rollouts recorded. Per-rollout arrays have K entries, the
-    simulated rollouts first, then the camera-away negatives."""
-
-    spec: RolloutSceneSpec
-    scene_yaml: str
-    object_source: str
-    observation: SceneObservation
-    # (K, 7) start configurations, rad.
-    q: np.ndarray
-    # (K,) labels: the skill succeeded without collision (DESIGN §5).
-    success: np.ndarray
-    collision: np.ndarray
-    failure_reason: list[str]
-    # (K,) skill steps run (0 for a negative), the rollout's noise seed.
-    steps: np.ndarray
-    seed: np.ndarray
-    # (K,) True for a camera-away negative (labelled without simulation).
-    looking_away: np.ndarray
-    # (K,) what the sampler measured at the start.
-    distance_m: np.ndarray
-    view_angle_rad: np.ndarray
-    target_pixels: np.ndarray
-    # The sampler's acceptance (tries and rejections by reason) and stage timings.
-    sampling: dict
-    timings: dict[str, float]
-
-    @property
-    def num_rollouts(self) -> int:
-        return len(self.success)
 
 
 def rollout_seed(scene_seed: int, k: int) -> int:
@@ -185,23 +163,29 @@ def run_rollout_scene(spec: RolloutSceneSpec) -> SceneRollouts:
     timings["rollouts_s"] = time.perf_counter() - t
 
     everything = starts + away
-    n_sim = len(starts)
+    n_away = len(away)
     return SceneRollouts(
-        spec=spec,
+        task=spec.task,
+        index=spec.index,
+        seed=spec.seed,
+        env_type=spec.env_type,
+        split=spec.split,
         scene_yaml=sp.scene_to_yaml(scene),
         object_source=scene.target.source,
-        observation=observation,
+        target_W=observation.target_W,
+        obstacles_W=observation.obstacles_W,
+        q_views=observation.q_views,
         q=np.array([s.q for s in everything]),
         success=np.array(
-            [r.success and not r.collision for r in records] + [False] * len(away)
+            [r.success and not r.collision for r in records] + [False] * n_away
         ),
-        collision=np.array([r.collision for r in records] + [False] * len(away)),
-        failure_reason=[r.failure_reason for r in records] + [LOOKING_AWAY] * len(away),
-        steps=np.array([r.num_steps for r in records] + [0] * len(away), np.int32),
-        seed=np.array(
+        collision=np.array([r.collision for r in records] + [False] * n_away),
+        failure_reason=[r.failure_reason for r in records] + [LOOKING_AWAY] * n_away,
+        steps=np.array([r.num_steps for r in records] + [0] * n_away, np.int32),
+        rollout_seed=np.array(
             [rollout_seed(spec.seed, k) for k in range(len(everything))], np.int64
         ),
-        looking_away=np.arange(len(everything)) >= n_sim,
+        looking_away=np.arange(len(everything)) >= len(starts),
         distance_m=np.array([s.distance_m for s in everything]),
         view_angle_rad=np.array([s.view_angle_rad for s in everything]),
         target_pixels=np.array([s.target_pixels for s in everything], np.int32),
@@ -210,30 +194,50 @@ def run_rollout_scene(spec: RolloutSceneSpec) -> SceneRollouts:
             "accepted": report.accepted,
             "rejections": dict(report.rejections),
             "away_requested": spec.away,
-            "away_accepted": len(away),
+            "away_accepted": n_away,
         },
         timings=timings,
+        settings=spec.settings(),
     )
+
+
+@dc.dataclass
+class SceneFailure:
+    """A scene that gave no rollouts, and why (an outcome, counted and reported)."""
+
+    reason: str
+
+
+def rollout_scene_outcome(spec: RolloutSceneSpec) -> SceneRollouts | SceneFailure:
+    """run_rollout_scene for a run's workers: a scene without a validated layout, a
+    visible target or a start is an outcome (SceneFailure), anything else raises."""
+    try:
+        return run_rollout_scene(spec)
+    except (GenerationError, TargetNotVisibleError, NoStartError) as e:
+        return SceneFailure(f"{type(e).__name__}: {e}")
 
 
 def replay_rollout(
-    rollouts: SceneRollouts, k: int, *, video_path: str | None = None
+    record: SceneRollouts, k: int, *, video_path: str | None = None
 ) -> EpisodeRecord:
-    """Runs rollout k of a recorded scene again, from its record alone."""
-    spec = rollouts.spec
-    if rollouts.looking_away[k]:
+    """Runs rollout k of a recorded scene again, from the record alone (its scene,
+    start, noise seed and the skill it names)."""
+    if record.looking_away[k]:
         raise ValueError(f"rollout {k} is a camera-away negative: never simulated")
-    scene = scene_from_yaml(rollouts.scene_yaml)
-    policy = _skill(spec.skill, spec.gripper_logit_offset)
+    settings = record.settings
+    policy = _skill(settings["skill"], settings.get("gripper_logit_offset"))
     runner = SkillEpisodeRunner(
-        scene=scene, policy=policy, task=spec.task, video=bool(video_path)
+        scene=scene_from_yaml(record.scene_yaml),
+        policy=policy,
+        task=record.task,
+        video=bool(video_path),
     )
     episode = EpisodeSpec(
-        task=spec.task, index=k, seed=int(rollouts.seed[k]), split=spec.split
+        task=record.task, index=k, seed=int(record.rollout_seed[k]), split=record.split
     )
     return runner.run(
         spec=episode,
-        q0=rollouts.q[k],
-        object_source=rollouts.object_source,
+        q0=record.q[k],
+        object_source=record.object_source,
         video_path=video_path,
     )

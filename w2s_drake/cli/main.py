@@ -18,6 +18,7 @@ VERBS = {
     "bench": "w2s_drake.cli.bench",
     "train-skill": "w2s_drake.cli.train_skill",
     "eval-skill": "w2s_drake.cli.eval_skill",
+    "rollouts": "w2s_drake.cli.rollouts",
 }
 
 

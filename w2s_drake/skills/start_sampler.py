@@ -27,7 +27,6 @@ recorded distance and angle are those of the real configuration.
 which the target is out of the image (no target pixel).
 """
 
-from __future__ import annotations
 
 import dataclasses as dc
 import json
@@ -94,7 +93,7 @@ class StartDomain:
     @classmethod
     def from_records(
         cls, records: Iterable[EpisodeRecord], *, source: str = ""
-    ) -> StartDomain:
+    ) -> "StartDomain":
         """Measures the domain from demonstrations: each record's first step with a
         target in view (its cloud in E_t, expressed in the camera frame)."""
         tasks, distances, angles, elevations = set(), [], [], []
@@ -133,7 +132,7 @@ class StartDomain:
         atomic_write_json(Path(path), dc.asdict(self))
 
     @classmethod
-    def load(cls, path: Path) -> StartDomain:
+    def load(cls, path: Path) -> "StartDomain":
         """Reads start_domain.json (a skill checkpoint directory holds one)."""
         path = Path(path)
         if path.is_dir():
