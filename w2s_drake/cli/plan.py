@@ -12,8 +12,8 @@ import json
 import math
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_typed
 
+from w2s_drake.fileio import load_yaml_typed
 from w2s_drake.planning.planner import (
     MakePandaCollisionChecker,
     MalformedQueryError,
@@ -84,8 +84,8 @@ def parse_configuration(text: str, name: str) -> np.ndarray:
 def _config(args: argparse.Namespace) -> PlannerConfig:
     config = PlannerConfig()
     if args.config:
-        with open(args.config) as f:
-            config = yaml_load_typed(schema=PlannerConfig, data=f.read())
+        # Checked like any other PlannerConfig (load_yaml_typed runs __post_init__).
+        config = load_yaml_typed(PlannerConfig, path=args.config)
     overrides = {
         "time_limit": args.time_limit,
         "clearance": args.clearance,

@@ -4,8 +4,7 @@ holds the types and writing; this module sits above the object library it needs)
 
 from pathlib import Path
 
-from pydrake.common.yaml import yaml_load_typed
-
+from w2s_drake.fileio import load_yaml_typed
 from w2s_drake.scenes.library import parse_source
 from w2s_drake.scenes.spec import Mesh, SceneSpec, SceneSpecError
 
@@ -15,16 +14,28 @@ def load_scene(path: str | Path) -> SceneSpec:
     path = Path(path)
     if not path.is_file():
         raise SceneSpecError(f"scene file {str(path)!r} does not exist")
-    return scene_from_yaml(path.read_text(), base_dir=path.parent)
-
-
-def scene_from_yaml(text: str, *, base_dir: Path | None = None) -> SceneSpec:
-    """Parses and validates scene YAML text; ``~`` in mesh paths is the home directory,
-    relative ones resolve against ``base_dir``."""
     try:
-        scene = yaml_load_typed(schema=SceneSpec, data=text)
-    except RuntimeError as e:  # Drake's yaml reader names the bad key in its message.
-        raise SceneSpecError(f"malformed scene YAML: {e}") from None
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as e:
+        raise SceneSpecError(f"scene file {str(path)!r}: cannot read ({e})") from None
+    return scene_from_yaml(text, base_dir=path.parent, source=str(path))
+
+
+def scene_from_yaml(
+    text: str, *, base_dir: Path | None = None, source: str = ""
+) -> SceneSpec:
+    """Parses and validates scene YAML text; ``~`` in mesh paths is the home directory,
+    relative ones resolve against ``base_dir``.
+
+    Raises:
+        SceneSpecError: one line, starting with ``source`` (the file) if given,
+            naming the field (or the YAML line) that is wrong.
+    """
+    where = source or "scene YAML"
+    try:
+        scene = load_yaml_typed(SceneSpec, text=text, where=where)
+    except ValueError as e:  # names the bad key, the field or the line
+        raise SceneSpecError(str(e)) from None
     for obj in scene.all_objects():
         if isinstance(obj.shape, Mesh):
             # "~/..." as shipped files write it; relative paths from the file's dir.
@@ -33,8 +44,27 @@ def scene_from_yaml(text: str, *, base_dir: Path | None = None) -> SceneSpec:
                 path = (base_dir / path).resolve()
             obj.shape.path = str(path)
     restore_library_meshes(scene)
-    scene.validate()
+    try:
+        scene.validate()
+        _check_placed(scene)
+    except SceneSpecError as e:
+        raise SceneSpecError(f"{source}: {e}" if source else str(e)) from None
     return scene
+
+
+def _check_placed(scene: SceneSpec) -> None:
+    """Raises SceneSpecError for a free object at [0, 0, 0], the robot base: the
+    pose a file gets when it leaves out X_WO (or the whole target)."""
+    fields = [("target", scene.target)]
+    fields += [(f"obstacles[{i}]", o) for i, o in enumerate(scene.obstacles)]
+    if scene.container is not None:
+        fields.append(("container", scene.container))
+    for field, obj in fields:
+        if not obj.fixed and all(float(v) == 0 for v in obj.X_WO.translation):
+            raise SceneSpecError(
+                f"{field}.X_WO: missing (its translation is the robot base, "
+                "[0, 0, 0])"
+            )
 
 
 def restore_library_meshes(scene: SceneSpec) -> None:

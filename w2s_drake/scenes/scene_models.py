@@ -199,6 +199,8 @@ def _piece_is_solid(path: str) -> bool:
 def _drake_geometry(obj: sp.SceneObject, field: str, decomposition):
     """Visual shapes, collision shapes and spatial inertia (about Oo, in O) of obj."""
     shape = obj.shape
+    # A welded object's mass is never used (the spec allows 0): any positive one.
+    mass = obj.mass if not obj.fixed else 1.0
     if isinstance(shape, sp.Box):
         drake_shape = Box(*shape.size)
     elif isinstance(shape, sp.Cylinder):
@@ -213,14 +215,14 @@ def _drake_geometry(obj: sp.SceneObject, field: str, decomposition):
             field=f"{field}.shape.path",
         )
         visual = Mesh(str(prepared.visual_path))
-        M = CalcSpatialInertia(visual, obj.mass / prepared.volume)
+        M = CalcSpatialInertia(visual, mass / prepared.volume)
         pieces = [Convex(str(p)) for p in prepared.piece_paths]
         return [visual], pieces, M
     else:
         raise sp.SceneSpecError(
             f"{field}.shape: unknown shape type {type(shape).__name__}"
         )
-    M = CalcSpatialInertia(drake_shape, obj.mass / _primitive_volume(shape))
+    M = CalcSpatialInertia(drake_shape, mass / _primitive_volume(shape))
     return [drake_shape], [drake_shape], M
 
 

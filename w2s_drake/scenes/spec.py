@@ -139,9 +139,9 @@ class SceneSpec:
             )
         if self.task not in TASKS:
             raise SceneSpecError(f"task: {self.task!r} is not one of {TASKS}")
-        if len(self.table.size) != 3 or min(self.table.size) <= 0:
+        if len(self.table.size) != 3 or not all(_positive(v) for v in self.table.size):
             raise SceneSpecError(
-                f"table.size: need 3 positive values, got {self.table.size}"
+                f"table.size: need 3 positive finite values, got {self.table.size}"
             )
         if len(self.table.center_xy) != 2:
             raise SceneSpecError(
@@ -171,9 +171,9 @@ def _validate_object(field: str, obj: SceneObject) -> None:
         )
     shape = obj.shape
     if isinstance(shape, Box):
-        if len(shape.size) != 3 or min(shape.size) <= 0:
+        if len(shape.size) != 3 or not all(_positive(v) for v in shape.size):
             raise SceneSpecError(
-                f"{field}.shape.size: need 3 positive values, got {shape.size}"
+                f"{field}.shape.size: need 3 positive finite values, got {shape.size}"
             )
     elif isinstance(shape, (Cylinder, Sphere)):
         dims = [shape.radius] + ([shape.length] if isinstance(shape, Cylinder) else [])
@@ -190,19 +190,38 @@ def _validate_object(field: str, obj: SceneObject) -> None:
             raise SceneSpecError(
                 f"{field}.shape.path: mesh file {shape.path!r} does not exist"
             )
-        if shape.scale <= 0:
+        if not _positive(shape.scale):
             raise SceneSpecError(
-                f"{field}.shape.scale: must be positive, got {shape.scale}"
+                f"{field}.shape.scale: must be positive and finite, got {shape.scale}"
             )
+    if not math.isfinite(obj.mass):
+        raise SceneSpecError(f"{field}.mass: must be finite, got {obj.mass}")
     if not obj.fixed and not obj.mass > 0:
         raise SceneSpecError(
             f"{field}.mass: a free body needs a positive mass, got {obj.mass}"
         )
-    if len(obj.rgba) != 4:
-        raise SceneSpecError(f"{field}.rgba: need 4 values, got {obj.rgba}")
+    if len(obj.rgba) != 4 or not all(0 <= v <= 1 for v in obj.rgba):
+        raise SceneSpecError(f"{field}.rgba: need 4 values in [0, 1], got {obj.rgba}")
     p = obj.X_WO.translation
-    if len(p) != 3 or not all(math.isfinite(float(v)) for v in p):
+    try:
+        finite = len(p) == 3 and all(math.isfinite(float(v)) for v in p)
+    except (TypeError, ValueError):
+        finite = False
+    if not finite:
         raise SceneSpecError(f"{field}.X_WO.translation: need 3 finite values, got {p}")
+    try:
+        X_WO = obj.X_WO.GetDeterministicValue().GetAsMatrix4()
+    except RuntimeError as e:  # NaN angles, or a random (non-deterministic) pose
+        raise SceneSpecError(
+            f"{field}.X_WO.rotation: not a finite fixed rotation ({e})"
+        ) from None
+    if not all(math.isfinite(v) for v in X_WO.flat):
+        raise SceneSpecError(f"{field}.X_WO.rotation: not finite")
+
+
+def _positive(value: float) -> bool:
+    """True for a finite number > 0 (False for NaN and infinity)."""
+    return math.isfinite(value) and value > 0
 
 
 def scene_to_yaml(scene: SceneSpec) -> str:
