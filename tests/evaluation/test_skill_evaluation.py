@@ -4,6 +4,7 @@ resumable results, summary and plot (synthetic episodes: bookkeeping only)."""
 import json
 
 import pytest
+from w2s_test_eval import tiny_checkpoint
 
 from w2s_drake.cli.main import main
 from w2s_drake.datasets.demo_run import episode_seed
@@ -14,11 +15,7 @@ FN = "w2s_test_eval:synthetic_eval"
 
 @pytest.fixture
 def checkpoint(tmp_path):
-    path = tmp_path / "skill"
-    path.mkdir()
-    (path / "config.yaml").write_text("task: grasp\n")
-    (path / "best_weights.safetensors").write_bytes(b"weights of epoch 1")
-    return str(path)
+    return tiny_checkpoint(tmp_path / "skill")
 
 
 def config(tmp_path, checkpoint, **kw):
@@ -76,7 +73,7 @@ def test_resuming_with_other_settings_is_refused(tmp_path, checkpoint):
 
 def test_results_of_other_weights_are_not_resumed(tmp_path, checkpoint):
     ev.evaluate_skill(config(tmp_path, checkpoint))
-    (tmp_path / "skill" / "best_weights.safetensors").write_bytes(b"epoch 2")
+    tiny_checkpoint(tmp_path / "skill", seed=1)  # other weights, same directory
     with pytest.raises(ValueError, match="other weights"):
         ev.evaluate_skill(config(tmp_path, checkpoint))
 

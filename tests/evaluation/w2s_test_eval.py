@@ -1,5 +1,9 @@
 """A synthetic evaluation episode (no simulation), imported by name: for testing
-evaluate_skill's bookkeeping only, never for a reported figure."""
+evaluate_skill's bookkeeping only, never for a reported figure; and a tiny, loadable
+(untrained) checkpoint for evaluate_skill's checks of the policy."""
+
+import os
+from pathlib import Path
 
 import numpy as np
 
@@ -23,3 +27,33 @@ def synthetic_eval(item: EvalItem) -> dict:
         "num_steps": int(rng.integers(10, 20)),
         "wall_s": 0.0,
     }
+
+
+def flaky_eval(item: EvalItem) -> dict:
+    """synthetic_eval, but raises for every index = 0 mod 3 while $W2S_TEST_FLAKY is
+    set (a worker error that a rerun, once it is fixed, gets past)."""
+    if os.environ.get("W2S_TEST_FLAKY") and item.spec.index % 3 == 0:
+        raise RuntimeError(f"simulator crashed on episode {item.spec.index}")
+    return synthetic_eval(item)
+
+
+def tiny_checkpoint(path: Path, *, task: str = "grasp", seed: int = 0) -> str:
+    """A loadable checkpoint of a tiny untrained network (its actions mean nothing)."""
+    import dataclasses as dc
+
+    from w2s_drake.learning.bc_dataset import ActionNormalisation
+    from w2s_drake.learning.bc_training import TrainConfig, write_initial_checkpoint
+    from w2s_drake.learning.pointnet2 import SetAbstractionConfig
+    from w2s_drake.learning.policy_network import PolicyNetworkConfig
+
+    tiny = PolicyNetworkConfig(
+        preset="custom",
+        num_points=32,
+        sa1=SetAbstractionConfig(16, 0.02, 8, [8, 8]),
+        sa2=SetAbstractionConfig(4, 0.05, 4, [16]),
+        global_widths=[32],
+        hidden=16,
+    )
+    config = dc.replace(TrainConfig(network=tiny), task=task, seed=seed)
+    write_initial_checkpoint(config, Path(path), ActionNormalisation())
+    return str(path)

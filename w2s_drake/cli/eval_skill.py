@@ -5,14 +5,18 @@
 
 Runs the learnt skill from close-proximity starts in open scenes on objects of
 ``--split`` (test: never seen in training) and the oracle on the same episodes;
-prints both success rates. Rerun the same command to resume. Exit status: 0 done,
-2 bad input, 130 interrupted.
+prints both success rates. Rerun the same command to resume. The checkpoint is
+loaded and checked before any episode runs. Episodes that ended in an error (not an
+outcome) are left out of the rates and run again by a rerun. Exit status: 0 done,
+1 some episodes ended in errors, 2 bad input (a broken checkpoint included; nothing
+is recorded), 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from w2s_drake.datasets.episode import TASKS
 from w2s_drake.evaluation.skill_evaluation import SkillEvalConfig, evaluate_skill
@@ -60,16 +64,26 @@ def run(args: argparse.Namespace) -> int:
         executor=ExecutorConfig.from_arguments(args),
     )
     summary = evaluate_skill(config, progress=not args.no_progress)
+    errors = 0
     for name in ("learnt", "oracle"):
-        if name in summary:
-            s = summary[name]
+        if name not in summary:
+            continue
+        s = summary[name]
+        errors += s["errors"]
+        if "succeeded" in s:
             reasons = ", ".join(f"{k} {v}" for k, v in s["failure_reasons"].items())
             print(
                 f"{config.task} {name}: {s['succeeded']}/{s['episodes']} "
                 f"({100 * s['success_rate']:.1f}%) on {config.split} objects"
                 + (f"; failures: {reasons}" if reasons else "")
             )
+        if s["errors"]:
+            print(
+                f"{config.task} {name}: {s['errors']} episodes ended in an error, "
+                "not counted (results.jsonl says why; rerun to run them again)",
+                file=sys.stderr,
+            )
     print(f"results: {config.out}")
     if args.json:
         print(json.dumps(summary, sort_keys=True))
-    return 0
+    return 1 if errors else 0

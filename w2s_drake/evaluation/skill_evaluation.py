@@ -6,10 +6,16 @@ skill saw in training) with the learnt policy, and, unless ``oracle`` is off, th
 scripted oracle on exactly the same episodes: same scene, start and sensor noise.
 Outcomes follow DESIGN §5 (evaluation/outcome.py).
 
+Before any episode runs (and before ``out`` is touched), the learnt policy is loaded
+and checked in this process (skills.bc_policy.check_policy: its task, config,
+normalisation and weights): a broken checkpoint is an error, never a measured 0 %.
+
 Results go to ``out``: ``config.yaml``, ``results.jsonl`` (one line per finished
 episode and policy, appended and fsynced; a rerun of the same config resumes after
 the last complete line), ``summary.json`` (rates, failure reasons, per category) and
-``success_by_category.png``.
+``success_by_category.png``. An episode whose function raised (or whose worker
+died) is an *error*, not a failure: its row says ``"error": true``, it is left out
+of the rates (``errors`` counts it) and a rerun runs it again.
 """
 
 import dataclasses as dc
@@ -28,7 +34,12 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 from w2s_drake.datasets.demo_run import episode_seed
 from w2s_drake.datasets.episode import TASKS, EpisodeSpec
 from w2s_drake.executor import ExecutorConfig, map_unordered
-from w2s_drake.fileio import atomic_write, atomic_write_json, atomic_write_text
+from w2s_drake.fileio import (
+    atomic_write,
+    atomic_write_json,
+    atomic_write_text,
+    output_directory,
+)
 
 RESULTS = "results.jsonl"
 SUMMARY = "summary.json"
@@ -161,6 +172,15 @@ def _items(config: SkillEvalConfig) -> list[EvalItem]:
     return items
 
 
+def is_error(row: dict) -> bool:
+    """Whether a result row records an error (the episode did not run to an
+    outcome) rather than an outcome; rows written before the ``error`` flag existed
+    say so by a failure reason starting "error:"."""
+    return bool(
+        row.get("error", str(row.get("failure_reason", "")).startswith("error:"))
+    )
+
+
 def _read_results(path: Path) -> list[dict]:
     """The complete lines of results.jsonl (a torn last line is dropped)."""
     if not path.is_file():
@@ -185,6 +205,14 @@ def weights_digest(config: SkillEvalConfig) -> str:
     if not path.is_file():
         raise ValueError(f"checkpoint {config.checkpoint!r}: no {path.name}")
     return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def check_learnt_policy(config: SkillEvalConfig) -> None:
+    """Loads the learnt policy here, as a worker would, and checks it (see
+    skills.bc_policy.check_policy); raises CheckpointError (a ValueError)."""
+    from w2s_drake.skills.bc_policy import check_policy
+
+    check_policy(Path(config.checkpoint), task=config.task, weights=config.weights)
 
 
 def _with_offset(config: SkillEvalConfig) -> SkillEvalConfig:
@@ -218,26 +246,35 @@ def _check_resumable(config: SkillEvalConfig, out: Path, digest: str) -> None:
 
 
 def evaluate_skill(config: SkillEvalConfig, *, progress: bool = False) -> dict:
-    """Runs (or resumes) the evaluation; writes and returns the summary."""
+    """Runs (or resumes) the evaluation; writes and returns the summary.
+
+    Raises:
+        ValueError: (CheckpointError) the checkpoint cannot be loaded or is not a
+            ``config.task`` skill; ``out`` is a file or holds another evaluation.
+            Nothing is written then.
+    """
     # Checked here, not in __post_init__: yaml_load_typed builds a default first.
     if not (Path(config.checkpoint) / "config.yaml").is_file():
         raise ValueError(
             f"checkpoint {config.checkpoint!r} is not a skill checkpoint directory "
             "(no config.yaml; train one with w2s train-skill)"
         )
-    out = Path(config.out)
-    out.mkdir(parents=True, exist_ok=True)
+    check_learnt_policy(config)
     digest = weights_digest(config)
     # Resolved here, so config.yaml says which offset the results are of.
     config = _with_offset(config)
+    out = Path(config.out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {str(out)!r}: is a file, not a directory")
     _check_resumable(config, out, digest)
+    out = output_directory(out)
     atomic_write_text(out / CONFIG, yaml_dump_typed(config))
     atomic_write_text(out / WEIGHTS_DIGEST, digest + "\n")
     results_path = out / RESULTS
     rows = _read_results(results_path)
     # Rewrite without a torn tail before appending.
     atomic_write_text(results_path, "".join(json.dumps(r) + "\n" for r in rows))
-    done = {(r["index"], r["policy"]) for r in rows}
+    done = {(r["index"], r["policy"]) for r in rows if not is_error(r)}
     todo = [
         item
         for item in _items(config)
@@ -264,6 +301,7 @@ def evaluate_skill(config: SkillEvalConfig, *, progress: bool = False) -> dict:
                     "object_source": "",
                     "num_steps": 0,
                     "wall_s": outcome.seconds,
+                    "error": True,
                 }
             f.write(json.dumps(row) + "\n")
             f.flush()
@@ -283,16 +321,24 @@ def _category(source: str) -> str:
 
 
 def summarise(rows: list[dict], config: SkillEvalConfig, digest: str) -> dict:
-    """Rates per policy over the episodes of ``config`` (latest row per episode)."""
-    latest = {
-        (r["index"], r["policy"]): r for r in rows if r["index"] < config.episodes
-    }
+    """Rates per policy over the episodes of ``config`` (latest outcome per episode).
+
+    Errors are not outcomes: an episode with only error rows counts in ``errors``,
+    not in ``episodes`` or any rate.
+    """
+    mine_rows = [r for r in rows if r["index"] < config.episodes]
+    latest = {(r["index"], r["policy"]): r for r in mine_rows if not is_error(r)}
+    errored = {(r["index"], r["policy"]) for r in mine_rows if is_error(r)}
+    errored -= set(latest)
     summary = {"task": config.task, "split": config.split, "seed": config.seed}
     summary["checkpoint"] = config.checkpoint
     summary["weights_sha256"] = digest
     for name in ("learnt", "oracle"):
         mine = [r for (i, p), r in sorted(latest.items()) if p == name]
+        errors = sum(p == name for _, p in errored)
         if not mine:
+            if errors:
+                summary[name] = {"episodes": 0, "errors": errors}
             continue
         reasons = Counter(
             r["failure_reason"].split(":")[0] for r in mine if not r["success"]
@@ -303,13 +349,14 @@ def summarise(rows: list[dict], config: SkillEvalConfig, digest: str) -> dict:
             per_category[_category(r["object_source"])][1] += 1
         summary[name] = {
             "episodes": len(mine),
+            "errors": errors,
             "succeeded": sum(r["success"] for r in mine),
             "success_rate": sum(r["success"] for r in mine) / len(mine),
             "collisions": sum(r["collision"] for r in mine),
             "failure_reasons": dict(reasons.most_common()),
             "per_category": {k: v for k, v in sorted(per_category.items())},
         }
-    if "learnt" in summary and "oracle" in summary:
+    if all("succeeded" in summary.get(name, {}) for name in ("learnt", "oracle")):
         both = [
             (latest[(i, "learnt")]["success"], latest[(i, "oracle")]["success"])
             for (i, p) in latest
@@ -331,7 +378,9 @@ def plot_by_category(summary: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    names = [n for n in ("learnt", "oracle") if n in summary]
+    names = [n for n in ("learnt", "oracle") if "per_category" in summary.get(n, {})]
+    if not names:
+        return  # every episode so far ended in an error: nothing to plot
     categories = sorted(set().union(*(summary[n]["per_category"] for n in names)))
     fig, ax = plt.subplots(figsize=(max(6.0, 0.28 * len(categories) + 2), 3.6))
     width = 0.8 / len(names)

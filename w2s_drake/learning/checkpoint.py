@@ -14,7 +14,9 @@
       metrics.json                per-epoch history, best epoch, data sizes, timings
       curves.png                  training / validation curves
 
-No pickles: tensors are safetensors, everything else YAML / JSON.
+No pickles: tensors are safetensors, everything else YAML / JSON. Every reader here
+raises CheckpointError, one line naming the file, for a file that is missing,
+truncated, malformed or of another network than config.yaml describes.
 """
 
 from __future__ import annotations
@@ -24,10 +26,17 @@ import math
 from pathlib import Path
 
 import torch
-from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+from pydrake.common.yaml import yaml_dump_typed
+from safetensors import SafetensorError
 from safetensors.torch import load_file, safe_open, save_file
 
-from w2s_drake.fileio import atomic_write, atomic_write_json, atomic_write_text
+from w2s_drake.fileio import (
+    atomic_write,
+    atomic_write_json,
+    atomic_write_text,
+    load_yaml_typed,
+    one_line,
+)
 
 CONFIG = "config.yaml"
 NORMALISATION = "normalisation.json"
@@ -39,6 +48,14 @@ CURVES = "curves.png"
 # Deployment settings of the learnt policy (optional): {"logit_offset": x}, the amount
 # BCSkillPolicy lowers its gripper logit by (docs/skills.md, "Gripper threshold").
 GRIPPER = "gripper.json"
+# Files that make a directory a checkpoint (train_skill will not write over them
+# unless it resumes the run that wrote them).
+CHECKPOINT_FILES = (CONFIG, NORMALISATION, WEIGHTS, BEST_WEIGHTS, TRAINING_STATE)
+
+
+class CheckpointError(ValueError):
+    """A checkpoint file is missing, truncated, malformed or does not fit the
+    network its config.yaml describes; the message names the file and says why."""
 
 
 def gripper_logit_offset(checkpoint_dir: Path) -> float:
@@ -70,8 +87,36 @@ def load_config(out_dir: Path, schema):
     """The checkpoint's config as ``schema`` (a dataclass type)."""
     path = Path(out_dir) / CONFIG
     if not path.exists():
-        raise FileNotFoundError(f"{path}: not a skill checkpoint (no {CONFIG})")
-    return yaml_load_typed(schema=schema, filename=str(path))
+        raise CheckpointError(f"{path}: not a skill checkpoint (no {CONFIG})")
+    try:
+        return load_yaml_typed(schema, path=path)
+    except ValueError as e:
+        raise CheckpointError(str(e)) from None
+
+
+def load_normalisation(out_dir: Path) -> dict:
+    """The checkpoint's NORMALISATION: translation_mean, translation_std (3 finite
+    values each, std > 0), checked."""
+    path = Path(out_dir) / NORMALISATION
+    if not path.is_file():
+        raise CheckpointError(f"{path}: missing from the checkpoint")
+    try:
+        norm = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise CheckpointError(f"{path}: not valid JSON ({e})") from None
+    keys = ("translation_mean", "translation_std")
+    try:
+        values = {k: [float(v) for v in norm[k]] for k in keys}
+    except (KeyError, TypeError, ValueError):
+        raise CheckpointError(
+            f"{path}: need {keys[0]} and {keys[1]}, 3 numbers each"
+        ) from None
+    mean, std = values[keys[0]], values[keys[1]]
+    if len(mean) != 3 or len(std) != 3 or not all(map(math.isfinite, mean + std)):
+        raise CheckpointError(f"{path}: need 3 finite numbers each, got {values}")
+    if min(std) <= 0:
+        raise CheckpointError(f"{path}: translation_std must be > 0, got {std}")
+    return values
 
 
 def save_weights(path: Path, module: torch.nn.Module, metadata: dict) -> None:
@@ -85,14 +130,40 @@ def load_weights(path: Path, module: torch.nn.Module) -> dict:
     """Loads weights into ``module`` (strictly); returns the stored metadata."""
     path = Path(path)
     if not path.exists():
-        raise FileNotFoundError(f"{path}: no such weights file")
-    module.load_state_dict(load_file(str(path)), strict=True)
+        raise CheckpointError(f"{path}: no such weights file")
+    tensors = _read_tensors(path)
+    try:
+        module.load_state_dict(tensors, strict=True)
+    except RuntimeError as e:
+        raise CheckpointError(f"{path}: {_mismatch(e)}") from None
     return _metadata(path)
 
 
+def _read_tensors(path: Path) -> dict[str, torch.Tensor]:
+    """Every tensor of a safetensors file (CheckpointError if it is unreadable)."""
+    try:
+        return load_file(str(path))
+    except (SafetensorError, OSError, ValueError, RuntimeError) as e:
+        raise CheckpointError(
+            f"{path}: not a readable safetensors file, truncated or corrupt? "
+            f"({one_line(e)})"
+        ) from None
+
+
+def _mismatch(e: RuntimeError) -> str:
+    """load_state_dict's complaint in one line: its first problem, and how many."""
+    lines = [line.strip() for line in str(e).splitlines()[1:] if line.strip()]
+    first = lines[0] if lines else one_line(e)
+    more = f" (and {len(lines) - 1} more)" if len(lines) > 1 else ""
+    return f"the weights do not fit config.yaml's network: {first}{more}"
+
+
 def _metadata(path: Path) -> dict:
-    with safe_open(str(path), framework="pt") as f:
-        return json.loads((f.metadata() or {}).get("json", "{}"))
+    try:
+        with safe_open(str(path), framework="pt") as f:
+            return json.loads((f.metadata() or {}).get("json", "{}"))
+    except (SafetensorError, OSError, json.JSONDecodeError) as e:
+        raise CheckpointError(f"{path}: unreadable metadata ({one_line(e)})") from None
 
 
 def save_training_state(
@@ -119,9 +190,17 @@ def load_training_state(
     """Restores what save_training_state wrote; returns its ``meta``."""
     path = Path(out_dir) / TRAINING_STATE
     if not path.exists():
-        raise FileNotFoundError(f"{path}: nothing to resume from")
-    tensors = load_file(str(path))
+        raise CheckpointError(f"{path}: nothing to resume from")
+    tensors = _read_tensors(path)
     meta = _metadata(path)
+    try:
+        return _restore(tensors, meta, model, optimiser)
+    except (RuntimeError, KeyError, IndexError, ValueError) as e:
+        problem = _mismatch(e) if isinstance(e, RuntimeError) else one_line(repr(e))
+        raise CheckpointError(f"{path}: cannot restore it: {problem}") from None
+
+
+def _restore(tensors: dict, meta: dict, model, optimiser) -> dict:
     model.load_state_dict(
         {k[6:]: v for k, v in tensors.items() if k.startswith("model.")}, strict=True
     )

@@ -62,8 +62,7 @@ def _check_placed(scene: SceneSpec) -> None:
     for field, obj in fields:
         if not obj.fixed and all(float(v) == 0 for v in obj.X_WO.translation):
             raise SceneSpecError(
-                f"{field}.X_WO: missing (its translation is the robot base, "
-                "[0, 0, 0])"
+                f"{field}.X_WO: missing (its translation is the robot base, [0, 0, 0])"
             )
 
 

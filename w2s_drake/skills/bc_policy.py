@@ -15,7 +15,6 @@ The memory is the LSTM state as a pair of (1, H) float32 numpy arrays; nothing a
 an episode is kept on the policy, so the executor's Context owns it.
 """
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -54,8 +53,9 @@ class BCSkillPolicy:
         self.checkpoint_dir = Path(checkpoint_dir)
         self.train_config = ckpt.load_config(self.checkpoint_dir, TrainConfig)
         self.task = self.train_config.task
-        norm_path = self.checkpoint_dir / ckpt.NORMALISATION
-        self.normalisation = ActionNormalisation(**_read_json(norm_path))
+        self.normalisation = ActionNormalisation(
+            **ckpt.load_normalisation(self.checkpoint_dir)
+        )
         self.network = PolicyNetwork(self.train_config.network)
         if gripper_logit_offset is None:
             gripper_logit_offset = ckpt.gripper_logit_offset(self.checkpoint_dir)
@@ -111,15 +111,43 @@ class BCSkillPolicy:
         return a, logit, (h.numpy().copy(), c.numpy().copy())
 
 
+def check_policy(
+    checkpoint_dir: Path, *, task: str, weights: str = "best"
+) -> BCSkillPolicy:
+    """Loads the checkpoint as a policy and checks it can act as a ``task`` skill.
+
+    Checks what BCSkillPolicy loads (config.yaml, normalisation.json, the weights
+    against the network config.yaml describes, gripper.json), that the checkpoint is
+    a ``task`` skill, and that one step on an empty cloud gives a finite action and
+    logit. Evaluators call it before running any episode, so a broken checkpoint is
+    never measured as a 0 % skill.
+
+    Raises:
+        CheckpointError: one line naming the file or the setting that is wrong.
+    """
+    policy = BCSkillPolicy(Path(checkpoint_dir), weights=weights, num_threads=None)
+    if policy.task != task:
+        raise ckpt.CheckpointError(
+            f"{checkpoint_dir}: is a {policy.task} skill (config.yaml task), not {task}"
+        )
+    obs = Observation(
+        target_cloud_E=np.zeros((0, 3), np.float32),
+        target_raw_count=0,
+        X_WE=RigidTransform(),
+        step=0,
+    )
+    action, logit, _ = policy.act(obs, policy.initial_memory())
+    if not (np.isfinite(action.GetAsMatrix4()).all() and np.isfinite(logit)):
+        raise ckpt.CheckpointError(
+            f"{checkpoint_dir}: the {weights} weights give a non-finite action "
+            "(NaN or infinite weights?)"
+        )
+    return policy
+
+
 def rotation_matrix_from_6d(d6: np.ndarray) -> np.ndarray:
     """rotation_6d_to_matrix of one float64 6-vector, in numpy: (6,) -> (3, 3)."""
     b1 = d6[:3] / max(np.linalg.norm(d6[:3]), 1e-8)
     u2 = d6[3:] - (b1 @ d6[3:]) * b1
     b2 = u2 / max(np.linalg.norm(u2), 1e-8)
     return np.stack([b1, b2, np.cross(b1, b2)], axis=-1)
-
-
-def _read_json(path: Path) -> dict:
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: missing from the checkpoint")
-    return json.loads(path.read_text())
