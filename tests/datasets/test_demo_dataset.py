@@ -13,6 +13,7 @@ from w2s_drake.datasets.demo_dataset import (
     DemoDataset,
     DemoWriter,
     count_summary,
+    file_sha256,
     read_manifest,
 )
 from w2s_drake.datasets.episode import EpisodeSpec
@@ -95,19 +96,24 @@ def test_round_trip_and_documented_layout(tmp_path):
 
 
 def break_key(root, key):
-    with h5py.File(root / "shard_00000.hdf5", "a") as f:
+    """A shard written wrong from the start (its manifest entry agrees with it)."""
+    path = root / "shard_00000.hdf5"
+    with h5py.File(path, "a") as f:
         demo = next(iter(f["data"].values()))
         del demo[key]
         demo.create_dataset(key, data=np.zeros((2, 3), np.float64))
+    manifest = read_manifest(root)
+    manifest["shards"][0].update(bytes=path.stat().st_size, sha256=file_sha256(path))
+    (root / "manifest.json").write_text(json.dumps(manifest))
 
 
 @pytest.mark.parametrize(
     "damage, message",
     [
-        (lambda root: (root / "shard_00001.hdf5").unlink(), "listed in the manifest"),
+        (lambda root: (root / "shard_00001.hdf5").unlink(), "00001.hdf5: missing"),
         (lambda root: break_key(root, "obs/q"), r"obs/q: float64 \(2, 3\), want"),
         (lambda root: break_key(root, "gripper"), "gripper: float64"),
-        (lambda root: (root / "shard_00000.hdf5").write_bytes(b"junk"), "not a read"),
+        (lambda root: (root / "shard_00000.hdf5").write_bytes(b"junk"), "truncated"),
     ],
 )
 def test_layout_check_names_what_is_wrong(tmp_path, damage, message):

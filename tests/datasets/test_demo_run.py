@@ -267,7 +267,7 @@ def test_a_run_recorded_before_the_oracles_moved_reads_and_resumes(tmp_path):
     assert old_fn in path.read_text()
     assert load_config(path).episode_fn == DEFAULT_EPISODE_FN
     manifest = {"config": {**dc.asdict(cfg), "episode_fn": old_fn}}
-    manifest.update(shards=[], failed=[])
+    manifest.update(shards=[], failed=[{"index": 0, "reason": "dropped"}])
     check_resumable(cfg, manifest)  # the same run: no error
     with pytest.raises(ValueError, match="different run"):
         check_resumable(dc.replace(cfg, episode_fn=FN), manifest)

@@ -5,13 +5,17 @@
 
 Runs ``--episodes`` oracle episodes (indices 0..N-1, seeded from ``--seed``); the
 successful ones become demos. Running the same command again after an interruption
-resumes the run. Exit status: 0 done, 2 bad input, 130 interrupted.
+resumes the run; a shard found truncated or corrupt on resume is moved aside (said
+on stderr) and its episodes recorded again. A directory with shards but no
+manifest.json is refused; ``--rebuild-manifest`` makes one from the shards, then
+resumes. Exit status: 0 done, 2 bad input, 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from w2s_drake.datasets.demo_run import DEFAULT_EPISODE_FN, DemoRunConfig, run_demos
 from w2s_drake.datasets.episode import TASKS
@@ -38,6 +42,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--episode-fn", default=DEFAULT_EPISODE_FN, help="module:function to run"
     )
+    p.add_argument(
+        "--rebuild-manifest",
+        action="store_true",
+        help="--out lost its manifest.json: rebuild it from the shards, then resume",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="JSON summary on the last line")
     p.set_defaults(func=run)
@@ -54,7 +63,16 @@ def run(args: argparse.Namespace) -> int:
         executor=ExecutorConfig.from_arguments(args),
         episode_fn=args.episode_fn,
     )
-    summary = run_demos(config, progress=not args.no_progress)
+    summary = run_demos(
+        config, progress=not args.no_progress, rebuild=args.rebuild_manifest
+    )
+    for d in summary["dropped_shards"]:
+        moved = f", moved to {d['moved_to']}" if d["moved_to"] else ""
+        print(
+            f"w2s demos: warning: {d['file']} was {d['problem']}{moved}; recorded "
+            f"its episodes {d['indices']} again",
+            file=sys.stderr,
+        )
     reasons = ", ".join(f"{k} {v}" for k, v in summary["failure_reasons"].items())
     print(
         f"{config.task}: {summary['succeeded']}/{summary['attempted']} episodes "

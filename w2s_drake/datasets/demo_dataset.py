@@ -19,16 +19,24 @@ The layout (docs/datasets.md has the full description)::
 
 An episode is *recorded* once the manifest names it: as a demo (in a shard listed in
 the manifest) or as a failed attempt. Shards and the manifest are written atomically
-(temporary file, then ``os.replace``), the shard first; so a kill at any point leaves
-the manifest describing complete shards only. Files the manifest does not name
-(temporaries, a shard written just before a kill) are ignored by the reader and
-removed by the writer when a run resumes.
+(temporary file, fsync, ``os.replace``, fsync of the directory), the shard first; so a
+kill at any point leaves the manifest describing complete shards only. The manifest
+stores each shard's size and SHA-256. Files the manifest does not name are ignored by
+the reader; the writer, when a run resumes, removes temporaries and the one shard a
+kill can leave unlisted (the next shard number), and keeps anything else.
+
+Nothing is trusted blindly: the reader checks each listed shard's size and opens it;
+the writer, on resume, also checks its SHA-256 and the demos it holds, moves a bad
+shard aside (``shard_N.hdf5.corrupt``), says so, and the run records its episodes
+again. A directory with shards but no manifest is refused, never cleared
+(``demo_run.rebuild_manifest`` makes a manifest from the shards).
 """
 
 from __future__ import annotations
 
 import collections
 import fcntl
+import hashlib
 import json
 import os
 import re
@@ -39,7 +47,7 @@ import h5py
 import numpy as np
 
 from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
-from w2s_drake.fileio import atomic_write, atomic_write_json
+from w2s_drake.fileio import atomic_write, atomic_write_json, one_line
 
 FORMAT = "w2s_drake.demos"
 FORMAT_VERSION = 1
@@ -78,6 +86,56 @@ class DatasetLayoutError(ValueError):
 
 def shard_name(number: int) -> str:
     return f"shard_{number:05d}.hdf5"
+
+
+def shard_number(name: str) -> int | None:
+    """The number of a shard file name, None if it is not one."""
+    match = SHARD_PATTERN.match(name)
+    return int(match.group(1)) if match else None
+
+
+def file_sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def shard_problem(root: Path, entry: dict, *, task: str, deep: bool) -> str:
+    """Why the listed shard ``entry`` cannot be trusted, or "" if it can.
+
+    Checks that it exists, has the size the manifest recorded and opens as HDF5
+    holding exactly the listed demos; ``deep`` also checks its SHA-256 and reads
+    every array (older manifests recorded no size or checksum: those checks are
+    skipped for them).
+    """
+    path = Path(root) / entry["file"]
+    if not path.is_file():
+        return "missing"
+    size = path.stat().st_size
+    if "bytes" in entry and size != entry["bytes"]:
+        return (
+            f"truncated or overwritten ({size} bytes, the manifest says "
+            f"{entry['bytes']})"
+        )
+    if deep and "sha256" in entry and file_sha256(path) != entry["sha256"]:
+        return "corrupt (its SHA-256 differs from the manifest's)"
+    try:
+        with h5py.File(path, "r") as f:
+            if f.attrs.get("task") != task or "data" not in f:
+                return f"not a {task} demo shard"
+            have = set(f["data"].keys())
+            want = {f"demo_{i}" for i in entry["indices"]}
+            if not want <= have:
+                return f"lacks {sorted(want - have)}"
+            if deep:
+                for name in want:
+                    for key in ARRAYS:
+                        f["data"][name][key][()]
+    except (OSError, KeyError, RuntimeError) as e:
+        return f"unreadable ({one_line(e)})"
+    return ""
 
 
 def failure_category(reason: str) -> str:
@@ -154,6 +212,18 @@ def _write_shard(path: Path, task: str, records: list[EpisodeRecord]) -> None:
             demo.attrs["timings"] = json.dumps(r.timings, sort_keys=True)
 
 
+def new_manifest(task: str) -> dict:
+    """The manifest of an empty dataset (no shards, no failed attempts)."""
+    return {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "task": task,
+        "complete": False,
+        "shards": [],
+        "failed": [],
+    }
+
+
 class DemoWriter:
     """Appends episodes to a dataset directory, in shards of ``shard_size`` demos.
 
@@ -198,14 +268,16 @@ class DemoWriter:
             self.close()
             raise
         if manifest is None:
-            manifest = {
-                "format": FORMAT,
-                "format_version": FORMAT_VERSION,
-                "task": task,
-                "complete": False,
-                "shards": [],
-                "failed": [],
-            }
+            shards = sorted(p.name for p in self.out_dir.glob("shard_*.hdf5"))
+            if shards:
+                self.close()
+                raise DatasetLayoutError(
+                    f"{self.out_dir}: holds {len(shards)} shard files but no "
+                    f"{MANIFEST}; nothing was changed. Rebuild the manifest from the "
+                    "shards (w2s demos with the same settings and --rebuild-manifest), "
+                    "or move the shards away to start afresh"
+                )
+            manifest = new_manifest(task)
         elif manifest["task"] != task:
             self.close()
             raise DatasetLayoutError(
@@ -215,6 +287,8 @@ class DemoWriter:
         self._manifest = manifest
         self._buffer: list[EpisodeRecord] = []
         self._unsaved_failures = 0
+        # Shards that failed their check on opening: (file, indices, why, moved to).
+        self.dropped: list[dict] = self._drop_bad_shards()
         self._remove_unlisted_files()
         self._save_manifest()
 
@@ -284,13 +358,17 @@ class DemoWriter:
             complete: mark the dataset as finished (every episode of the run recorded).
         """
         if self._buffer:
-            name = shard_name(len(self._manifest["shards"]))
+            name = shard_name(self._next_shard_number())
             records = sorted(self._buffer, key=lambda r: r.spec.index)
-            atomic_write(
-                self.out_dir / name, lambda tmp: _write_shard(tmp, self.task, records)
-            )
+            path = self.out_dir / name
+            atomic_write(path, lambda tmp: _write_shard(tmp, self.task, records))
             self._manifest["shards"].append(
-                {"file": name, "indices": [r.spec.index for r in records]}
+                {
+                    "file": name,
+                    "indices": [r.spec.index for r in records],
+                    "bytes": path.stat().st_size,
+                    "sha256": file_sha256(path),
+                }
             )
             self._buffer = []
         self._manifest["complete"] = bool(complete)
@@ -302,12 +380,50 @@ class DemoWriter:
         atomic_write_json(self.out_dir / MANIFEST, self._manifest)
         self._unsaved_failures = 0
 
+    def _next_shard_number(self) -> int:
+        """One past every listed shard and every shard file present."""
+        numbers = [shard_number(s["file"]) for s in self._manifest["shards"]]
+        numbers += [shard_number(p.name) for p in self.out_dir.glob("shard_*.hdf5")]
+        return 1 + max((n for n in numbers if n is not None), default=-1)
+
+    def _drop_bad_shards(self) -> list[dict]:
+        """Moves listed shards that fail a deep check aside and unlists them, so
+        their episodes count as not recorded and a resumed run makes them again."""
+        dropped, kept = [], []
+        for entry in self._manifest["shards"]:
+            why = shard_problem(self.out_dir, entry, task=self.task, deep=True)
+            if not why:
+                kept.append(entry)
+                continue
+            path, moved = self.out_dir / entry["file"], ""
+            if path.exists():
+                target = path.with_name(path.name + ".corrupt")
+                k = 1
+                while target.exists():
+                    target, k = path.with_name(f"{path.name}.corrupt{k}"), k + 1
+                os.replace(path, target)
+                moved = target.name
+            dropped.append(
+                {
+                    "file": entry["file"],
+                    "indices": list(entry["indices"]),
+                    "problem": why,
+                    "moved_to": moved,
+                }
+            )
+        self._manifest["shards"] = kept
+        return dropped
+
     def _remove_unlisted_files(self) -> None:
-        """Deletes temporaries and shards the manifest does not list (kill debris)."""
-        listed = {s["file"] for s in self._manifest["shards"]}
+        """Deletes what a kill leaves: temporaries, and the shard written just before
+        the manifest that would have listed it (numbered after every listed one).
+        Any other unlisted file is kept (the reader ignores it)."""
+        numbers = [shard_number(s["file"]) for s in self._manifest["shards"]]
+        after = 1 + max(numbers, default=-1)
         for path in self.out_dir.iterdir():
             temporary = path.name.startswith(".") and ".tmp" in path.name
-            orphan = SHARD_PATTERN.match(path.name) and path.name not in listed
+            number = shard_number(path.name)
+            orphan = number is not None and number >= after
             if path.is_file() and (temporary or orphan):
                 path.unlink()
 
@@ -336,6 +452,10 @@ class DemoDataset:
                         f"{self._shard_of[index]} and {shard['file']}"
                     )
                 self._shard_of[index] = shard["file"]
+        for shard in manifest["shards"]:
+            why = shard_problem(self.root, shard, task=self.task, deep=False)
+            if why:
+                raise DatasetLayoutError(_bad_shard(self.root, shard, why))
 
     @property
     def indices(self) -> list[int]:
@@ -363,7 +483,16 @@ class DemoDataset:
         """
         if index not in self._shard_of:
             raise KeyError(f"{self.root}: no demo_{index}")
-        with h5py.File(self.root / self._shard_of[index], "r") as f:
+        name = self._shard_of[index]
+        try:
+            return self._load(name, index)
+        except (OSError, KeyError, RuntimeError, ValueError) as e:
+            entry = next(s for s in self.manifest["shards"] if s["file"] == name)
+            why = f"demo_{index} is unreadable ({one_line(e)})"
+            raise DatasetLayoutError(_bad_shard(self.root, entry, why)) from None
+
+    def _load(self, name: str, index: int) -> EpisodeRecord:
+        with h5py.File(self.root / name, "r") as f:
             demo = f[f"data/demo_{index}"]
             a = demo.attrs
             arrays = {field: demo[key][()] for key, (field, _, _) in ARRAYS.items()}
@@ -382,6 +511,14 @@ class DemoDataset:
                 timings=json.loads(a["timings"]),
                 **arrays,
             )
+
+    def verify(self) -> None:
+        """Checks every listed shard's SHA-256 and reads every array (slow: reads
+        the whole dataset); raises DatasetLayoutError naming the shard."""
+        for shard in self.manifest["shards"]:
+            why = shard_problem(self.root, shard, task=self.task, deep=True)
+            if why:
+                raise DatasetLayoutError(_bad_shard(self.root, shard, why))
 
     def check_layout(self) -> None:
         """Checks every shard against the documented layout and the manifest.
@@ -463,3 +600,11 @@ class DemoDataset:
                     f"{where}/{key}: {d.dtype} {d.shape}, want "
                     f"{np.dtype(dtype)} ({want}{',' if not tail else ''})"
                 )
+
+
+def _bad_shard(root: Path, entry: dict, why: str) -> str:
+    indices = entry["indices"]
+    return (
+        f"{Path(root) / entry['file']}: {why}; it held episodes {indices}. Rerun "
+        "w2s demos with the same settings to record them again"
+    )

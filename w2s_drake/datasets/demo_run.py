@@ -10,20 +10,38 @@ on the run seed only, not on the backend, the worker count or the order episodes
 finish in; and a run with more episodes extends one with fewer.
 
 Running the same config into the same directory again resumes it: episodes the
-manifest records (as demos or as failed attempts) are not run again.
+manifest records (as demos or as failed attempts) are not run again; those of a shard
+that fails its check on resume (demo_dataset.py) are. A run that recorded nothing
+(say, its episode function did not import) does not hold its directory: a corrected
+rerun starts afresh there.
 """
 
 import dataclasses as dc
 import time
 from pathlib import Path
 
+import h5py
 import numpy as np
-from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+from pydrake.common.yaml import yaml_dump_typed
 
-from w2s_drake.datasets.demo_dataset import DemoWriter, read_manifest
+from w2s_drake.datasets.demo_dataset import (
+    MANIFEST,
+    DatasetLayoutError,
+    DemoWriter,
+    count_summary,
+    file_sha256,
+    new_manifest,
+    read_manifest,
+    shard_number,
+)
 from w2s_drake.datasets.episode import TASKS, EpisodeRecord, EpisodeSpec
-from w2s_drake.executor import ExecutorConfig, map_unordered
-from w2s_drake.fileio import atomic_write_text
+from w2s_drake.executor import ExecutorConfig, map_unordered, resolve
+from w2s_drake.fileio import (
+    atomic_write_json,
+    atomic_write_text,
+    load_yaml_typed,
+    output_directory,
+)
 
 DEFAULT_EPISODE_FN = "w2s_drake.oracles.oracle_episode:run_oracle_episode"
 # Episode functions recorded under a module path that has since moved (the layout of
@@ -88,7 +106,7 @@ def dump_config(config: DemoRunConfig) -> str:
 
 
 def load_config(path: Path) -> DemoRunConfig:
-    config = yaml_load_typed(schema=DemoRunConfig, filename=str(path))
+    config = load_yaml_typed(DemoRunConfig, path=path)
     return dc.replace(config, episode_fn=current_episode_fn(config.episode_fn))
 
 
@@ -118,22 +136,12 @@ def episode_specs(config: DemoRunConfig) -> list[EpisodeSpec]:
 
 def check_resumable(config: DemoRunConfig, manifest: dict) -> None:
     """Raises ValueError unless ``config`` may resume the run ``manifest`` records."""
-    old = dict(manifest["config"])
-    old["episode_fn"] = current_episode_fn(old.get("episode_fn", ""))
-    new = dc.asdict(config)
-    diffs = [
-        f"{key} {old.get(key)!r} -> {new[key]!r}"
-        for key in IDENTITY
-        if old.get(key) != new[key]
-    ]
-    if diffs:
-        raise ValueError(
-            f"{config.out} holds a different run ({', '.join(diffs)}); "
-            "use another --out or the same settings"
-        )
     recorded = {i for s in manifest["shards"] for i in s["indices"]}
     recorded |= {f["index"] for f in manifest["failed"]}
-    if recorded and max(recorded) >= config.episodes:
+    if not recorded:
+        return  # nothing to keep consistent with: any run may start here
+    _check_identity(config, manifest["config"])
+    if max(recorded) >= config.episodes:
         raise ValueError(
             f"{config.out} already records episode {max(recorded)}; "
             f"--episodes {config.episodes} would drop it (use >= {max(recorded) + 1})"
@@ -154,27 +162,101 @@ def _check_result(spec: EpisodeSpec, record: object) -> str:
     return ""
 
 
-def run_demos(config: DemoRunConfig, *, progress: bool = False) -> dict:
+def rebuild_manifest(out_dir: Path, *, task: str, config: dict) -> dict:
+    """Writes a manifest listing the good shards of a directory that lost its own.
+
+    Failed attempts are not in shards, so they are not listed: a resumed run makes
+    them again (episodes are seeded, so it gets the same outcomes). Shards that fail
+    the check are moved aside as by a resuming writer.
+
+    Returns:
+        ``{"shards": [...], "demos": n, "dropped": [...]}``.
+
+    Raises:
+        DatasetLayoutError: a manifest exists, there are no shards, or two shards
+            hold the same episode.
+    """
+    out_dir = Path(out_dir)
+    if (out_dir / MANIFEST).exists():
+        raise DatasetLayoutError(f"{out_dir}: has a {MANIFEST}; nothing to rebuild")
+    names = sorted(
+        p.name for p in out_dir.glob("shard_*.hdf5") if shard_number(p.name) is not None
+    )
+    if not names:
+        raise DatasetLayoutError(f"{out_dir}: no shard files to rebuild from")
+    manifest = new_manifest(task)
+    manifest["config"] = config
+    seen: dict[int, str] = {}
+    for name in names:
+        path = out_dir / name
+        try:
+            with h5py.File(path, "r") as f:
+                indices = sorted(int(g.attrs["index"]) for g in f["data"].values())
+        except (OSError, KeyError, RuntimeError):
+            indices = []  # the check below names the problem
+        for index in indices:
+            if index in seen:
+                raise DatasetLayoutError(
+                    f"{out_dir}: demo_{index} is in both {seen[index]} and {name}"
+                )
+            seen[index] = name
+        manifest["shards"].append(
+            {
+                "file": name,
+                "indices": indices,
+                "bytes": path.stat().st_size,
+                "sha256": file_sha256(path),
+            }
+        )
+    manifest["counts"] = count_summary(manifest)
+    atomic_write_json(out_dir / MANIFEST, manifest)
+    with DemoWriter(out_dir, task=task, shard_size=1, config=config) as writer:
+        dropped = writer.dropped
+        shards = [s["file"] for s in writer._manifest["shards"]]
+        demos = len(writer.recorded)
+    return {"shards": shards, "demos": demos, "dropped": dropped}
+
+
+def run_demos(
+    config: DemoRunConfig, *, progress: bool = False, rebuild: bool = False
+) -> dict:
     """Runs (or resumes) a demonstration run; returns its summary.
 
     Writes ``run_config.yaml`` and the dataset into ``config.out``. Episodes whose
     function raised, or whose worker died more than ``executor.max_retries`` times,
     are recorded as failed attempts with reason ``"error: ..."``.
 
+    Args:
+        rebuild: ``config.out`` lost its manifest: rebuild it from the shards
+            (rebuild_manifest) first, then resume.
+
     Returns:
         ``attempted``, ``succeeded``, ``failed``, ``success_rate``,
         ``failure_reasons`` (category -> count) over the whole run; ``ran`` (episodes
-        run by this call), ``wall_s`` and ``episodes_per_minute`` (of this call).
+        run by this call), ``wall_s`` and ``episodes_per_minute`` (of this call);
+        ``dropped_shards`` (shards that failed their check and whose episodes this
+        call recorded again: file, indices, problem, moved_to).
 
     Raises:
-        ValueError: ``config.out`` holds a different run, or the episode function
-            cannot be imported.
+        ValueError: ``config.out`` holds a different run or shards without a
+            manifest, is a file, or the episode function cannot be imported.
+            Nothing is written then.
     """
     t0 = time.perf_counter()
+    resolve(config.episode_fn)  # fail before anything is written
     out = Path(config.out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {str(out)!r}: is a file, not a directory")
     manifest = read_manifest(out)
+    if rebuild:
+        if manifest is not None:
+            raise DatasetLayoutError(f"{out}: has a {MANIFEST}; nothing to rebuild")
+        _check_run_config(config, out)
+        rebuilt = rebuild_manifest(out, task=config.task, config=dc.asdict(config))
+        manifest = read_manifest(out)
     if manifest is not None:
         check_resumable(config, manifest)
+    output_directory(out)
     with DemoWriter(
         out, task=config.task, shard_size=config.shard_size, config=dc.asdict(config)
     ) as writer:
@@ -208,12 +290,38 @@ def run_demos(config: DemoRunConfig, *, progress: bool = False) -> dict:
             done = len(writer.recorded) + writer.buffered
             writer.flush(complete=done == config.episodes)
         counts = writer.counts()
+        dropped = (rebuilt["dropped"] if rebuild else []) + writer.dropped
     wall_s = time.perf_counter() - t0
     return {
         **counts,
+        "dropped_shards": dropped,
         "ran": ran,
         "wall_s": wall_s,
         "busy_s": busy_s,
         "episodes_per_minute": 60.0 * ran / wall_s if wall_s > 0 else 0.0,
         "out": str(out),
     }
+
+
+def _check_identity(config: DemoRunConfig, old: dict) -> None:
+    """Raises ValueError unless ``old`` (a config as a dict) is of the same run."""
+    old = dict(old)
+    old["episode_fn"] = current_episode_fn(old.get("episode_fn", ""))
+    new = dc.asdict(config)
+    diffs = [
+        f"{key} {old.get(key)!r} -> {new[key]!r}"
+        for key in IDENTITY
+        if old.get(key) != new[key]
+    ]
+    if diffs:
+        raise ValueError(
+            f"{config.out} holds a different run ({', '.join(diffs)}); "
+            "use another --out or the same settings"
+        )
+
+
+def _check_run_config(config: DemoRunConfig, out: Path) -> None:
+    """Raises ValueError if ``out``'s run_config.yaml is of a different run."""
+    path = out / RUN_CONFIG
+    if path.is_file():
+        _check_identity(config, dc.asdict(load_config(path)))
