@@ -107,7 +107,7 @@ def test_resume_equals_an_uninterrupted_run(tmp_path):
     records = _records()
     train_skill(_config(epochs=3), tmp_path / "whole", records=records, progress=False)
     train_skill(_config(epochs=1), tmp_path / "split", records=records, progress=False)
-    with pytest.raises(ValueError, match="pass resume"):
+    with pytest.raises(ValueError, match="pass --resume"):
         train_skill(_config(epochs=3), tmp_path / "split", records=records)
     with pytest.raises(ValueError, match="differs"):
         train_skill(

@@ -270,18 +270,23 @@ def train_skill(
         config: the run; ``config.data`` / ``val_data`` name the demo datasets unless
             ``records`` / ``val_records`` are given (tests).
         out_dir: the checkpoint directory (bc_checkpoint.py).
-        resume: continue from ``out_dir``'s training state (start afresh if it has
-            none); the stored config must match ``config`` except for
-            RESUME_MAY_CHANGE. A finished run resumed with more ``epochs`` goes on.
+        resume: continue from ``out_dir``'s training state (start afresh if the
+            directory holds no checkpoint at all); the stored config must match
+            ``config`` except for RESUME_MAY_CHANGE. A finished run resumed with
+            more ``epochs`` goes on.
 
     Raises:
-        ValueError: no demos, a task mismatch, a checkpoint in the way (without
-            resume) or a config that differs from the checkpoint's.
+        ValueError: no demos, a task mismatch, a checkpoint in the way (one this
+            run did not start: weights without the training state to resume, or
+            any checkpoint without ``resume``), a config that differs from the
+            checkpoint's, a device that is not there, ``out_dir`` a file.
+            CheckpointError (a ValueError): the training state to resume is
+            truncated or unreadable. All are raised before data preparation, with
+            nothing written.
     """
     out_dir = Path(out_dir)
-    has_state = (out_dir / ckpt.TRAINING_STATE).exists()
-    if has_state and not resume:
-        raise ValueError(f"{out_dir}: holds a checkpoint; pass resume to continue it")
+    check_device(config.device)
+    has_state = check_out_dir(out_dir, resume=resume)
     if resume and has_state:
         stored = ckpt.load_config(out_dir, TrainConfig)
         free = {f: getattr(config, f) for f in RESUME_MAY_CHANGE}
@@ -290,6 +295,7 @@ def train_skill(
                 f"{out_dir}: its config.yaml differs from this run's (only "
                 f"{', '.join(RESUME_MAY_CHANGE)} may change on resume)"
             )
+        ckpt.check_training_state(out_dir)
     if config.num_threads:
         torch.set_num_threads(config.num_threads)
 
@@ -386,6 +392,54 @@ def train_skill(
         ckpt.save_metrics(out_dir, metrics)
         ckpt.save_curves(out_dir, meta["history"], baseline=baseline)
     return ckpt_metrics(out_dir)
+
+
+def check_device(device: str) -> None:
+    """Raises ValueError if torch cannot use ``device`` on this machine."""
+    if not device.startswith("cuda"):
+        return
+    if not torch.cuda.is_available():
+        raise ValueError(
+            f"TrainConfig.device {device!r}: CUDA is not available here (torch "
+            f"{torch.__version__}, CUDA build {torch.version.cuda}); use --device cpu"
+        )
+    index = device.partition(":")[2]
+    if index and (not index.isdigit() or int(index) >= torch.cuda.device_count()):
+        raise ValueError(
+            f"TrainConfig.device {device!r}: this machine has "
+            f"{torch.cuda.device_count()} CUDA devices"
+        )
+
+
+def check_out_dir(out_dir: Path, *, resume: bool) -> bool:
+    """Refuses an ``out_dir`` this run must not write into; returns whether it holds
+    a training state to resume.
+
+    A directory holding any checkpoint file (weights, config, normalisation,
+    gripper.json) is written into only by resuming the run whose training state
+    it holds: a shipped or copied checkpoint (weights but no training state) is
+    never overwritten, nor its gripper.json left applying to other weights.
+    """
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ValueError(f"--out {str(out_dir)!r}: is a file, not a directory")
+    has_state = (out_dir / ckpt.TRAINING_STATE).exists()
+    present = [
+        name
+        for name in (*ckpt.CHECKPOINT_FILES, ckpt.GRIPPER)
+        if (out_dir / name).exists()
+    ]
+    if has_state and not resume:
+        raise ValueError(
+            f"{out_dir}: holds a checkpoint; pass --resume to continue its run, or "
+            "use another --out"
+        )
+    if present and not has_state:
+        raise ValueError(
+            f"{out_dir}: holds a checkpoint this run did not start "
+            f"({', '.join(present)}; no {ckpt.TRAINING_STATE} to resume): "
+            "use another --out"
+        )
+    return has_state
 
 
 def ckpt_metrics(out_dir: Path) -> dict:

@@ -200,6 +200,24 @@ def load_training_state(
         raise CheckpointError(f"{path}: cannot restore it: {problem}") from None
 
 
+def check_training_state(out_dir: Path) -> dict:
+    """Reads TRAINING_STATE's tensors and metadata without restoring them (to fail
+    before a resumed run prepares its data); returns the metadata.
+
+    Raises:
+        CheckpointError: the file is missing, truncated or lacks its metadata.
+    """
+    path = Path(out_dir) / TRAINING_STATE
+    if not path.exists():
+        raise CheckpointError(f"{path}: nothing to resume from")
+    _read_tensors(path)
+    meta = _metadata(path)
+    missing = [k for k in ("epoch", "history", "normalisation") if k not in meta]
+    if missing or "param_groups" not in meta:
+        raise CheckpointError(f"{path}: its metadata lacks {missing or 'param_groups'}")
+    return meta
+
+
 def _restore(tensors: dict, meta: dict, model, optimiser) -> dict:
     model.load_state_dict(
         {k[6:]: v for k, v in tensors.items() if k.startswith("model.")}, strict=True
