@@ -8,6 +8,8 @@ import importlib.util
 import logging
 import sys
 
+from w2s_drake.fileio import one_line
+
 # verb -> module; each module has register(subparsers) that adds its parser and sets
 # ``func`` (called with the parsed args; returns the exit code).
 VERBS = {
@@ -43,9 +45,10 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (UserError, ValueError, FileNotFoundError) as e:
-        # Bad input: a one-line message naming what was wrong, no traceback.
-        print(f"w2s {args.verb}: error: {e}", file=sys.stderr)
+    except (UserError, ValueError, OSError) as e:
+        # Bad input (or a file that cannot be read or written): a one-line message
+        # naming what was wrong, no traceback.
+        print(f"w2s {args.verb}: error: {one_line(e)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"w2s {args.verb}: interrupted", file=sys.stderr)

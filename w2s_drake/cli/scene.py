@@ -14,6 +14,7 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
 from w2s_drake.scenes import scene_file
 from w2s_drake.scenes import spec as sp
@@ -82,6 +83,9 @@ def run(args: argparse.Namespace) -> int:
         count = prepare_library(split=args.split, config=decomposition, only=only)
         print(f"prepared {count} library instances in {decomposition.cache_root()}")
         return 0
+    for flag, path in (("--out", args.out), ("--render", args.render)):
+        if path and Path(path).is_dir():
+            raise ValueError(f"{flag} {path!r}: is a directory, not a file")
     start = time.perf_counter()
     if args.input:
         scene = scene_file.load_scene(args.input)
