@@ -153,7 +153,11 @@ def run_cli(out, fn, episodes=20, env=None, args=()):
         "--json",
         *args,
     ]
-    env = {**os.environ, "PYTHONPATH": str(HERE), **(env or {})}
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(HERE), *sys.path]),
+        **(env or {}),
+    }
     return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, text=True)
 
 

@@ -2,8 +2,14 @@
 records nothing; episode errors are errors, not failures, and a rerun runs them."""
 
 import json
+import os
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from w2s_test_eval import flaky_eval, synthetic_eval, tiny_checkpoint
@@ -149,3 +155,39 @@ def test_cli_exits_1_while_episodes_end_in_errors(
     monkeypatch.delenv("W2S_TEST_FLAKY")
     code, err, _ = _eval_cli(tmp_path, checkpoint, capsys)
     assert code == 0 and err == ""
+
+
+@pytest.mark.slow
+def test_eval_resumes_after_kill_9_without_loss_or_duplicates(tmp_path, checkpoint):
+    """SIGKILL an evaluation at random moments; the resumed results equal a clean
+    run's, each episode once."""
+    cfg = ev.SkillEvalConfig(
+        checkpoint=str(checkpoint),
+        episodes=30,
+        out=str(tmp_path / "eval"),
+        episode_fn="w2s_test_eval:slow_eval",
+    )
+    script = (
+        "from w2s_drake.evaluation import skill_evaluation as ev\n"
+        f"ev.evaluate_skill(ev.SkillEvalConfig(checkpoint={cfg.checkpoint!r}, "
+        f"episodes=30, out={cfg.out!r}, episode_fn={cfg.episode_fn!r}))\n"
+    )
+    here = str(Path(__file__).parent)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([here, *sys.path])}
+    results = Path(cfg.out) / ev.RESULTS
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        proc = subprocess.Popen([sys.executable, "-c", script], env=env)
+        seen = len(ev._read_results(results))
+        while proc.poll() is None and len(ev._read_results(results)) <= seen:
+            time.sleep(0.01)
+        time.sleep(float(rng.uniform(0.0, 0.3)))
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    assert 0 < len(ev._read_results(results)) < 60, "no kill landed mid-run"
+    summary = ev.evaluate_skill(cfg)
+    rows = ev._read_results(results)
+    keys = [(r["index"], r["policy"]) for r in rows]
+    assert len(keys) == len(set(keys)) == 60
+    clean = ev.summarise([synthetic_eval(i) for i in ev._items(cfg)], cfg, "")
+    assert all(summary[n] == clean[n] for n in ("learnt", "oracle", "paired"))

@@ -57,3 +57,11 @@ def tiny_checkpoint(path: Path, *, task: str = "grasp", seed: int = 0) -> str:
     config = dc.replace(TrainConfig(network=tiny), task=task, seed=seed)
     write_initial_checkpoint(config, Path(path), ActionNormalisation())
     return str(path)
+
+
+def slow_eval(item: EvalItem) -> dict:
+    """synthetic_eval after $W2S_TEST_SLEEP seconds (default 0.05)."""
+    import time
+
+    time.sleep(float(os.environ.get("W2S_TEST_SLEEP", "0.05")))
+    return synthetic_eval(item)

@@ -3,11 +3,18 @@ overwritten, a missing device and a truncated training state are one-line errors
 raised before data preparation, with nothing written."""
 
 import dataclasses as dc
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
+from safetensors.torch import load_file
 
 from w2s_drake.cli.main import main
 from w2s_drake.datasets.demo_dataset import DemoWriter
@@ -116,3 +123,37 @@ def test_out_pointing_at_a_file_is_one_line(tmp_path, capsys):
     code, err = _cli(capsys, *args)
     assert code == 2 and len(err) == 1 and "is a file" in err[0]
     assert (tmp_path / "notes").read_text() == "mine"
+
+
+@pytest.mark.slow
+def test_training_resumes_after_kill_9_to_the_uninterrupted_weights(tmp_path):
+    """SIGKILL a training run after some epochs; --resume ends on the weights of a
+    run that never stopped (bit for bit, on the CPU)."""
+    config = _config(epochs=8)
+    reference = tmp_path / "reference"
+    train_skill(config, reference, records=_records(), progress=False)
+    out = tmp_path / "killed"
+    script = (
+        "import dataclasses as dc, sys\n"
+        "import torch\n"
+        "torch.set_num_threads(1)\n"
+        "import test_training_faults as t\n"
+        f"t.train_skill(t._config(epochs=8), {str(out)!r}, records=t._records(), "
+        "progress=False)\n"
+    )
+    here = str(Path(__file__).parent)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([here, *sys.path])}
+    proc = subprocess.Popen([sys.executable, "-c", script], env=env)
+    metrics = out / ckpt.METRICS
+    while proc.poll() is None and not (
+        metrics.exists() and json.loads(metrics.read_text())["epochs"] >= 2
+    ):
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL, "the run finished before the kill"
+    train_skill(config, out, resume=True, records=_records(), progress=False)
+    for name in (ckpt.WEIGHTS, ckpt.BEST_WEIGHTS):
+        a = load_file(str(reference / name))
+        b = load_file(str(out / name))
+        assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
