@@ -49,7 +49,7 @@ def run_skill_demo(
 ) -> list[SkillDemoEpisode]:
     """Runs the grasp then the place episode; writes ``video`` (MP4) if given."""
     from w2s_drake.oracles.oracle_episode import run_oracle_episode
-    from w2s_drake.skills.bc_policy import BCSkillPolicy
+    from w2s_drake.skills.bc_policy import check_policy
 
     episodes, parts = [], []
     for task in config.tasks:
@@ -60,9 +60,9 @@ def run_skill_demo(
                 f"{checkpoint}: no {task} skill checkpoint (train one with "
                 f"w2s train-skill --task {task}, see docs/skills.md)"
             )
-        policy = BCSkillPolicy(Path(checkpoint))
-        if policy.task != task:
-            raise ValueError(f"{checkpoint} is a {policy.task} skill, not {task}")
+        # Loaded and checked (task, config, normalisation, weights) before the
+        # episode: a broken checkpoint is a one-line error, not a failed demo.
+        policy = check_policy(Path(checkpoint), task=task)
         part = None
         if video is not None:
             part = video.with_name(f".{video.stem}_{task}.mp4")

@@ -29,7 +29,7 @@ from collections import Counter, defaultdict
 from pathlib import Path
 from typing import Optional
 
-from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+from pydrake.common.yaml import yaml_dump_typed
 
 from w2s_drake.datasets.demo_run import episode_seed
 from w2s_drake.datasets.episode import TASKS, EpisodeSpec
@@ -38,6 +38,7 @@ from w2s_drake.fileio import (
     atomic_write,
     atomic_write_json,
     atomic_write_text,
+    load_yaml_typed,
     output_directory,
 )
 
@@ -236,7 +237,7 @@ def _check_resumable(config: SkillEvalConfig, out: Path, digest: str) -> None:
     if not path.is_file():
         return
     # A config.yaml written before the offset existed ran the checkpoint's own.
-    old = _with_offset(yaml_load_typed(schema=SkillEvalConfig, filename=str(path)))
+    old = _with_offset(load_yaml_typed(SkillEvalConfig, path=path))
     for name in IDENTITY:
         if getattr(old, name) != getattr(config, name):
             raise ValueError(
