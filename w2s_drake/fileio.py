@@ -10,6 +10,7 @@ its ``__post_init__`` refuses) into a one-line ValueError naming the file.
 from __future__ import annotations
 
 import dataclasses as dc
+import errno
 import json
 import os
 import tempfile
@@ -21,6 +22,10 @@ def _fsync_path(path: Path, *, directory: bool = False) -> None:
     fd = os.open(path, os.O_RDONLY | (os.O_DIRECTORY if directory else 0))
     try:
         os.fsync(fd)
+    except OSError as e:
+        # Some file systems cannot fsync a directory; the rename still is atomic.
+        if not directory or e.errno not in (errno.EINVAL, errno.ENOTSUP):
+            raise
     finally:
         os.close(fd)
 
