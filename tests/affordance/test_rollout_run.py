@@ -116,7 +116,7 @@ def test_bad_skills_and_settings_are_one_line_errors(tmp_path, skill, capsys):
     assert "no such checkpoint directory" in capsys.readouterr().err
     place = ["rollouts", "--task", "place", "--scenes", "2", "--out", out]
     assert main([*place, "--skill", str(skill)]) == 2
-    assert "is a grasp skill, not place" in capsys.readouterr().err
+    assert "is a grasp skill (config.yaml task), not place" in capsys.readouterr().err
     assert main([*base, "--skill", str(skill), "--env-types", "7"]) == 2
     assert "env_types" in capsys.readouterr().err
     no_domain = tmp_path / "no_domain"

@@ -12,7 +12,6 @@ raised (a bug, not an outcome) is reported as an error and not recorded, so a re
 run tries it again.
 """
 
-
 import dataclasses as dc
 import hashlib
 import time
@@ -21,11 +20,7 @@ from typing import Optional
 
 from pydrake.common.yaml import yaml_dump_typed
 
-from w2s_drake.affordance.rollouts import (
-    RolloutSceneSpec,
-    SceneFailure,
-    _skill,
-)
+from w2s_drake.affordance.rollouts import RolloutSceneSpec, SceneFailure
 from w2s_drake.datasets.demo_run import episode_seed
 from w2s_drake.datasets.rollout_dataset import (
     RolloutWriter,
@@ -36,6 +31,7 @@ from w2s_drake.executor import ExecutorConfig, map_unordered
 from w2s_drake.fileio import atomic_write_text
 from w2s_drake.learning.checkpoint import gripper_logit_offset
 from w2s_drake.scenes import spec as sp
+from w2s_drake.skills.bc_policy import check_policy
 from w2s_drake.skills.scene_observation import ObservationConfig
 from w2s_drake.skills.start_sampler import StartDomain, StartSamplerConfig
 
@@ -125,11 +121,7 @@ def check_skill(config: RolloutRunConfig) -> RolloutRunConfig:
     skill = Path(config.skill)
     if not skill.is_dir():
         raise FileNotFoundError(f"--skill {config.skill}: no such checkpoint directory")
-    policy = _skill(str(skill), config.gripper_logit_offset)
-    if policy.task != config.task:
-        raise ValueError(
-            f"--skill {config.skill} is a {policy.task} skill, not {config.task}"
-        )
+    check_policy(skill, task=config.task)
     StartDomain.load(skill)
     offset = config.gripper_logit_offset
     if offset is None:

@@ -11,7 +11,6 @@ rollout replays from its record: the scene seed regenerates the scene, the start
 stored as q, and the rollout's seed seeds its sensor noise.
 """
 
-
 import dataclasses as dc
 import functools
 import time

@@ -16,7 +16,6 @@ is where a coarse estimate of the target's position (a detection in an overview
 image) enters; the observation itself is only what the camera sees.
 """
 
-
 import dataclasses as dc
 
 import numpy as np

@@ -27,7 +27,6 @@ recorded distance and angle are those of the real configuration.
 which the target is out of the image (no target pixel).
 """
 
-
 import dataclasses as dc
 import json
 from collections import Counter
