@@ -21,8 +21,6 @@ obstacle cloud (nothing seen) is given as one point 3 m below the table, repeate
 the network sees "nothing near" instead of a missing node type.
 """
 
-from __future__ import annotations
-
 import dataclasses as dc
 
 import numpy as np
@@ -146,7 +144,7 @@ class SceneEncoding:
     obstacle_x: torch.Tensor
     obstacle_pos: torch.Tensor
 
-    def detach(self) -> SceneEncoding:
+    def detach(self) -> "SceneEncoding":
         fields = (getattr(self, f.name) for f in dc.fields(self))
         return SceneEncoding(*(t.detach() for t in fields))
 

@@ -21,6 +21,7 @@ VERBS = {
     "train-skill": "w2s_drake.cli.train_skill",
     "eval-skill": "w2s_drake.cli.eval_skill",
     "rollouts": "w2s_drake.cli.rollouts",
+    "train-affordance": "w2s_drake.cli.train_affordance",
 }
 
 
