@@ -89,28 +89,42 @@ class SceneSample:
     labels: np.ndarray
 
 
-def scene_sample(record: SceneRollouts, network: AffordanceNetworkConfig, key: str):
-    """The network's inputs for a recorded scene: clouds resampled to its sizes by
-    FPS (an empty obstacle cloud: the stand-in), SA indices, q and labels."""
+def scene_inputs(
+    target_W: np.ndarray, obstacles_W: np.ndarray, network: AffordanceNetworkConfig
+) -> tuple[np.ndarray, np.ndarray, SamplingIndices, SamplingIndices]:
+    """The network's inputs for an observation: both clouds resampled to its sizes
+    by FPS (an empty obstacle cloud: the stand-in) and their SA indices."""
 
     def fixed(points: np.ndarray, n: int) -> np.ndarray:
+        points = np.asarray(points, np.float32).reshape(-1, 3)
         if len(points) == 0:
             return empty_obstacles(n)
         return points[fps_indices(points, n)].astype(np.float32)
 
-    target = fixed(record.target_W, network.target_points)
-    obstacles = fixed(record.obstacles_W, network.obstacle_points)
+    target = fixed(target_W, network.target_points)
+    obstacles = fixed(obstacles_W, network.obstacle_points)
+    return (
+        target,
+        obstacles,
+        compute_sampling(target, network.target_sa1, network.target_sa2),
+        compute_sampling(obstacles, network.obstacle_sa1, network.obstacle_sa2),
+    )
+
+
+def scene_sample(
+    record: SceneRollouts, network: AffordanceNetworkConfig, key: str
+) -> SceneSample:
+    """A recorded scene's inputs (scene_inputs), start configurations and labels."""
+    target, obstacles, target_sampling, obstacle_sampling = scene_inputs(
+        record.target_W, record.obstacles_W, network
+    )
     return SceneSample(
         key=key,
         env_type=record.env_type,
         target=target,
         obstacles=obstacles,
-        target_sampling=compute_sampling(
-            target, network.target_sa1, network.target_sa2
-        ),
-        obstacle_sampling=compute_sampling(
-            obstacles, network.obstacle_sa1, network.obstacle_sa2
-        ),
+        target_sampling=target_sampling,
+        obstacle_sampling=obstacle_sampling,
         q=np.asarray(record.q, np.float32),
         labels=np.asarray(record.success, np.float32),
     )
