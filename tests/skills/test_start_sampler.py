@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform
+from w2s_test_geometry import robot_env_distance
 
 from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
-from w2s_drake.planning.collision_checker import MakePlanningDiagram
 from w2s_drake.scenes import spec as sp
 from w2s_drake.skills.start_pose import X_TcpCamera
 from w2s_drake.skills.start_sampler import (
@@ -17,7 +17,6 @@ from w2s_drake.skills.start_sampler import (
     StartSampler,
     StartSamplerConfig,
 )
-from w2s_drake.station.station import SetPandaPositions
 
 DOMAIN = StartDomain(task="grasp", distance_m=[0.15, 0.30], view_angle_rad=0.25)
 MARGIN = 0.02
@@ -51,32 +50,6 @@ def cluttered():
     sampler = StartSampler(scene=scene, domain=DOMAIN)
     starts, report = sampler.sample(np.random.default_rng(0), 6)
     return scene, sampler, starts, report
-
-
-def robot_env_distance(scene, q) -> float:
-    """The smallest signed distance between a Panda geometry and anything else."""
-    diagram, model = MakePlanningDiagram(scene=scene)
-    plant, scene_graph = diagram.plant(), diagram.scene_graph()
-    context = diagram.CreateDefaultContext()
-    plant_context = plant.GetMyMutableContextFromRoot(context)
-    SetPandaPositions(
-        plant=plant, plant_context=plant_context, model=model, q=q, gripper_width=0.08
-    )
-    query = scene_graph.get_query_output_port().Eval(
-        scene_graph.GetMyContextFromRoot(context)
-    )
-    inspector = query.inspector()
-    best = np.inf
-    for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=0.2):
-        ids = (pair.id_A, pair.id_B)
-        owners = [
-            plant.GetBodyFromFrameId(inspector.GetFrameId(i)).model_instance()
-            == model.instance
-            for i in ids
-        ]
-        if sum(owners) == 1:
-            best = min(best, pair.distance)
-    return best
 
 
 def test_accepted_starts_keep_the_margin_and_see_the_target(cluttered):

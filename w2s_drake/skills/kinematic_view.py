@@ -40,7 +40,9 @@ def skill_target(scene: sp.SceneSpec) -> sp.SceneObject:
     return scene.target
 
 
-def _without_held_object(scene: sp.SceneSpec) -> sp.SceneSpec:
+def without_held_object(scene: sp.SceneSpec) -> sp.SceneSpec:
+    """The scene for kinematic checks: a place scene's held object moved far behind
+    the robot (see the module docstring); other scenes as they are."""
     if scene.task != "place":
         return scene
     scene = copy.deepcopy(scene)
@@ -62,7 +64,7 @@ class KinematicView:
         target = skill_target(scene)
         #: The skill target's centre (its frame's origin) in the world, m.
         self.p_WT = np.asarray(target.X_WO.GetDeterministicValue().translation())
-        posed = _without_held_object(scene)
+        posed = without_held_object(scene)
         self.checker = MakePandaCollisionChecker(
             scene=posed, config=PlannerConfig(clearance=margin_m)
         )

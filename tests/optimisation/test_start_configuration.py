@@ -1,0 +1,115 @@
+"""The start optimisation: the start it returns keeps the margin (Drake's own
+distances), looks at and sees the target, scores at least as well as where it
+started; a scene with no feasible start is reported as such."""
+
+import numpy as np
+import pytest
+import torch
+from pydrake.common.schema import Transform
+from pydrake.math import RigidTransform
+from w2s_test_geometry import robot_env_distance
+
+from w2s_drake.affordance.affordance_model import AffordanceModel
+from w2s_drake.affordance.network import AffordanceNetwork, AffordanceNetworkConfig, _sa
+from w2s_drake.optimisation.start_configuration import (
+    SolveStartConfiguration,
+    StartOptimiserConfig,
+)
+from w2s_drake.scenes import spec as sp
+from w2s_drake.skills.scene_observation import observe_scene
+from w2s_drake.skills.start_sampler import StartDomain, StartSampler
+
+SMALL = AffordanceNetworkConfig(
+    preset="custom",
+    target_sa1=_sa(32, 0.03, 8, [16, 16]),
+    target_sa2=_sa(8, 0.08, 8, [16, 32]),
+    obstacle_sa1=_sa(32, 0.05, 8, [16, 16]),
+    obstacle_sa2=_sa(8, 0.15, 8, [16, 32]),
+    hidden=16,
+)
+DOMAIN = StartDomain(task="grasp", distance_m=[0.15, 0.3], view_angle_rad=0.25)
+
+
+def obj(name, shape, p, **kw):
+    return sp.SceneObject(
+        name=name, shape=shape, X_WO=Transform(RigidTransform(list(p))), **kw
+    )
+
+
+def scene(structure=()):
+    return sp.SceneSpec(
+        env_type=2,
+        task="grasp",
+        target=obj("target", sp.Box(size=[0.05, 0.05, 0.12]), [0.55, 0, 0.06]),
+        obstacles=[
+            obj("can", sp.Cylinder(radius=0.04, length=0.15), [0.5, 0.17, 0.075]),
+            obj("box", sp.Box(size=[0.06, 0.06, 0.2]), [0.62, -0.12, 0.1]),
+        ],
+        structure=list(structure),
+    )
+
+
+@pytest.fixture(scope="module")
+def model():
+    torch.manual_seed(0)
+    return AffordanceModel(network=AffordanceNetwork(SMALL))
+
+
+def test_the_chosen_start_is_clear_looks_at_the_target_and_scores_higher(model):
+    s = scene()
+    sampler = StartSampler(scene=s, domain=DOMAIN)
+    observation = observe_scene(sampler.view, seed=0)
+    encoding = model.encode(observation.target_W, observation.obstacles_W)
+    starts, _ = sampler.sample(np.random.default_rng(0), 3)
+    config = StartOptimiserConfig(max_iterations=30)
+    result = SolveStartConfiguration(
+        view=sampler.view,
+        model=model,
+        encoding=encoding,
+        initial=[x.q for x in starts],
+        config=config,
+    )
+    assert result.success, result.reason
+    assert len(result.starts) == 3 and result.cost_evaluations > 0
+    assert robot_env_distance(s, result.q) >= config.margin_m - 2e-3
+    _, angle = sampler.view.view_of_target(result.q)
+    assert angle <= config.gaze_cone_rad + 1e-3
+    assert sampler.view.target_pixels(result.q) > 0
+    initial_best = max(model.logits(encoding, np.array([x.q for x in starts])))
+    assert result.logit >= initial_best - 1e-4
+    assert result.logit == max(x["logit"] for x in result.starts if x["feasible"])
+    assert set(result.to_json()) >= {"q", "score", "starts", "status", "time_s"}
+
+
+def test_a_scene_without_a_feasible_start_is_reported(model):
+    # The target shut in a fixed box: no configuration sees it.
+    p = np.array([0.55, 0, 0.06])
+    shell = [
+        obj(f"wall{i}", sp.Box(size=size), p + offset, fixed=True)
+        for i, (size, offset) in enumerate(
+            [
+                ([0.16, 0.01, 0.2], [0, 0.08, 0.04]),
+                ([0.16, 0.01, 0.2], [0, -0.08, 0.04]),
+                ([0.01, 0.15, 0.2], [0.08, 0, 0.04]),
+                ([0.01, 0.15, 0.2], [-0.08, 0, 0.04]),
+                ([0.17, 0.17, 0.01], [0, 0, 0.145]),
+            ]
+        )
+    ]
+    closed = scene(shell)
+    open_sampler = StartSampler(scene=scene(), domain=DOMAIN)
+    starts, _ = open_sampler.sample(np.random.default_rng(1), 2)
+    view = StartSampler(scene=closed, domain=DOMAIN).view
+    rng = np.random.default_rng(2)
+    target = (rng.normal(size=(64, 3)) * 0.02 + p).astype(np.float32)
+    encoding = model.encode(target, np.zeros((0, 3), np.float32))
+    result = SolveStartConfiguration(
+        view=view,
+        model=model,
+        encoding=encoding,
+        initial=[x.q for x in starts],
+        config=StartOptimiserConfig(max_iterations=10),
+    )
+    assert not result.success and result.q is None
+    assert "no start satisfies the constraints" in result.reason
+    assert not any(x["feasible"] for x in result.starts)
