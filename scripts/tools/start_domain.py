@@ -21,9 +21,8 @@ def main() -> None:
     args = parser.parse_args()
     dataset = DemoDataset(args.data)
     source = str(args.data).replace(str(Path.home()), "~")
-    domain = StartDomain.from_records(
-        islice(dataset, args.episodes), source=f"first {args.episodes} of {source}"
-    )
+    domain = StartDomain.from_records(islice(dataset, args.episodes))
+    domain.source = f"the first {domain.episodes} demos of {source}"
     domain.save(args.out / START_DOMAIN)
     print(domain)
 
