@@ -142,3 +142,22 @@ def test_presets_sizes_and_bad_configs():
         affordance_preset("cpu", graph="star")
     with pytest.raises(ValueError, match="unknown preset"):
         affordance_preset("gpu")
+
+
+@pytest.mark.parametrize("variant", VARIANTS, ids=lambda v: str(v or "main"))
+def test_the_dense_evaluation_is_pygs_message_passing(variant):
+    torch.manual_seed(3)
+    config = affordance_preset("cpu", **variant)
+    net = AffordanceNetwork(config).double().eval()
+    rng = np.random.default_rng(4)
+    t, o, st, so = scene_inputs(config, rng)
+    enc = net.encode_scene(t.double(), o.double(), st, so).detach()
+    Q = torch.as_tensor(rng.uniform(panda.Q_LOWER, panda.Q_UPPER, (4, 7)))
+    Q.requires_grad_(True)
+    index = torch.zeros(4, dtype=torch.long)
+    dense = net.score(enc, Q, index, dense=True)
+    (g_dense,) = torch.autograd.grad(dense.sum(), Q)
+    sparse = net.score(enc, Q, index, dense=False)
+    (g_sparse,) = torch.autograd.grad(sparse.sum(), Q)
+    torch.testing.assert_close(dense, sparse, atol=1e-10, rtol=1e-9)
+    torch.testing.assert_close(g_dense, g_sparse, atol=1e-10, rtol=1e-9)

@@ -28,6 +28,11 @@ import torch
 from torch import nn
 from torch_geometric.nn import AttentionalAggregation, GATv2Conv, GraphConv, HeteroConv
 
+from w2s_drake.affordance.dense_graph import (
+    dense_attention_pool,
+    dense_gatv2,
+    dense_graph_conv,
+)
 from w2s_drake.affordance.graph import (
     EDGE_TYPES,
     NODE_TYPES,
@@ -241,8 +246,16 @@ class AffordanceNetwork(nn.Module):
 
     # --- configurations -----------------------------------------------------------
     def score(
-        self, encoding: SceneEncoding, q: torch.Tensor, scene_index: torch.Tensor
+        self,
+        encoding: SceneEncoding,
+        q: torch.Tensor,
+        scene_index: torch.Tensor,
+        *,
+        dense: bool = True,
     ) -> torch.Tensor:
+        """Logits of configurations q against encoded scenes. ``dense`` evaluates the
+        graph layers as batched tensor products (dense_graph.py, the same modules
+        and result); ``dense=False`` runs PyG's message passing."""
         config = self.config
         B = q.shape[0]
         tx, tpos = encoding.target_x[scene_index], encoding.target_pos[scene_index]
@@ -255,9 +268,11 @@ class AffordanceNetwork(nn.Module):
         one_hot = self.link_one_hot.expand(B, -1, -1)
         scale = config.position_scale_m
         if config.graph == "hetero":
-            x = self._hetero(tx, tpos, ox, opos, kp, one_hot, scale)
+            hetero = self._hetero_dense if dense else self._hetero
+            x = hetero(tx, tpos, ox, opos, kp, one_hot, scale)
         else:
-            x = self._homogeneous(tx, tpos, ox, opos, kp, one_hot, scale)
+            homogeneous = self._homogeneous_dense if dense else self._homogeneous
+            x = homogeneous(tx, tpos, ox, opos, kp, one_hot, scale)
         return self.head(x).squeeze(-1)
 
     def _hetero(self, tx, tpos, ox, opos, kp, one_hot, scale) -> torch.Tensor:
@@ -283,7 +298,32 @@ class AffordanceNetwork(nn.Module):
         )
         return self.pool(nodes, index=graph, dim_size=B)
 
-    def _homogeneous(self, tx, tpos, ox, opos, kp, one_hot, scale) -> torch.Tensor:
+    def _dense_conv(self, conv, x_src, x_dst, pos_src, pos_dst, scale):
+        if self.config.conv == "gcn":
+            return dense_graph_conv(conv, x_src, x_dst)
+        return dense_gatv2(conv, x_src, x_dst, pos_src, pos_dst, scale)
+
+    def _hetero_dense(self, tx, tpos, ox, opos, kp, one_hot, scale) -> torch.Tensor:
+        feats = {
+            "target": torch.cat([tx, tpos / scale], -1),
+            "obstacle": torch.cat([ox, opos / scale], -1),
+            "robot": torch.cat([one_hot, kp / scale], -1),
+        }
+        pos = {"target": tpos, "obstacle": opos, "robot": kp}
+        x = {t: self.embed[t](f) for t, f in feats.items()}
+        for layer in self.convs:
+            out = dict.fromkeys(NODE_TYPES, 0.0)
+            for s, r, d in EDGE_TYPES:
+                conv = layer.convs[(s, r, d)]
+                out[d] = out[d] + self._dense_conv(
+                    conv, x[s], x[d], pos[s], pos[d], scale
+                )
+            x = {t: torch.relu(v) for t, v in out.items()}
+        nodes = torch.cat([x[t] for t in NODE_TYPES], 1)
+        return dense_attention_pool(self.pool, nodes)
+
+    def _homogeneous_nodes(self, tx, tpos, ox, opos, kp, one_hot, scale):
+        """One node type: (B, M, F) features and (B, M, 3) positions."""
         B, n_links = kp.shape[0], one_hot.shape[-1]
 
         def node(feat, pos, link):
@@ -300,7 +340,18 @@ class AffordanceNetwork(nn.Module):
             ],
             1,
         )
-        pos = torch.cat([tpos, opos, kp], 1)
+        return x, torch.cat([tpos, opos, kp], 1)
+
+    def _homogeneous_dense(self, tx, tpos, ox, opos, kp, one_hot, scale):
+        x, pos = self._homogeneous_nodes(tx, tpos, ox, opos, kp, one_hot, scale)
+        x = self.embed(x)
+        for conv in self.convs:
+            x = torch.relu(self._dense_conv(conv, x, x, pos, pos, scale))
+        return dense_attention_pool(self.pool, x)
+
+    def _homogeneous(self, tx, tpos, ox, opos, kp, one_hot, scale) -> torch.Tensor:
+        B = kp.shape[0]
+        x, pos = self._homogeneous_nodes(tx, tpos, ox, opos, kp, one_hot, scale)
         M = x.shape[1]
         x, pos = self.embed(x.reshape(B * M, -1)), pos.reshape(B * M, 3)
         edges = complete_edges(M, M, B)
