@@ -22,6 +22,7 @@ GROUPS = {
     "planning": "w2s_drake.planning.benchmarks",
     "skills": "w2s_drake.datasets.benchmarks",
     "bc": "w2s_drake.skills.benchmarks",
+    "rollouts": "w2s_drake.affordance.benchmarks",
 }
 
 

@@ -23,7 +23,7 @@ from w2s_drake.station.station import (
     MakeStation,
     SetPandaPositions,
     StationConfig,
-    video_camera,
+    action_video_camera,
 )
 
 # An object slower than this is at rest, m/s; how long a placed object may take to
@@ -31,6 +31,12 @@ from w2s_drake.station.station import (
 REST_SPEED = 0.01
 REST_WAIT_S = 5.0
 REST_WINDOW_S = 0.2
+
+
+def _action_point(scene: sp.SceneSpec) -> np.ndarray:
+    """Where a skill episode's action is: the object grasped, or the container."""
+    obj = scene.container if scene.task == "place" and scene.container else scene.target
+    return np.asarray(obj.X_WO.GetDeterministicValue().translation())
 
 
 class SkillEpisodeRunner:
@@ -77,7 +83,7 @@ class SkillEpisodeRunner:
         station_config = StationConfig(
             **({} if q_build is None else {"q0": list(q_build)}),
             gripper_width0=self._width0,
-            scene_cameras=[video_camera()] if video else [],
+            scene_cameras=[action_video_camera(_action_point(scene))] if video else [],
         )
         self.station = MakeStation(scene=scene, config=station_config)
         robot, model = MakeRobotDiagram(scene=None)
