@@ -6,28 +6,25 @@ and fingers). Planning happens in the 7 arm joints: this adapter writes them int
 template q whose fingers are held at a fixed opening. It also works on any diagram
 with a Panda (free bodies then stay at their default poses).
 
-Edge resolution. Every point of the robot moves at most ``D(dq) = sum_i R_i |dq_i|``
-for a joint-space step dq, where R_i bounds the distance of any robot collision
-geometry outboard of joint i from that joint's axis (computed from the model below,
-valid in every configuration, by the triangle inequality along the chain). The
-checker inflates robot geometry by the clearance p, so a geometry of half thickness r
-collides whenever its core comes within r + p of an obstacle. Two consecutive checked
-configurations of an edge both free, with an obstacle of thickness t between them,
-means the core jumped from more than r + p on one side to more than r + p on the
-other: a displacement larger than t + 2 (r + p). So checking each edge at
-configurations whose displacement bound D stays below
+Certified edges (edge_certificate.py). Every point of the robot moves at most
+``D(dq) = sum_i R_i |dq_i|`` for a joint-space step dq, where R_i bounds the distance
+of any robot collision geometry outboard of joint i from that joint's axis (computed
+from the model below, valid in every configuration, by the triangle inequality along
+the chain). A configuration's margin (its smallest signed distance minus the required
+clearance) therefore changes by at most D between two configurations, and an edge is
+accepted only when sampled so densely that every gap's travel is covered by the
+margins at its two ends. Drake's checker here pads every pair by the clearance plus
+``screen_margin`` (delta): a configuration that passes its boolean check has margin
+>= delta, so an edge sampled at
 
-    max_displacement = t_min + 2 (r_min + p)   [m]
+    max_displacement = 2 delta   [m of robot-point travel]
 
-lets no robot geometry pass through an obstacle at least t_min thick
-(t_min = PlannerConfig.min_obstacle_thickness, r_min = the thinnest robot collision
-geometry's half thickness). Self collisions are the same argument with the other
-link as the obstacle (t = 2 r_min, padding PlannerConfig.self_clearance); the bound is
-the smaller of the two. Each edge q1 -> q2 is therefore checked at the Euclidean step
-``max_displacement * |q2 - q1| / D(q2 - q1)`` (set on Drake's checker per call);
-``edge_step = max_displacement / |R|_2`` is the worst case over directions. For the
-Panda model |R|_2 ~ 2.1 m/rad and r_min ~ 9 mm, so the defaults (t_min = 1 cm,
-p = 1 cm, no self padding) give max_displacement = 3.6 cm and edge_step ~0.017 rad.
+is certified by boolean checks alone where it stays delta clear; samples that fail
+the screen get their exact margin from Drake's signed distances
+(CalcRobotClearance), and gaps the margins do not cover are halved. ``edge_step =
+max_displacement / |R|_2`` is the worst-case joint step. For the Panda model |R|_2 ~
+2.1 m/rad, so the default delta = 1 cm gives max_displacement = 2 cm and edge_step
+~0.0096 rad.
 """
 
 from __future__ import annotations
@@ -45,6 +42,12 @@ from pydrake.planning import (
     SceneGraphCollisionChecker,
 )
 
+from w2s_drake.planning.edge_certificate import (
+    MIN_MARGIN,
+    Motion,
+    StraightMotion,
+    certify,
+)
 from w2s_drake.planning.planner_config import PlannerConfig
 from w2s_drake.robot.panda import (
     ARM_JOINTS,
@@ -86,10 +89,12 @@ def MakePlanningDiagram(*, scene: SceneSpec | None) -> tuple[RobotDiagram, Panda
 
 
 class PandaCollisionChecker:
-    """Collision queries on the 7 Panda arm joints, with counters.
+    """Collision queries on the 7 Panda arm joints, certified at the clearance.
 
     Wraps Drake's SceneGraphCollisionChecker (which it owns, with the diagram).
-    Configurations are arrays of shape (7,) (one) or (N, 7) (a batch), radians.
+    Configurations are arrays of shape (7,) (one) or (N, 7) (a batch), radians. A
+    configuration is free when its margin (module docstring) is positive; an edge
+    or a motion is free when edge_certificate.certify proves it.
     """
 
     def __init__(
@@ -101,13 +106,10 @@ class PandaCollisionChecker:
         self.bounds = CalcRobotGeometryBounds(
             plant=plant, inspector=inspector, panda=panda
         )
-        # The largest robot-point displacement between two configurations checked
-        # along an edge (m), and the worst-case joint step (rad); the module
-        # docstring says why no obstacle at least t_min thick is stepped over.
-        r_min = self.bounds.min_radius
-        step_env = config.min_obstacle_thickness + 2 * (r_min + config.clearance)
-        step_self = 2 * r_min + 2 * (r_min + config.self_clearance)
-        self.max_displacement = min(step_env, step_self)
+        # The screen's margin delta, the largest robot-point travel between the
+        # samples of an edge (m), and the worst-case joint step (rad).
+        self.screen_margin = config.screen_margin
+        self.max_displacement = 2 * config.screen_margin
         self.edge_step = self.max_displacement / self.bounds.reach_norm
         # The template q: fingers at finger_width, any free bodies at default poses.
         q = plant.GetPositions(plant.CreateDefaultContext())
@@ -121,12 +123,14 @@ class PandaCollisionChecker:
             int(i): plant.get_body(BodyIndex(i)).name()
             for i in range(plant.num_bodies())
         }
+        # Drake pads every pair by its clearance plus delta: its boolean check is
+        # the screen (margin >= delta), its distances are reported padded.
         self.checker = SceneGraphCollisionChecker(
             model=diagram,
             robot_model_instances=[panda.instance],
             edge_step_size=self.edge_step,
-            env_collision_padding=config.clearance,
-            self_collision_padding=config.self_clearance,
+            env_collision_padding=config.clearance + config.screen_margin,
+            self_collision_padding=config.self_clearance + config.screen_margin,
             implicit_context_parallelism=Parallelism(config.num_threads),
         )
         self._parallelism = Parallelism(config.num_threads)
@@ -140,6 +144,8 @@ class PandaCollisionChecker:
         )
         self.q_lower = Q_LOWER.copy()
         self.q_upper = Q_UPPER.copy()
+        # Exact margins of recent configurations (path waypoints recur), by bytes.
+        self._margin_cache: dict[bytes, float] = {}
         self.reset_counters()
 
     # --- adapter -----------------------------------------------------------------
@@ -156,77 +162,80 @@ class PandaCollisionChecker:
 
         ``config_checks`` and ``edge_checks`` count queries (single or batched
         configurations, edges); ``configurations_checked`` counts the configurations
-        Drake evaluated, edges' interiors included.
+        Drake evaluated, edges' interiors included, and ``distance_queries`` those
+        of them that also needed Drake's signed distances (the screen failed).
         """
         self.config_checks = 0
         self.edge_checks = 0
         self.configurations_checked = 0
+        self.distance_queries = 0
+
+    # --- margins -----------------------------------------------------------------
+    def margins(self, Q: np.ndarray) -> np.ndarray:
+        """Lower bounds of the margins of Q (N, 7), m (module docstring).
+
+        The screen's boolean check first (one batched call): delta where it
+        passes; Drake's signed distances for the others (exact up to 3 delta).
+        """
+        Q = np.atleast_2d(Q)
+        self.configurations_checked += len(Q)
+        screened = self.checker.CheckConfigsCollisionFree(
+            list(self.full_q(Q)), parallelize=self._parallelism
+        )
+        m = np.full(len(Q), self.screen_margin)
+        for k in np.flatnonzero(np.logical_not(screened)):
+            m[k] = self.exact_margin(Q[k])
+        return m
+
+    def exact_margin(self, q: np.ndarray) -> float:
+        """The margin of q from Drake's signed distances, m (at most 3 delta)."""
+        key = np.asarray(q, dtype=float).tobytes()
+        cached = self._margin_cache.get(key)
+        if cached is not None:
+            return cached
+        self.distance_queries += 1
+        delta = self.screen_margin
+        clearance = self.checker.CalcRobotClearance(self.full_q(q), 2 * delta)
+        # Distances come padded by (required clearance + delta).
+        distances = np.asarray(clearance.distances())
+        margin = float(distances.min()) + delta if len(distances) else 3 * delta
+        margin = min(margin, 3 * delta)
+        if len(self._margin_cache) > 4096:
+            self._margin_cache.clear()
+        self._margin_cache[key] = margin
+        return margin
 
     # --- queries -----------------------------------------------------------------
     def check_config(self, q: np.ndarray) -> bool:
-        """True iff q (7,) is collision free (clearance included)."""
+        """True iff q (7,) keeps the clearance (margin > 0)."""
         self.config_checks += 1
-        self.configurations_checked += 1
-        return bool(self.checker.CheckConfigCollisionFree(self.full_q(q)))
+        return bool(self.margins(q)[0] > 0)
 
     def check_configs(self, Q: np.ndarray) -> np.ndarray:
-        """Batched: a bool array (N,), True where Q[k] is collision free."""
+        """Batched: a bool array (N,), True where Q[k] keeps the clearance."""
         Q = np.atleast_2d(Q)
         self.config_checks += len(Q)
-        self.configurations_checked += len(Q)
-        full = list(self.full_q(Q))
-        return np.array(
-            self.checker.CheckConfigsCollisionFree(full, parallelize=self._parallelism),
-            dtype=bool,
-        )
+        return self.margins(Q) > 0
 
     def displacement_bound(self, dq: np.ndarray) -> np.ndarray:
         """D(dq) = sum_i R_i |dq_i|: how far any robot point can move, m."""
         return np.abs(dq) @ self.bounds.joint_reach
 
-    def _set_edge_step(self, dQ: np.ndarray) -> None:
-        """Sets Drake's step for edges dQ (N, 7) so each meets max_displacement."""
-        dQ = np.atleast_2d(dQ)
-        bound = self.displacement_bound(dQ)
-        moving = bound > 0
-        if not moving.any():
-            return
-        steps = np.linalg.norm(dQ[moving], axis=1) / bound[moving]
-        self.checker.set_edge_step_size(self.max_displacement * float(steps.min()))
+    def certify(self, motion: Motion) -> bool:
+        """True iff ``motion`` is proved to keep the clearance (edge_certificate)."""
+        certified, _ = certify(motion, self.margins, gap=self.max_displacement)
+        return certified
 
-    def check_edge(
-        self, q1: np.ndarray, q2: np.ndarray, *, ends_free: bool = False
-    ) -> bool:
-        """True iff the straight joint-space edge q1 -> q2 is free (module docstring).
+    def check_edge(self, q1: np.ndarray, q2: np.ndarray) -> bool:
+        """True iff the straight joint-space edge q1 -> q2 is certified free.
 
-        The edge's configurations (at most max_displacement apart) are checked in
-        bisection order, in batches that double in size: a blocked edge is usually
-        found in the first batches wherever along it the obstacle is, while Drake's
-        own edge check walks from q1 (costly for a long edge blocked near q2, as
-        greedy shortcutting meets all the time).
-
-        Args:
-            ends_free: q1 and q2 are already known to be free (path waypoints): only
-                the interior configurations are checked.
+        Sampled at max_displacement, coarse to fine in batches that double: a
+        blocked edge is usually found in the first batches wherever along it the
+        obstacle is (edge_certificate.certify).
         """
         self.edge_checks += 1
         q1, q2 = np.asarray(q1, dtype=float), np.asarray(q2, dtype=float)
-        n = max(
-            1, int(np.ceil(self.displacement_bound(q2 - q1) / self.max_displacement))
-        )
-        s = _bisection_order(n)
-        start, size = (2, 4) if ends_free else (0, 4)
-        while start < len(s):
-            batch = s[start : start + size]
-            Q = q1 + batch[:, None] * (q2 - q1)
-            free = self.checker.CheckConfigsCollisionFree(
-                list(self.full_q(Q)), parallelize=self._parallelism
-            )
-            self.configurations_checked += len(batch)
-            if not all(free):
-                return False
-            start, size = start + size, 2 * size
-        return True
+        return self.certify(StraightMotion(q1, q2, self.bounds.joint_reach))
 
     def check_edges(self, Q1: np.ndarray, Q2: np.ndarray) -> np.ndarray:
         """Edges Q1[k] -> Q2[k] (each as check_edge): a bool array (N,)."""
@@ -234,26 +243,59 @@ class PandaCollisionChecker:
         return np.array([self.check_edge(a, b) for a, b in zip(Q1, Q2, strict=True)])
 
     def measure_edge(self, q1: np.ndarray, q2: np.ndarray) -> float:
-        """The free fraction alpha of q1 -> q2 (1: all free; -1: q1 in collision).
+        """A certified free fraction alpha of q1 -> q2 (1: all; -1: q1 not free).
 
-        q1 + alpha (q2 - q1) is the furthest configuration reachable from q1 along
-        the edge whose edge from q1 is free (Drake interpolates linearly here).
+        The edge q1 -> q1 + alpha (q2 - q1) keeps the clearance. From a q1 inside
+        the screen's margin (a goal close to an object), conservative advancement
+        (steps of its margin's worth of travel) until a sample passes the screen;
+        from there Drake's MeasureEdgeCollisionFree walks on at max_displacement,
+        every sample it passes screened (margin >= delta).
         """
         self.edge_checks += 1
-        self._set_edge_step(np.asarray(q2) - q1)
+        q1, q2 = np.asarray(q1, dtype=float), np.asarray(q2, dtype=float)
+        m = float(self.margins(q1)[0])
+        if m <= MIN_MARGIN:
+            return -1.0
+        length = float(self.displacement_bound(q2 - q1))
+        if length == 0.0:
+            return 1.0
+        s = 0.0
+        for _ in range(32):
+            if m >= self.screen_margin:
+                break
+            # Everything within travel m of q(s) keeps the clearance.
+            s_next = s + m / length
+            if s_next >= 1.0:
+                return 1.0
+            m_next = float(self.margins(q1 + s_next * (q2 - q1))[0])
+            if m_next <= MIN_MARGIN:
+                return s
+            s, m = s_next, m_next
+        else:
+            return s
+        q_s = q1 + s * (q2 - q1)
+        self._set_edge_step(q2 - q_s)
         measure = self.checker.MeasureEdgeCollisionFree(
-            self.full_q(q1), self.full_q(q2)
+            self.full_q(q_s), self.full_q(q2)
         )
         alpha = float(measure.alpha_or(-1.0))
-        # Drake checks q1, then steps towards q2 until the first collision.
+        # Drake checks q_s, then steps towards q2 until the first collision.
         steps = int(np.ceil(measure.distance() / self.checker.edge_step_size() - 1e-9))
         if alpha < 0:
             self.configurations_checked += 1
-        elif alpha >= 1:
+            return s
+        if alpha >= 1:
             self.configurations_checked += 1 + steps
-        else:
-            self.configurations_checked += 2 + int(round(alpha * steps))
-        return alpha
+            return 1.0
+        self.configurations_checked += 2 + int(round(alpha * steps))
+        return s + alpha * (1.0 - s)
+
+    def _set_edge_step(self, dq: np.ndarray) -> None:
+        """Sets Drake's Euclidean step so that each step's travel D <= 2 delta."""
+        bound = float(self.displacement_bound(dq))
+        if bound > 0:
+            step = self.max_displacement * float(np.linalg.norm(dq)) / bound
+            self.checker.set_edge_step_size(step)
 
     def tcp_pose_and_jacobian(self, q: np.ndarray) -> tuple[RigidTransform, np.ndarray]:
         """X_WTcp and the TCP's spatial velocity Jacobian w.r.t. the arm joints (6, 7).
@@ -279,47 +321,31 @@ class PandaCollisionChecker:
         return bool(np.all(q >= self.q_lower) and np.all(q <= self.q_upper))
 
     def colliding_pairs(self, q: np.ndarray) -> list[tuple[str, str, float]]:
-        """(robot body, other body, signed distance m) closer than the clearance."""
-        influence = max(self.config.clearance, self.config.self_clearance) + 1e-6
-        clearance = self.checker.CalcRobotClearance(self.full_q(q), influence)
-        pairs = []
-        for robot, other, distance, kind in zip(
+        """(robot body, other body, signed distance m) of pairs inside their clearance.
+
+        The distances are the bodies' real signed distances (negative: in
+        penetration), closest first; a pair is listed only when its distance is
+        below the clearance it must keep (``clearance`` with the environment,
+        ``self_clearance`` between links).
+        """
+        delta = self.screen_margin
+        clearance = self.checker.CalcRobotClearance(self.full_q(q), 2 * delta)
+        closest: dict[tuple[str, str], float] = {}
+        for robot, other, padded in zip(
             clearance.robot_indices(),
             clearance.other_indices(),
             clearance.distances(),
-            clearance.collision_types(),
             strict=True,
         ):
-            padding = (
-                self.config.self_clearance
-                if "Self" in str(kind)
-                else self.config.clearance
-            )
-            if distance < padding:
-                pairs.append(
-                    (
-                        self._body_names[int(robot)],
-                        self._body_names[int(other)],
-                        distance,
-                    )
-                )
+            # Drake reports distances minus the pair's padding (clearance + delta),
+            # one per geometry pair: keep each body pair's closest.
+            padding = self.checker.GetPaddingBetween(robot, other)
+            distance = float(padded) + padding
+            if distance < padding - delta:
+                key = (self._body_names[int(robot)], self._body_names[int(other)])
+                closest[key] = min(closest.get(key, np.inf), distance)
+        pairs = [(robot, other, d) for (robot, other), d in closest.items()]
         return sorted(pairs, key=lambda p: p[2])
-
-
-def _bisection_order(n: int) -> np.ndarray:
-    """Fractions 0, 1, then k/n for k = 1..n-1 in coarse-to-fine (bisection) order."""
-    if n <= 1:
-        return np.array([0.0, 1.0])
-    k = np.arange(1, n)
-    # Order interior samples by the number of trailing bisection levels: sort by the
-    # bit-reversed index on the next power of two.
-    bits = int(np.ceil(np.log2(n)))
-    scaled = np.floor(k / n * (1 << bits)).astype(np.int64)
-    reversed_bits = np.zeros_like(scaled)
-    for b in range(bits):
-        reversed_bits |= ((scaled >> b) & 1) << (bits - 1 - b)
-    order = k[np.argsort(reversed_bits, kind="stable")]
-    return np.concatenate([[0.0, 1.0], order / n])
 
 
 def CalcRobotGeometryBounds(

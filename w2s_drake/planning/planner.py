@@ -189,7 +189,7 @@ def plan(
             what = ", ".join(f"{a}-{b} ({d * 1000:.1f} mm)" for a, b, d in pairs[:3])
             return failure(f"invalid_{name}", f"{name} in collision: {what}")
     # 2. The straight edge first: it is free in open scenes.
-    if checker.check_edge(q_start, q_goal, ends_free=True):
+    if checker.check_edge(q_start, q_goal):
         raw, iterations = np.stack([q_start, q_goal]), 0
     else:
         # 3. Seed the trees with the hands' retreats out of narrow spaces
@@ -199,9 +199,7 @@ def plan(
         chains = [q_start[None], q_goal[None]]
         if config.retreat_distance > 0:
             chains[1] = hand_retreat(checker, q_goal, distance=config.retreat_distance)
-            if len(chains[1]) > 1 and checker.check_edge(
-                q_start, chains[1][-1], ends_free=True
-            ):
+            if len(chains[1]) > 1 and checker.check_edge(q_start, chains[1][-1]):
                 raw, iterations = np.concatenate([q_start[None], chains[1][::-1]]), 0
             else:
                 chains[0] = hand_retreat(

@@ -20,9 +20,11 @@ class PlannerConfig:
     clearance: float = 0.01
     # Clearance between robot links (self collision), m.
     self_clearance: float = 0.0
-    # The thinnest obstacle the edge checks must not step over, m (DESIGN §4 boards
-    # and walls are thicker). Sets the edge step together with the link radii.
-    min_obstacle_thickness: float = 0.01
+    # The screen's margin delta, m: Drake's boolean check with every padding raised
+    # by delta proves a configuration delta clear, so edges are sampled 2 delta of
+    # robot-point travel apart and need exact distances only where they come
+    # closer than delta (collision_checker.py, edge_certificate.py).
+    screen_margin: float = 0.01
     # Finger opening during the motion (the two fingers together), m.
     finger_width: float = 2 * FINGER_MAX
     # Wall-clock budget for one query (checks, search and shortcutting), s.
@@ -53,7 +55,7 @@ class PlannerConfig:
         positive = {
             "time_limit": self.time_limit,
             "max_step": self.max_step,
-            "min_obstacle_thickness": self.min_obstacle_thickness,
+            "screen_margin": self.screen_margin,
             "velocity_scale": self.velocity_scale,
             "acceleration_scale": self.acceleration_scale,
         }

@@ -52,7 +52,7 @@ def greedy_shortcut(
         if i == 0 and ends_blocked and j > 1:
             j -= 1
         # An existing edge (j = i + 1) is known to be free: no check needed.
-        while j > i + 1 and not checker.check_edge(path[i], path[j], ends_free=True):
+        while j > i + 1 and not checker.check_edge(path[i], path[j]):
             j -= 1
         kept.append(j)
         i = j
