@@ -111,3 +111,61 @@ def test_parse_configuration():
     )
     with pytest.raises(MalformedQueryError, match="start"):
         parse_configuration("1,2", "start")
+
+
+def _goal_near_wall(checker, q_left, distance):
+    """q_left with joint 1 bisected so the hand is ``distance`` from the wall."""
+    q = q_left.copy()
+    lo, hi = 0.0, 0.5
+    for _ in range(30):
+        q[0] = 0.5 * (lo + hi)
+        pairs = checker.colliding_pairs(q)
+        lo, hi = (q[0], hi) if pairs and pairs[0][2] < distance else (lo, q[0])
+    return q
+
+
+def test_clearance_and_finger_width_flags(capsys, scene_file, wall_checker, q_left):
+    # A goal 4 mm from the wall: refused at the default 1 cm, planned at 2 mm.
+    q_goal = _goal_near_wall(wall_checker, q_left, 0.004)
+    q_start = q_left + np.array([0.4, -0.2, 0.0, 0.3, 0.0, 0.0, 0.5])
+    args = ["--scene", str(scene_file), f"--start={_vec(q_start)}"]
+    args += [f"--goal={_vec(q_goal)}", "--json", "--no-timing"]
+    code, out = _run(capsys, *args)
+    result = json.loads(out[-1])
+    assert code == 1 and result["failure_reason"] == "invalid_goal"
+    assert "wall 4.0 mm" in result["message"]
+    code, out = _run(capsys, *args, "--clearance", "0.002", "--finger-width", "0.02")
+    result = json.loads(out[-1])
+    assert code == 0 and result["success"], result["message"]
+    assert result["clearance_m"] == 0.002 and result["finger_width_m"] == 0.02
+    # Bad values: one line naming the setting, exit 2.
+    for flag, value in (("--finger-width", "0.2"), ("--clearance", "-0.01")):
+        code, out = _run(capsys, *args, flag, value)
+        result = json.loads(out[-1])
+        assert code == 2 and result["failure_reason"] == "malformed_input"
+        assert f"PlannerConfig.{flag[2:].replace('-', '_')}" in result["message"]
+
+
+def test_scene_without_table_or_target(capsys, tmp_path):
+    # A planning-only scene from another tool: no table, no target, one board.
+    board = (
+        "structure:\n"
+        "- name: board\n"
+        "  shape: !Box {size: [0.3, 0.3, 0.02]}\n"
+        "  X_WO: {translation: [0.4, 0.5, 0.3]}\n"
+        "  fixed: true\n"
+    )
+    q_low = np.array([0.0, 1.0, 0.0, -1.6, 0.0, 2.5, 0.8])  # TCP 7 cm below z = 0.
+    results = {}
+    for table in ("null", "{size: [1.4, 1.6, 0.05], center_xy: [0.45, 0.0]}"):
+        path = tmp_path / "obstacles.yaml"
+        path.write_text(f"table: {table}\ntarget: null\n" + board)
+        code, out = _run(
+            capsys, "--scene", str(path), "--start=home", f"--goal={_vec(q_low)}",
+            "--json", "--no-timing",
+        )  # fmt: skip
+        results[table] = (code, json.loads(out[-1]))
+    code, result = results["null"]
+    assert code == 0 and result["success"], result["message"]
+    code, result = next(r for t, r in results.items() if t != "null")
+    assert result["failure_reason"] == "invalid_goal" and "table" in result["message"]

@@ -60,6 +60,21 @@ def test_invalid_start_and_goal_are_named(wall_checker, q_left, q_right):
     assert "wall" in result.message and result.path is None
     result = _plan(wall_checker, q_left, in_wall)
     assert result.failure_reason == "invalid_goal"
+    # The message gives each pair's real signed distance, as colliding_pairs does.
+    pairs = wall_checker.colliding_pairs(in_wall)
+    robot, other, d = pairs[0]
+    assert f"{robot}-{other} {d * 1000:.1f} mm" in result.message
+    assert "clearance 10 mm" in result.message
+    # A goal 5 mm from the wall: invalid at 1 cm, listed at its real distance.
+    q = q_left.copy()
+    lo, hi = 0.0, 0.5
+    for _ in range(30):
+        q[0] = 0.5 * (lo + hi)
+        pairs = wall_checker.colliding_pairs(q)
+        lo, hi = (q[0], hi) if pairs and pairs[0][2] < 0.005 else (lo, q[0])
+    result = _plan(wall_checker, q_left, q)
+    assert result.failure_reason == "invalid_goal"
+    assert "wall 5.0 mm" in result.message  # Not "-5.0" nor "15.0".
 
 
 def test_out_of_limits(wall_checker):

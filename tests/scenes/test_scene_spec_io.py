@@ -118,3 +118,44 @@ def test_a_mesh_path_under_home_reads_as_written_in_shipped_files(
     assert "~/meshes" in text
     scene = scene_file.scene_from_yaml(text, base_dir=tmp_path / "elsewhere")
     assert scene.target.shape.path == str(mesh)
+
+
+def test_every_shape_is_written_with_its_tag():
+    scene = scene_file.scene_from_yaml(HAND_WRITTEN)
+    scene.obstacles.append(
+        sp.SceneObject(name="crate", shape=sp.Box(size=[0.1, 0.2, 0.3]), mass=0.5)
+    )
+    text = sp.scene_to_yaml(scene)
+    # The target, the wall and the crate are boxes; the can a cylinder.
+    assert text.count("!Box") == 3 and text.count("!Cylinder") == 1
+    assert text.count("!Sphere") == 1
+    again = scene_file.scene_from_yaml(text)
+    assert sp.scene_to_yaml(again) == text
+    assert again.obstacles[-1].shape == sp.Box(size=[0.1, 0.2, 0.3])
+    assert again.obstacles[0].shape == sp.Cylinder(radius=0.04, length=0.15)
+
+
+def test_scene_without_table_or_target_round_trips():
+    text = textwrap.dedent(
+        """\
+        table: null
+        target: null
+        obstacles:
+        - name: can
+          shape: !Cylinder {radius: 0.04, length: 0.15}
+          X_WO: {translation: [0.5, 0.2, 0.075]}
+        """
+    )
+    scene = scene_file.scene_from_yaml(text)
+    assert scene.table is None and scene.target is None
+    assert [o.name for o in scene.all_objects()] == ["can"]
+    again = scene_file.scene_from_yaml(sp.scene_to_yaml(scene))
+    assert again.table is None and again.target is None
+    # Nothing to reach is not a problem; skills refuse such a scene by name.
+    report = validate_scene(scene)
+    assert report.ok and report.reachable is None
+    with pytest.raises(sp.SceneSpecError, match="target: a skill episode needs"):
+        scene.require_target("a skill episode")
+    # The place task needs its held object.
+    with pytest.raises(sp.SceneSpecError, match="target: the place task"):
+        scene_file.scene_from_yaml(text + "task: place\ncontainer:\n  name: bin\n")

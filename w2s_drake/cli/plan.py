@@ -21,7 +21,7 @@ from w2s_drake.planning.planner import (
     plan,
 )
 from w2s_drake.planning.planner_config import SMOOTHING, PlannerConfig
-from w2s_drake.robot.panda import Q_HOME
+from w2s_drake.robot.panda import FINGER_MAX, Q_HOME
 from w2s_drake.scenes.scene_file import load_scene
 from w2s_drake.scenes.spec import SceneSpecError
 
@@ -47,7 +47,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--config", default="", help="PlannerConfig YAML (optional)")
     p.add_argument("--time-limit", type=float, help="seconds (default 1)")
-    p.add_argument("--clearance", type=float, help="clearance margin, m (default 0.01)")
+    p.add_argument(
+        "--clearance",
+        type=float,
+        help="distance the robot keeps from the scene, m (default 0.01; 0 allows "
+        "touching, for grasp-like goals next to objects)",
+    )
+    p.add_argument(
+        "--self-clearance",
+        type=float,
+        help="distance between the robot's own links, m (default 0)",
+    )
+    p.add_argument(
+        "--finger-width",
+        type=float,
+        help=f"finger opening during the motion, both fingers together, m "
+        f"(0 to {2 * FINGER_MAX:g}; default {2 * FINGER_MAX:g}, fully open)",
+    )
     p.add_argument("--smoothing", choices=SMOOTHING, help="default: spline")
     p.add_argument("--no-timing", action="store_true", help="skip Toppra timing")
     p.add_argument("--json", action="store_true", help="JSON on the last line")
@@ -89,6 +105,8 @@ def _config(args: argparse.Namespace) -> PlannerConfig:
     overrides = {
         "time_limit": args.time_limit,
         "clearance": args.clearance,
+        "self_clearance": args.self_clearance,
+        "finger_width": args.finger_width,
         "smoothing": args.smoothing,
     }
     values = {k: v for k, v in overrides.items() if v is not None}
@@ -136,6 +154,9 @@ def run(args: argparse.Namespace) -> int:
     summary = result.to_json()
     summary["seed"] = args.seed
     summary["edge_step_rad"] = checker.edge_step
+    summary["clearance_m"] = config.clearance
+    summary["self_clearance_m"] = config.self_clearance
+    summary["finger_width_m"] = config.finger_width
     if args.json:
         print(json.dumps(summary))
     else:

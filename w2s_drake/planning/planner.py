@@ -185,9 +185,19 @@ def plan(
     free = checker.check_configs(np.stack([q_start, q_goal]))
     for name, q, ok in (("start", q_start, free[0]), ("goal", q_goal, free[1])):
         if not ok:
+            # Real signed distances (negative: penetration), closest first.
             pairs = checker.colliding_pairs(q)
-            what = ", ".join(f"{a}-{b} ({d * 1000:.1f} mm)" for a, b, d in pairs[:3])
-            return failure(f"invalid_{name}", f"{name} in collision: {what}")
+            what = ", ".join(f"{a}-{b} {d * 1000:.1f} mm" for a, b, d in pairs[:3])
+            more = f" and {len(pairs) - 3} more" if len(pairs) > 3 else ""
+            limits = f"clearance {checker.config.clearance * 1000:g} mm" + (
+                f", self {checker.config.self_clearance * 1000:g} mm"
+                if checker.config.self_clearance > 0
+                else ""
+            )
+            return failure(
+                f"invalid_{name}",
+                f"{name} closer than its clearance ({limits}): {what}{more}",
+            )
     # 2. The straight edge first: it is free in open scenes.
     if checker.check_edge(q_start, q_goal):
         raw, iterations = np.stack([q_start, q_goal]), 0

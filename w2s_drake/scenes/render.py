@@ -71,9 +71,9 @@ def look_at(p_WE: np.ndarray, p_WT: np.ndarray) -> RigidTransform:
 
 def camera_pose(scene: sp.SceneSpec, config: RenderConfig) -> RigidTransform:
     """The fixed render camera's pose X_WC for a scene (see the module docstring)."""
-    if config.robot:
-        return look_at(np.array([-0.75, 1.0, 1.2]), np.array([0.5, 0.0, 0.15]))
     payload = scene.container if scene.task == "place" else scene.target
+    if config.robot or payload is None:  # The whole robot (or nothing to look at).
+        return look_at(np.array([-0.75, 1.0, 1.2]), np.array([0.5, 0.0, 0.15]))
     p_WT = np.array(payload.X_WO.GetDeterministicValue().translation())
     azimuth = np.arctan2(p_WT[1], p_WT[0]) + np.deg2rad(config.azimuth_offset_deg)
     elevation_deg = config.elevation_deg

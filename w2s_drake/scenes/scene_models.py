@@ -55,8 +55,8 @@ class SceneBodies:
     instances: dict[str, ModelInstanceIndex]
     # The one body of each object, by object name.
     bodies: dict[str, BodyIndex]
-    # The target (grasp) or held object (place).
-    target: BodyIndex
+    # The target (grasp) or held object (place); None in a planning-only scene.
+    target: BodyIndex | None
     # Role in ROLES of every body AddScene added.
     roles: dict[BodyIndex, str]
 
@@ -105,22 +105,23 @@ def AddScene(
     bodies: dict[str, BodyIndex] = {}
     roles: dict[BodyIndex, str] = {}
 
-    # The table: a welded box whose top face is the world xy-plane.
-    table = sp.SceneObject(
-        name="table",
-        shape=sp.Box(size=list(scene.table.size)),
-        fixed=True,
-        mass=10.0,
-        rgba=[0.85, 0.78, 0.66, 1.0],
-    )
-    cx, cy = scene.table.center_xy
-    X_WTable = RigidTransform([cx, cy, -scene.table.size[2] / 2])
-    table_body = _add_object(plant, table, X_WTable, "table", decomposition)
-    instances["table"], bodies["table"] = (
-        table_body.model_instance(),
-        table_body.index(),
-    )
-    roles[table_body.index()] = "table"
+    # The table: a welded box whose top face is the world xy-plane (if any).
+    if scene.table is not None:
+        table = sp.SceneObject(
+            name="table",
+            shape=sp.Box(size=list(scene.table.size)),
+            fixed=True,
+            mass=10.0,
+            rgba=[0.85, 0.78, 0.66, 1.0],
+        )
+        cx, cy = scene.table.center_xy
+        X_WTable = RigidTransform([cx, cy, -scene.table.size[2] / 2])
+        table_body = _add_object(plant, table, X_WTable, "table", decomposition)
+        instances["table"], bodies["table"] = (
+            table_body.model_instance(),
+            table_body.index(),
+        )
+        roles[table_body.index()] = "table"
 
     for field, obj, role in _objects_with_roles(scene):
         X_WO = obj.X_WO.GetDeterministicValue()
@@ -131,13 +132,14 @@ def AddScene(
     return SceneBodies(
         instances=instances,
         bodies=bodies,
-        target=bodies[scene.target.name],
+        target=None if scene.target is None else bodies[scene.target.name],
         roles=roles,
     )
 
 
 def _objects_with_roles(scene: sp.SceneSpec):
-    yield "target", scene.target, "target"
+    if scene.target is not None:
+        yield "target", scene.target, "target"
     for i, obj in enumerate(scene.obstacles):
         yield f"obstacles[{i}]", obj, "obstacle"
     for i, obj in enumerate(scene.structure):

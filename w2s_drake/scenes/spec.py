@@ -23,8 +23,9 @@ import math
 from pathlib import Path
 from typing import Optional, Union
 
+import yaml
 from pydrake.common.schema import Transform
-from pydrake.common.yaml import yaml_dump_typed
+from pydrake.common.yaml import yaml_dump_typed, yaml_load
 
 from w2s_drake.fileio import atomic_write_text
 
@@ -112,9 +113,12 @@ class SceneSpec:
     seed: int = 0
     # "grasp" or "place".
     task: str = "grasp"
-    table: Table = dc.field(default_factory=Table)
-    # The object to grasp (grasp task) or the held object (place task).
-    target: SceneObject = dc.field(
+    # The table the robot stands on; null for none (a scene from another tool
+    # that models its own support, or free space).
+    table: Optional[Table] = dc.field(default_factory=Table)  # noqa: UP045
+    # The object to grasp (grasp task) or the held object (place task); null for a
+    # planning-only scene (obstacles alone), which skills and oracles refuse.
+    target: Optional[SceneObject] = dc.field(  # noqa: UP045
         default_factory=lambda: SceneObject(name="target", rgba=[0.2, 0.8, 0.2, 1.0])
     )
     # Free or fixed clutter.
@@ -126,7 +130,9 @@ class SceneSpec:
 
     def all_objects(self) -> list[SceneObject]:
         """Target, obstacles, structure and container, in that order."""
-        objects = [self.target, *self.obstacles, *self.structure]
+        objects = [*self.obstacles, *self.structure]
+        if self.target is not None:
+            objects.insert(0, self.target)
         if self.container is not None:
             objects.append(self.container)
         return objects
@@ -139,18 +145,21 @@ class SceneSpec:
             )
         if self.task not in TASKS:
             raise SceneSpecError(f"task: {self.task!r} is not one of {TASKS}")
-        if len(self.table.size) != 3 or min(self.table.size) <= 0:
-            raise SceneSpecError(
-                f"table.size: need 3 positive values, got {self.table.size}"
-            )
-        if len(self.table.center_xy) != 2:
-            raise SceneSpecError(
-                f"table.center_xy: need 2 values, got {self.table.center_xy}"
-            )
+        if self.table is not None:
+            if len(self.table.size) != 3 or min(self.table.size) <= 0:
+                raise SceneSpecError(
+                    f"table.size: need 3 positive values, got {self.table.size}"
+                )
+            if len(self.table.center_xy) != 2:
+                raise SceneSpecError(
+                    f"table.center_xy: need 2 values, got {self.table.center_xy}"
+                )
         if self.task == "place" and self.container is None:
             raise SceneSpecError("container: the place task needs a container")
+        if self.task == "place" and self.target is None:
+            raise SceneSpecError("target: the place task needs the held object")
         names = set()
-        fields = [("target", self.target)]
+        fields = [] if self.target is None else [("target", self.target)]
         fields += [(f"obstacles[{i}]", o) for i, o in enumerate(self.obstacles)]
         fields += [(f"structure[{i}]", o) for i, o in enumerate(self.structure)]
         if self.container is not None:
@@ -162,6 +171,15 @@ class SceneSpec:
             if obj.name in names:
                 raise SceneSpecError(f"{field}.name: {obj.name!r} is used twice")
             names.add(obj.name)
+
+    def require_target(self, purpose: str) -> SceneObject:
+        """The target; SceneSpecError naming ``purpose`` when the scene has none."""
+        if self.target is None:
+            raise SceneSpecError(
+                f"target: {purpose} needs a target object, and this scene has none "
+                "(target: null, a planning-only scene)"
+            )
+        return self.target
 
 
 def _validate_object(field: str, obj: SceneObject) -> None:
@@ -206,8 +224,45 @@ def _validate_object(field: str, obj: SceneObject) -> None:
 
 
 def scene_to_yaml(scene: SceneSpec) -> str:
-    """Serialises a scene to YAML text (scene_file.scene_from_yaml reads it back)."""
-    return yaml_dump_typed(scene)
+    """Serialises a scene to YAML text (scene_file.scene_from_yaml reads it back).
+
+    Every shape carries its tag (``!Box`` too: Drake's writer leaves the first type
+    of a union untagged, which its reader takes as a Box, but a reader of the file
+    should not have to know that), and an absent table or target is written as
+    ``null``.
+    """
+    tree = yaml_load(data=yaml_dump_typed(scene), private=True)
+    # Drake's writer leaves out None; a missing table or target would read back as
+    # the default one, so they are written as null (in the fields' order).
+    tree = {
+        f.name: tree.get(f.name)
+        for f in dc.fields(SceneSpec)
+        if f.name in tree or f.name in ("table", "target")
+    }
+    objects = [tree.get("target"), tree.get("container")]
+    objects += tree.get("obstacles") or []
+    objects += tree.get("structure") or []
+    for obj in objects:
+        if obj is not None and "_tag" not in obj["shape"]:
+            obj["shape"]["_tag"] = "!Box"
+    return yaml.dump(
+        tree, Dumper=_TaggedDumper, sort_keys=False, default_flow_style=None
+    )
+
+
+class _TaggedDumper(yaml.SafeDumper):
+    """Writes yaml_load(private=True)'s dicts back, each "_tag" as the map's tag."""
+
+
+def _represent_tagged(dumper: yaml.SafeDumper, data: dict):
+    data = dict(data)
+    tag = data.pop("_tag", None)
+    if tag is None:
+        return dumper.represent_dict(data)
+    return dumper.represent_mapping(tag, data)
+
+
+_TaggedDumper.add_representer(dict, _represent_tagged)
 
 
 def save_scene(scene: SceneSpec, path: str | Path) -> None:

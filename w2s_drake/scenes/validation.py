@@ -5,7 +5,7 @@
 - objects overlapping the Panda at its home configuration;
 - whether the Panda reaches the payload (TCP at the target's centre, or above the
   container) without touching anything else: from above, horizontally away from the
-  robot, or from any direction.
+  robot, or from any direction (not checked in a scene without a target).
 """
 
 from __future__ import annotations
@@ -33,12 +33,17 @@ class ValidationReport:
 
     interpenetrations: list[Interpenetration]
     robot_overlaps: list[Interpenetration]
-    reachable: bool
+    # None: not checked (a planning-only scene without a target).
+    reachable: bool | None
 
     @property
     def ok(self) -> bool:
         """True when nothing is wrong."""
-        return not self.interpenetrations and not self.robot_overlaps and self.reachable
+        return (
+            not self.interpenetrations
+            and not self.robot_overlaps
+            and self.reachable is not False
+        )
 
     def problems(self) -> list[str]:
         """One line per problem."""
@@ -50,7 +55,7 @@ class ValidationReport:
             f"{a} and {b} overlap with the robot at home by {1000 * d:.1f} mm"
             for a, b, d in self.robot_overlaps
         ]
-        if not self.reachable:
+        if self.reachable is False:
             lines.append("the target is unreachable: no collision-free arm pose")
         return lines
 
@@ -83,6 +88,8 @@ def validate_scene(
     overlaps = find_interpenetrations(plant, context, tolerance=tolerance)
     robot = RobotScene(scene, decomposition=decomposition)
     robot_overlaps = robot.robot_interpenetrations(tolerance=tolerance)
+    if scene.task == "grasp" and scene.target is None:  # Nothing to reach.
+        return ValidationReport(overlaps, robot_overlaps, None)
     # The approach cones the generator uses (from above; horizontally, away from the
     # robot), then any direction: a narrower cone guides the solver from its starts.
     p_WT = reach_point(scene, decomposition)

@@ -60,6 +60,7 @@ def execute_skill_episode(
         gripper_width0=width0,
         scene_cameras=[video_camera()] if video_path else [],
     )
+    scene.require_target("a skill episode")
     station = MakeStation(scene=scene, config=station_config)
     robot, model = MakeRobotDiagram(scene=None)
     executor = SkillExecutor(
@@ -75,7 +76,7 @@ def execute_skill_episode(
         plant=station.plant,
         robot_instance=station.panda.instance,
         allowed_bodies=allowed,
-        table_body=bodies.bodies["table"],
+        table_body=bodies.bodies.get("table"),
         fingers_may_touch_table=spec.task == "grasp",
     )
     diagram, recorder = MakeSkillDiagram(

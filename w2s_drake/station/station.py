@@ -281,14 +281,17 @@ def perception_label_roles(scene: SceneSpec, bodies: SceneBodies) -> dict[int, s
     The skill's target is the object to grasp, or the container when placing (the
     held object is then left out of every cloud).
     """
-    target_name = scene.container.name if scene.task == "place" else scene.target.name
+    if scene.task == "place":
+        target_name = scene.container.name
+    else:
+        target_name = None if scene.target is None else scene.target.name
     roles = {}
     for name, body in bodies.bodies.items():
         if name == "table":
             roles[int(body)] = "table"
         elif name == target_name:
             roles[int(body)] = "target"
-        elif scene.task == "place" and name == scene.target.name:
+        elif scene.task == "place" and name == scene.target.name:  # Held.
             continue
         else:
             roles[int(body)] = "obstacle"
