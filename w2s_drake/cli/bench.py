@@ -20,6 +20,7 @@ GROUPS = {
     "station": "w2s_drake.station.benchmarks",
     "scenes": "w2s_drake.scenes.benchmarks",
     "planning": "w2s_drake.planning.benchmarks",
+    "planning_hard": "w2s_drake.planning.benchmarks:run_hard",
     "skills": "w2s_drake.datasets.benchmarks",
     "bc": "w2s_drake.skills.benchmarks",
 }

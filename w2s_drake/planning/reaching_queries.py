@@ -50,6 +50,8 @@ class ReachingQuery:
     q_goal: np.ndarray
     # Where the goal puts the TCP, in the world frame, m.
     p_WTcp_goal: np.ndarray
+    # The query family: "env<type>" for the env-type sets, else the hard family.
+    family: str = ""
 
 
 def _pose(p, yaw: float = 0.0) -> Transform:
@@ -255,12 +257,19 @@ def SolvePregraspIk(
     checker: PandaCollisionChecker,
     rng: np.random.Generator,
     tries: int = 20,
+    approach: np.ndarray | None = None,
+    back: tuple[float, float] = (0.06, 0.12),
+    max_tilt_deg: float = 15.0,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """A collision-free configuration with the TCP near the target, hand facing it.
 
-    The TCP goes 6-12 cm back from the target's centre along the approach (above it,
-    or in front of it in shelves and cubbies), the hand's z axis within 15 degrees
-    of the approach direction, the wrist at a random roll.
+    The TCP goes ``back`` (6-12 cm) from the target's centre along the approach
+    (above its top, or in front of it in shelves and cubbies), the hand's z axis
+    within ``max_tilt_deg`` of the approach direction, the wrist at a random roll.
+
+    Args:
+        approach: Unit direction of the hand's travel (world); default: into the
+            scene's shelf or cubby, else down.
 
     Returns:
         (q (7,), p_WTcp (3,)), or None when no try gave a free solution.
@@ -274,13 +283,13 @@ def SolvePregraspIk(
     ]
     tcp = plant.GetFrameByName("panda_tcp", panda.instance)
     hand = plant.GetFrameByName("panda_hand", panda.instance)
-    p_WT, half_height = _target_box(scene.target)
-    approach = _approach(scene)
+    p_WT, half_height = _target_box(scene.require_target("a pre-grasp goal"))
+    approach = _approach(scene) if approach is None else np.asarray(approach)
     # From above, the hand stops above the target's top; from the side, its centre.
     top = half_height if approach[2] < -0.5 else 0.0
     for _ in range(tries):
-        back = rng.uniform(0.06, 0.12) + top
-        p_goal = p_WT - back * approach
+        distance = rng.uniform(*back) + top
+        p_goal = p_WT - distance * approach
         ik = InverseKinematics(plant, context)
         ik.AddPositionConstraint(
             tcp, np.zeros(3), plant.world_frame(), p_goal - 0.01, p_goal + 0.01
@@ -291,7 +300,7 @@ def SolvePregraspIk(
             plant.world_frame(),
             approach,
             0.0,
-            np.deg2rad(15),
+            np.deg2rad(max_tilt_deg),
         )
         prog = ik.get_mutable_prog()
         q = ik.q()
