@@ -201,7 +201,7 @@ def _run_sets(sets, config: PlannerConfig, *, ours: str, theirs: str) -> dict:
     }
     for name, prefix in (("path", ours), ("trajectory", ours), ("ompl", theirs)):
         found = audits[name]
-        what = "path" if name != "trajectory" else "trajectory"
+        what = "path" if name != "trajectory" else "trajectorie"
         figures[f"{prefix}_{what}s_audited"] = len(found)
         figures[f"{prefix}_{what}s_inside_clearance"] = sum(
             a.inside_clearance for a in found
