@@ -51,6 +51,13 @@ def test_quick_benchmark_figures():
     assert figures["plan_vs_ompl_median_ratio"] == pytest.approx(
         figures["plan_median_ms"] / figures["ompl_median_ms"], rel=0.05
     )
+    # Every returned motion was audited densely, and none entered the clearance.
+    assert figures["plan_paths_audited"] > 0 and figures["ompl_paths_audited"] > 0
+    assert figures["plan_trajectories_audited"] == figures["plan_paths_audited"]
+    for who in ("plan_paths", "plan_trajectories", "ompl_paths"):
+        assert figures[f"{who}_inside_clearance"] == 0
+        assert figures[f"{who}_in_contact"] == 0
+    assert figures["plan_env4_success_rate"] >= 0
     with pytest.raises(ValueError, match="scenes"):
         benchmarks.run(quick=True, scenes="nope")
 
