@@ -270,7 +270,7 @@ def plan(
         edge_checks=checker.edge_checks,
         iterations=iterations,
     )
-    # 5. Toppra timing (optionally smoothed, accepted only after a dense check).
+    # 5. Toppra timing (optionally smoothed, accepted only when certified).
     if timed:
         t_timing = time.perf_counter()
         timed_trajectory = TimePath(

@@ -41,7 +41,7 @@ class PlannerConfig:
     # Random corner cuts after the greedy pass (0 turns the random pass off).
     shortcut_iterations: int = 0
     # "none": straight segments with a stop at each waypoint; "spline": a cubic
-    # through the waypoints, kept only if a dense check passes; "kto": Drake's
+    # through the waypoints, kept only if certified (motion_check.py); "kto": Drake's
     # KinematicTrajectoryOptimization seeded with the path, same acceptance test.
     smoothing: str = "spline"
     # Fractions of the Panda's velocity / acceleration limits the timing may use.

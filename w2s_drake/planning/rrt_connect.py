@@ -3,10 +3,11 @@
 Written here because pydrake has no sampling-based planner; every collision query
 goes to Drake's SceneGraphCollisionChecker through PandaCollisionChecker. Two trees,
 rooted at start and goal, take turns: one extends towards a random sample by at most
-``max_step``, the other then connects greedily to the new node. Both moves use one
-``MeasureEdgeCollisionFree`` call each (C++, checked at the checker's edge step), which
-returns how far along the edge is free: the node lands at the furthest free point, so
-an extension or connection costs one Python round trip, not one per step.
+``max_step``, the other then connects greedily to the new node. Both moves ask the
+checker for the certified free fraction of their edge (``measure_edge``: Drake's
+``MeasureEdgeCollisionFree`` in C++ behind the screen, conservative advancement on
+distances from a node inside it): the node lands at the furthest certified point, so
+an extension or connection costs one or a few Python round trips, not one per step.
 """
 
 from __future__ import annotations

@@ -6,7 +6,8 @@ joint velocity and acceleration limits. Two geometric paths are offered:
 - segments: the checked straight segments themselves, each timed from rest to rest,
   so the executed path is exactly the path the planner checked;
 - spline: a shape-preserving cubic through the waypoints (no stop at each waypoint),
-  kept only if a dense collision check passes, else the segments are used;
+  kept only if its geometric path is certified collision free
+  (motion_check.check_trajectory), else the segments are used;
 - kto: Drake's KinematicTrajectoryOptimization seeded with the path (it times the
   path itself), under the same acceptance test, falling back to spline then segments.
 
@@ -186,8 +187,8 @@ def TimePath(
             candidate = make(path, **scales)
         except RuntimeError:  # The smoother found nothing: try the next one.
             continue
-        # A smoothed path leaves the checked segments: accept it only when dense
-        # collision checks pass.
+        # A smoothed path leaves the certified segments: accept it only when its
+        # geometric path is certified too.
         if check_trajectory(
             checker=checker, trajectory=candidate.trajectory
         ).collision_free:
@@ -209,7 +210,7 @@ def TimeWithKto(
     acceleration bounds, rest to rest, passing within ``waypoint_tolerance`` (rad, per
     joint) of each interior waypoint. It knows nothing of obstacles (collision
     constraints make it fail on blocked queries, DESIGN §7), so its result must pass
-    a dense collision check before use; it starts from the collision-free path.
+    a certified collision check before use; it starts from the collision-free path.
 
     Raises:
         RuntimeError: the optimiser failed.
