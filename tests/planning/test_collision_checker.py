@@ -217,10 +217,15 @@ def test_configurations_checked_are_counted(wall_checker, q_left):
             / wall_checker.max_displacement
         )
     )
+    # A straight edge is sampled on distances, 2 x margin_horizon of travel apart
+    # (halved only near obstacles): far fewer samples than the screen's n + 1.
     wall_checker.reset_counters()
     assert wall_checker.check_edge(q_left, q_goal)
-    assert wall_checker.configurations_checked == n + 1  # Ends and interior.
-    assert wall_checker.distance_queries == 0  # All screened.
+    gap = 2 * wall_checker.margin_horizon
+    n_far = int(np.ceil(wall_checker.displacement_bound(q_goal - q_left) / gap))
+    assert wall_checker.configurations_checked >= n_far + 1
+    assert wall_checker.configurations_checked < n + 1
+    assert wall_checker.distance_queries <= wall_checker.configurations_checked
     wall_checker.reset_counters()
     assert wall_checker.measure_edge(q_left, q_goal) == 1.0
     assert n - 1 <= wall_checker.configurations_checked - 2 <= n + 1

@@ -21,7 +21,10 @@ margins at its two ends. Drake's checker here pads every pair by the clearance p
 
 is certified by boolean checks alone where it stays delta clear; samples that fail
 the screen get their exact margin from Drake's signed distances
-(CalcRobotClearance), and gaps the margins do not cover are halved. ``edge_step =
+(CalcRobotClearance), and gaps the margins do not cover are halved. RRT moves walk
+on this screen (measure_edge); whole straight edges (check_edge) are sampled on the
+signed distances themselves, which measure margins up to ``margin_horizon``, so their
+samples can be 2 x horizon apart where the edge stays that clear. ``edge_step =
 max_displacement / |R|_2`` is the worst-case joint step. For the Panda model |R|_2 ~
 2.1 m/rad, so the default delta = 1 cm gives max_displacement = 2 cm and edge_step
 ~0.0096 rad.
@@ -109,6 +112,7 @@ class PandaCollisionChecker:
         # The screen's margin delta, the largest robot-point travel between the
         # samples of an edge (m), and the worst-case joint step (rad).
         self.screen_margin = config.screen_margin
+        self.margin_horizon = config.margin_horizon
         self.max_displacement = 2 * config.screen_margin
         self.edge_step = self.max_displacement / self.bounds.reach_norm
         # The template q: fingers at finger_width, any free bodies at default poses.
@@ -187,19 +191,25 @@ class PandaCollisionChecker:
             m[k] = self.exact_margin(Q[k])
         return m
 
+    def distance_margins(self, Q: np.ndarray) -> np.ndarray:
+        """The margins of Q (N, 7) from Drake's signed distances alone, m."""
+        Q = np.atleast_2d(Q)
+        self.configurations_checked += len(Q)
+        return np.array([self.exact_margin(q) for q in Q])
+
     def exact_margin(self, q: np.ndarray) -> float:
-        """The margin of q from Drake's signed distances, m (at most 3 delta)."""
+        """The margin of q from Drake's signed distances, m (at most the horizon)."""
         key = np.asarray(q, dtype=float).tobytes()
         cached = self._margin_cache.get(key)
         if cached is not None:
             return cached
         self.distance_queries += 1
-        delta = self.screen_margin
-        clearance = self.checker.CalcRobotClearance(self.full_q(q), 2 * delta)
+        delta, horizon = self.screen_margin, self.margin_horizon
+        clearance = self.checker.CalcRobotClearance(self.full_q(q), horizon - delta)
         # Distances come padded by (required clearance + delta).
         distances = np.asarray(clearance.distances())
-        margin = float(distances.min()) + delta if len(distances) else 3 * delta
-        margin = min(margin, 3 * delta)
+        margin = float(distances.min()) + delta if len(distances) else horizon
+        margin = min(margin, horizon)
         if len(self._margin_cache) > 4096:
             self._margin_cache.clear()
         self._margin_cache[key] = margin
@@ -235,7 +245,12 @@ class PandaCollisionChecker:
         """
         self.edge_checks += 1
         q1, q2 = np.asarray(q1, dtype=float), np.asarray(q2, dtype=float)
-        return self.certify(StraightMotion(q1, q2, self.bounds.joint_reach))
+        certified, _ = certify(
+            StraightMotion(q1, q2, self.bounds.joint_reach),
+            self.distance_margins,
+            gap=2 * self.margin_horizon,
+        )
+        return certified
 
     def check_edges(self, Q1: np.ndarray, Q2: np.ndarray) -> np.ndarray:
         """Edges Q1[k] -> Q2[k] (each as check_edge): a bool array (N,)."""

@@ -25,6 +25,10 @@ class PlannerConfig:
     # robot-point travel apart and need exact distances only where they come
     # closer than delta (collision_checker.py, edge_certificate.py).
     screen_margin: float = 0.01
+    # How far exact margins are measured, m (>= screen_margin): straight edges are
+    # sampled 2 x this of robot-point travel apart on Drake's signed distances and
+    # halved where the margins are smaller.
+    margin_horizon: float = 0.05
     # Finger opening during the motion (the two fingers together), m.
     finger_width: float = 2 * FINGER_MAX
     # Wall-clock budget for one query (checks, search and shortcutting), s.
@@ -70,6 +74,11 @@ class PlannerConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"PlannerConfig.{name}: must be >= 0, got {value!r}")
+        if not self.margin_horizon >= self.screen_margin:
+            raise ValueError(
+                "PlannerConfig.margin_horizon: must be >= screen_margin = "
+                f"{self.screen_margin!r}, got {self.margin_horizon!r}"
+            )
         if not 0 <= self.finger_width <= 2 * FINGER_MAX:
             raise ValueError(
                 f"PlannerConfig.finger_width: must be in [0, {2 * FINGER_MAX}] m, "
