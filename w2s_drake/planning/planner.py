@@ -185,11 +185,21 @@ def plan(
     free = checker.check_configs(np.stack([q_start, q_goal]))
     for name, q, ok in (("start", q_start, free[0]), ("goal", q_goal, free[1])):
         if not ok:
+            # Real signed distances (negative: penetration), closest first.
             pairs = checker.colliding_pairs(q)
-            what = ", ".join(f"{a}-{b} ({d * 1000:.1f} mm)" for a, b, d in pairs[:3])
-            return failure(f"invalid_{name}", f"{name} in collision: {what}")
+            what = ", ".join(f"{a}-{b} {d * 1000:.1f} mm" for a, b, d in pairs[:3])
+            more = f" and {len(pairs) - 3} more" if len(pairs) > 3 else ""
+            limits = f"clearance {checker.config.clearance * 1000:g} mm" + (
+                f", self {checker.config.self_clearance * 1000:g} mm"
+                if checker.config.self_clearance > 0
+                else ""
+            )
+            return failure(
+                f"invalid_{name}",
+                f"{name} closer than its clearance ({limits}): {what}{more}",
+            )
     # 2. The straight edge first: it is free in open scenes.
-    if checker.check_edge(q_start, q_goal, ends_free=True):
+    if checker.check_edge(q_start, q_goal):
         raw, iterations = np.stack([q_start, q_goal]), 0
     else:
         # 3. Seed the trees with the hands' retreats out of narrow spaces
@@ -199,9 +209,7 @@ def plan(
         chains = [q_start[None], q_goal[None]]
         if config.retreat_distance > 0:
             chains[1] = hand_retreat(checker, q_goal, distance=config.retreat_distance)
-            if len(chains[1]) > 1 and checker.check_edge(
-                q_start, chains[1][-1], ends_free=True
-            ):
+            if len(chains[1]) > 1 and checker.check_edge(q_start, chains[1][-1]):
                 raw, iterations = np.concatenate([q_start[None], chains[1][::-1]]), 0
             else:
                 chains[0] = hand_retreat(
@@ -262,7 +270,7 @@ def plan(
         edge_checks=checker.edge_checks,
         iterations=iterations,
     )
-    # 5. Toppra timing (optionally smoothed, accepted only after a dense check).
+    # 5. Toppra timing (optionally smoothed, accepted only when certified).
     if timed:
         t_timing = time.perf_counter()
         timed_trajectory = TimePath(

@@ -20,9 +20,15 @@ class PlannerConfig:
     clearance: float = 0.01
     # Clearance between robot links (self collision), m.
     self_clearance: float = 0.0
-    # The thinnest obstacle the edge checks must not step over, m (DESIGN §4 boards
-    # and walls are thicker). Sets the edge step together with the link radii.
-    min_obstacle_thickness: float = 0.01
+    # The screen's margin delta, m: Drake's boolean check with every padding raised
+    # by delta proves a configuration delta clear, so edges are sampled 2 delta of
+    # robot-point travel apart and need exact distances only where they come
+    # closer than delta (collision_checker.py, edge_certificate.py).
+    screen_margin: float = 0.01
+    # How far exact margins are measured, m (>= screen_margin): straight edges are
+    # sampled 2 x this of robot-point travel apart on Drake's signed distances and
+    # halved where the margins are smaller.
+    margin_horizon: float = 0.05
     # Finger opening during the motion (the two fingers together), m.
     finger_width: float = 2 * FINGER_MAX
     # Wall-clock budget for one query (checks, search and shortcutting), s.
@@ -39,7 +45,7 @@ class PlannerConfig:
     # Random corner cuts after the greedy pass (0 turns the random pass off).
     shortcut_iterations: int = 0
     # "none": straight segments with a stop at each waypoint; "spline": a cubic
-    # through the waypoints, kept only if a dense check passes; "kto": Drake's
+    # through the waypoints, kept only if certified (motion_check.py); "kto": Drake's
     # KinematicTrajectoryOptimization seeded with the path, same acceptance test.
     smoothing: str = "spline"
     # Fractions of the Panda's velocity / acceleration limits the timing may use.
@@ -53,7 +59,7 @@ class PlannerConfig:
         positive = {
             "time_limit": self.time_limit,
             "max_step": self.max_step,
-            "min_obstacle_thickness": self.min_obstacle_thickness,
+            "screen_margin": self.screen_margin,
             "velocity_scale": self.velocity_scale,
             "acceleration_scale": self.acceleration_scale,
         }
@@ -68,6 +74,11 @@ class PlannerConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"PlannerConfig.{name}: must be >= 0, got {value!r}")
+        if not self.margin_horizon >= self.screen_margin:
+            raise ValueError(
+                "PlannerConfig.margin_horizon: must be >= screen_margin = "
+                f"{self.screen_margin!r}, got {self.margin_horizon!r}"
+            )
         if not 0 <= self.finger_width <= 2 * FINGER_MAX:
             raise ValueError(
                 f"PlannerConfig.finger_width: must be in [0, {2 * FINGER_MAX}] m, "

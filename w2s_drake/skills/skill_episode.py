@@ -85,6 +85,7 @@ class SkillEpisodeRunner:
             gripper_width0=self._width0,
             scene_cameras=[action_video_camera(_action_point(scene))] if video else [],
         )
+        scene.require_target("a skill episode")
         self.station = MakeStation(scene=scene, config=station_config)
         robot, model = MakeRobotDiagram(scene=None)
         self.executor = SkillExecutor(
@@ -99,7 +100,7 @@ class SkillEpisodeRunner:
             plant=self.station.plant,
             robot_instance=self.station.panda.instance,
             allowed_bodies={bodies.target},
-            table_body=bodies.bodies["table"],
+            table_body=bodies.bodies.get("table"),
             fingers_may_touch_table=task == "grasp",
         )
         self.diagram, self._recorder = MakeSkillDiagram(
