@@ -17,7 +17,6 @@ import argparse
 import json
 import sys
 
-from w2s_drake.datasets.demo_run import DEFAULT_EPISODE_FN, DemoRunConfig, run_demos
 from w2s_drake.datasets.episode import TASKS
 from w2s_drake.executor import ExecutorConfig, add_executor_arguments
 
@@ -40,7 +39,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_executor_arguments(p)
     p.add_argument("--shard-size", type=int, default=50, help="demos per shard file")
     p.add_argument(
-        "--episode-fn", default=DEFAULT_EPISODE_FN, help="module:function to run"
+        "--episode-fn",
+        default=None,
+        help="module:function to run (default: the oracle episode)",
     )
     p.add_argument(
         "--rebuild-manifest",
@@ -53,6 +54,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from w2s_drake.datasets.demo_run import DEFAULT_EPISODE_FN, DemoRunConfig, run_demos
+
     config = DemoRunConfig(
         task=args.task,
         episodes=args.episodes,
@@ -61,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
         out=args.out,
         shard_size=args.shard_size,
         executor=ExecutorConfig.from_arguments(args),
-        episode_fn=args.episode_fn,
+        episode_fn=args.episode_fn or DEFAULT_EPISODE_FN,
     )
     summary = run_demos(
         config, progress=not args.no_progress, rebuild=args.rebuild_manifest

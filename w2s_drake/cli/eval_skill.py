@@ -19,7 +19,6 @@ import json
 import sys
 
 from w2s_drake.datasets.episode import TASKS
-from w2s_drake.evaluation.skill_evaluation import SkillEvalConfig, evaluate_skill
 from w2s_drake.executor import ExecutorConfig, add_executor_arguments
 
 
@@ -51,6 +50,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from w2s_drake.evaluation.skill_evaluation import SkillEvalConfig, evaluate_skill
+
     config = SkillEvalConfig(
         task=args.task,
         checkpoint=args.checkpoint,

@@ -11,19 +11,11 @@ import argparse
 import json
 import math
 
-import numpy as np
-
-from w2s_drake.fileio import load_yaml_typed
-from w2s_drake.planning.planner import (
-    MakePandaCollisionChecker,
-    MalformedQueryError,
-    as_configuration,
-    plan,
-)
-from w2s_drake.planning.planner_config import SMOOTHING, PlannerConfig
-from w2s_drake.robot.panda import FINGER_MAX, Q_HOME
-from w2s_drake.scenes.scene_file import load_scene
-from w2s_drake.scenes.spec import SceneSpecError
+# The parser is built without Drake, numpy or the planner (``w2s --help`` stays
+# fast); these mirror planner_config.SMOOTHING and 2 * panda.FINGER_MAX, and a test
+# keeps them equal.
+SMOOTHING = ("none", "spline", "kto")
+MAX_FINGER_WIDTH = 0.08
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -62,7 +54,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--finger-width",
         type=float,
         help=f"finger opening during the motion, both fingers together, m "
-        f"(0 to {2 * FINGER_MAX:g}; default {2 * FINGER_MAX:g}, fully open)",
+        f"(0 to {MAX_FINGER_WIDTH:g}; default {MAX_FINGER_WIDTH:g}, fully open)",
     )
     p.add_argument("--smoothing", choices=SMOOTHING, help="default: spline")
     p.add_argument("--no-timing", action="store_true", help="skip Toppra timing")
@@ -70,12 +62,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def parse_configuration(text: str, name: str) -> np.ndarray:
+def parse_configuration(text: str, name: str):
     """'home' or 7 comma-separated numbers -> (7,) rad.
 
     Raises:
         MalformedQueryError: wrong count, not a number, NaN or infinite.
     """
+    from w2s_drake.planning.planner import MalformedQueryError, as_configuration
+    from w2s_drake.robot.panda import Q_HOME
+
     text = text.strip()
     if text.lower() == "home":
         return Q_HOME.copy()
@@ -97,7 +92,10 @@ def parse_configuration(text: str, name: str) -> np.ndarray:
     return as_configuration(values, name)
 
 
-def _config(args: argparse.Namespace) -> PlannerConfig:
+def _config(args: argparse.Namespace):
+    from w2s_drake.fileio import load_yaml_typed
+    from w2s_drake.planning.planner_config import PlannerConfig
+
     config = PlannerConfig()
     if args.config:
         # Checked like any other PlannerConfig (load_yaml_typed runs __post_init__).
@@ -132,6 +130,16 @@ def _fail_input(args: argparse.Namespace, message: str) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from w2s_drake.planning.planner import (
+        MakePandaCollisionChecker,
+        MalformedQueryError,
+        plan,
+    )
+    from w2s_drake.scenes.scene_file import load_scene
+    from w2s_drake.scenes.spec import SceneSpecError
+
     # 1. Inputs: the query vectors, the planner settings and the scene.
     try:
         q_start = parse_configuration(args.start, "start")

@@ -13,7 +13,10 @@ import argparse
 import json
 
 from w2s_drake.datasets.episode import TASKS
-from w2s_drake.learning.policy_network import PRESET_NAMES
+
+# learning.policy_network.PRESET_NAMES (torch is imported only to train; a test
+# keeps the two equal).
+PRESET_NAMES = ("cpu", "paper")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

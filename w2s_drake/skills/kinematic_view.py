@@ -37,7 +37,7 @@ def skill_target(scene: sp.SceneSpec) -> sp.SceneObject:
         if scene.container is None:
             raise ValueError("a place scene needs a container")
         return scene.container
-    return scene.target
+    return scene.require_target("the skill's camera")
 
 
 def without_held_object(scene: sp.SceneSpec) -> sp.SceneSpec:

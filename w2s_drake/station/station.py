@@ -121,15 +121,16 @@ def video_camera(
 
 
 def action_video_camera(
-    p_WTarget, *, name: str = "video", distance: float = 0.85, **kw
+    p_WTarget, *, name: str = "video", distance: float = 1.0, **kw
 ) -> CameraConfig:
     """A scene camera framed on the action around a target at p_WTarget: from the
-    front and the robot's right of the target, 35 degrees up, ``distance`` m away,
-    aimed 8 cm above it (where the hand works); at 45 degrees of vertical field of
-    view a 10 cm object fills about a seventh of the frame's height."""
-    p_WT = np.asarray(p_WTarget, float) + [0.0, 0.0, 0.08]
+    front and the robot's right of the target, 25 degrees up, ``distance`` m away,
+    aimed 15 cm above it (the hand's approach and the lift stay in the frame); at
+    45 degrees of vertical field of view a 10 cm object fills about an eighth of the
+    frame's height."""
+    p_WT = np.asarray(p_WTarget, float) + [0.0, 0.0, 0.15]
     bearing = np.arctan2(p_WT[1], p_WT[0])
-    azimuth, elevation = bearing - np.deg2rad(50.0), np.deg2rad(35.0)
+    azimuth, elevation = bearing - np.deg2rad(50.0), np.deg2rad(25.0)
     direction = np.array(
         [
             np.cos(elevation) * np.cos(azimuth),
