@@ -55,7 +55,7 @@ def scene_from_yaml(
 def _check_placed(scene: SceneSpec) -> None:
     """Raises SceneSpecError for a free object at [0, 0, 0], the robot base: the
     pose a file gets when it leaves out X_WO (or the whole target)."""
-    fields = [("target", scene.target)]
+    fields = [] if scene.target is None else [("target", scene.target)]
     fields += [(f"obstacles[{i}]", o) for i, o in enumerate(scene.obstacles)]
     if scene.container is not None:
         fields.append(("container", scene.container))
