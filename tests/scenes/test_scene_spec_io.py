@@ -5,6 +5,7 @@ from __future__ import annotations
 import textwrap
 
 import pytest
+from pydrake.common.schema import Transform
 
 from w2s_drake.scenes import scene_file
 from w2s_drake.scenes import spec as sp
@@ -123,7 +124,12 @@ def test_a_mesh_path_under_home_reads_as_written_in_shipped_files(
 def test_every_shape_is_written_with_its_tag():
     scene = scene_file.scene_from_yaml(HAND_WRITTEN)
     scene.obstacles.append(
-        sp.SceneObject(name="crate", shape=sp.Box(size=[0.1, 0.2, 0.3]), mass=0.5)
+        sp.SceneObject(
+            name="crate",
+            shape=sp.Box(size=[0.1, 0.2, 0.3]),
+            X_WO=Transform(translation=[0.4, -0.3, 0.15]),
+            mass=0.5,
+        )
     )
     text = sp.scene_to_yaml(scene)
     # The target, the wall and the crate are boxes; the can a cylinder.
