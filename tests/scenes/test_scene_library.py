@@ -103,9 +103,11 @@ def test_prepare_library_warms_the_cache(tmp_path):
     from w2s_drake.scenes.decomposition import DecompositionConfig
 
     decomposition = DecompositionConfig(cache_dir=str(tmp_path))
-    count = lib.prepare_library(
+    prepared = lib.prepare_library(
         split="test", config=decomposition, only=["cone", "cube"]
     )
-    assert count == 4  # two categories, test indices 8 and 9
+    assert len(prepared) == 4  # two categories, test indices 8 and 9
+    assert set(prepared) == {f"{c}/{i}/0" for c in ("cone", "cube") for i in (8, 9)}
+    assert not any(m.fallback for m in prepared.values())
     paths = sorted((decomposition.cache_root() / "library").glob("v1_cone_*"))
     assert [p.name for p in paths] == ["v1_cone_8_0.obj", "v1_cone_9_0.obj"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses as dc
+import os
 import textwrap
 
 import numpy as np
@@ -95,17 +96,54 @@ def test_coacd_timeout_is_a_clear_error(cup_obj, tmp_path):
         prepare_mesh_file(cup_obj, config=config)
 
 
-def test_coacd_crash_is_a_clear_error(cup_obj, tmp_path, monkeypatch):
+def test_coacd_crash_is_a_clear_error_without_fallback(cup_obj, tmp_path, monkeypatch):
     # A worker that aborts the way coacd can (SIGABRT), on the worker's import path.
     (tmp_path / "crashing_worker.py").write_text("import os\nos.abort()\n")
     monkeypatch.setenv("PYTHONPATH", str(tmp_path))
-    config = dc.replace(_fresh(tmp_path), worker_module="crashing_worker")
+    config = dc.replace(
+        _fresh(tmp_path), worker_module="crashing_worker", fallback=False
+    )
     with pytest.raises(DecompositionError, match="killed by SIGABRT"):
         prepare_mesh_file(cup_obj, config=config)
     # Retried once with another seed, then remembered: the next call fails at once.
     (tmp_path / "crashing_worker.py").write_text("raise SystemExit(0)\n")
     with pytest.raises(DecompositionError, match="SIGABRT.*twice"):
         prepare_mesh_file(cup_obj, config=config)
+
+
+def test_a_mesh_coacd_crashes_on_falls_back_and_says_so(cup_obj, tmp_path, monkeypatch):
+    import trimesh
+
+    (tmp_path / "crashing_worker.py").write_text("import os\nos.abort()\n")
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))
+    config = dc.replace(_fresh(tmp_path), worker_module="crashing_worker")
+    # Every coacd setting crashes: the convex hull, recorded as such and cached.
+    prepared = prepare_mesh_file(cup_obj, config=config)
+    assert prepared.fallback.startswith("convex hull after: coacd was killed by")
+    assert "SIGABRT" in prepared.fallback and len(prepared.piece_paths) == 1
+    hull = trimesh.load(prepared.piece_paths[0], force="mesh")
+    cup = trimesh.load(cup_obj, force="mesh")
+    assert hull.volume == pytest.approx(cup.convex_hull.volume, rel=1e-3)
+    assert prepare_mesh_file(cup_obj, config=config).fallback == prepared.fallback
+
+
+def test_the_first_fallback_that_works_is_used(cup_obj, tmp_path, monkeypatch):
+    """coacd crashes with the configured settings (twice) but not with forced
+    manifold preprocessing, the first fallback: that decomposition is kept."""
+    (tmp_path / "picky_worker.py").write_text(
+        "import json, os, sys\n"
+        "from w2s_drake.scenes.coacd_worker import main\n"
+        "if json.loads(sys.argv[3]).get('preprocess_mode') != 'on':\n"
+        "    os.abort()\n"
+        "sys.exit(main(sys.argv[1:]))\n"
+    )
+    monkeypatch.setenv("PYTHONPATH", f"{tmp_path}:{os.environ.get('PYTHONPATH', '')}")
+    config = dc.replace(
+        _fresh(tmp_path), worker_module="picky_worker", max_convex_hull=4
+    )
+    prepared = prepare_mesh_file(cup_obj, config=config)
+    assert prepared.fallback.startswith("coacd forced manifold preprocessing")
+    assert prepared.decomposed and len(prepared.piece_paths) >= 2
 
 
 def _fresh(tmp_path):

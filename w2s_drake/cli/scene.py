@@ -79,8 +79,15 @@ def run(args: argparse.Namespace) -> int:
         from w2s_drake.scenes.library import prepare_library
 
         only = [c for c in args.categories.split(",") if c]
-        count = prepare_library(split=args.split, config=decomposition, only=only)
-        print(f"prepared {count} library instances in {decomposition.cache_root()}")
+        prepared = prepare_library(split=args.split, config=decomposition, only=only)
+        for source, mesh in prepared.items():
+            if mesh.fallback:
+                print(f"fallback {source}: {mesh.fallback}")
+        fallbacks = sum(bool(m.fallback) for m in prepared.values())
+        print(
+            f"prepared {len(prepared)} library instances in "
+            f"{decomposition.cache_root()} ({fallbacks} with a fallback decomposition)"
+        )
         return 0
     start = time.perf_counter()
     if args.input:

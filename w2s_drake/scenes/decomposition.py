@@ -12,6 +12,13 @@ content hash of the repaired mesh and the coacd parameters::
 
 The cache directory is ``DecompositionConfig.cache_dir``, else ``$W2S_DRAKE_CACHE``,
 else ``~/.cache/w2s_drake``.
+
+coacd aborts on a few meshes (SIGABRT, "unexpected code path was hit": some
+ring_stack instances). After a crash it is retried with another seed; after a second
+crash, unless ``DecompositionConfig.fallback`` is off, the mesh is decomposed with the
+FALLBACKS settings in turn (manifold preprocessing forced, then coarser), and as a
+last resort collided as its convex hull. The entry records which (``info.json``
+"fallback", ``PreparedMesh.fallback``), so a prepared mesh never fails at scene time.
 """
 
 from __future__ import annotations
@@ -63,6 +70,11 @@ class DecompositionConfig:
     cache_dir: str = ""
     # The module run as the worker process (tests substitute a crashing one).
     worker_module: str = "w2s_drake.scenes.coacd_worker"
+    # After coacd crashed twice: try FALLBACKS, then the convex hull (True), or
+    # raise DecompositionError (False). Not part of the cache key.
+    fallback: bool = True
+    # coacd's manifold preprocessing: "auto", "on" or "off".
+    preprocess_mode: str = "auto"
 
     def coacd_params(self) -> dict:
         """Keyword arguments for coacd.run_coacd."""
@@ -74,6 +86,11 @@ class DecompositionConfig:
             mcts_iterations=self.mcts_iterations,
             mcts_nodes=self.mcts_nodes,
             seed=self.seed,
+            **(
+                {}
+                if self.preprocess_mode == "auto"
+                else {"preprocess_mode": self.preprocess_mode}
+            ),
         )
 
     def cache_root(self) -> Path:
@@ -98,6 +115,8 @@ class PreparedMesh:
     decomposed: bool
     # Seconds the decomposition took when it was computed (0 for convex meshes).
     decomposition_s: float
+    # Empty, or what replaced coacd's decomposition after it crashed (FALLBACKS).
+    fallback: str = ""
 
 
 def prepare_mesh_file(
@@ -155,15 +174,25 @@ def prepare_mesh(
     if cached is not None:
         return cached
     crashed = _entry_dir(config, key).with_suffix(".crashed")
-    if crashed.is_file():  # coacd crashed on this mesh before: do not wait again
-        raise DecompositionError(crashed.read_text().strip())
     start = time.perf_counter()
+    fallback = ""
     if mesh.is_convex:
         pieces, decomposed = [mesh], False
+    elif crashed.is_file():  # coacd crashed on this mesh before: do not wait again
+        if not config.fallback:
+            raise DecompositionError(crashed.read_text().strip())
+        pieces, fallback = _fall_back(mesh, config, crashed.read_text().strip())
+        decomposed = True
     else:
-        pieces, decomposed = _run_coacd_retrying(mesh, config, crashed), True
+        try:
+            pieces = _run_coacd_retrying(mesh, config, crashed)
+        except DecompositionError as e:
+            if not config.fallback or "timed out" in str(e):
+                raise
+            pieces, fallback = _fall_back(mesh, config, str(e))
+        decomposed = True
     seconds = time.perf_counter() - start if decomposed else 0.0
-    _write_entry(config, key, mesh, pieces, seconds, decomposed)
+    _write_entry(config, key, mesh, pieces, seconds, decomposed, fallback)
     entry = _load_entry(config, key)
     assert entry is not None
     return entry
@@ -195,10 +224,33 @@ def _load_entry(config: DecompositionConfig, key: str) -> PreparedMesh | None:
         volume=float(info["volume"]),
         decomposed=bool(info["decomposed"]),
         decomposition_s=float(info["decomposition_s"]),
+        fallback=str(info.get("fallback", "")),
     )
 
 
-def _write_entry(config, key, mesh, pieces, seconds, decomposed) -> None:
+# What is tried, in order, after coacd crashed twice with the configured settings.
+FALLBACKS = (
+    ("forced manifold preprocessing", dict(preprocess_mode="on")),
+    (
+        "coarser settings",
+        dict(preprocess_mode="on", preprocess_resolution=50, threshold=0.1, seed=7),
+    ),
+)
+
+
+def _fall_back(mesh, config: DecompositionConfig, error: str):
+    """(pieces, what was used) after coacd crashed with ``error``: the FALLBACKS
+    settings in turn, else the mesh's convex hull."""
+    for name, changes in FALLBACKS:
+        try:
+            pieces = _run_coacd(mesh, dc.replace(config, **changes))
+        except DecompositionError:
+            continue
+        return pieces, f"coacd {name} ({len(pieces)} pieces) after: {error}"
+    return [mesh.convex_hull], f"convex hull after: {error}"
+
+
+def _write_entry(config, key, mesh, pieces, seconds, decomposed, fallback="") -> None:
     """Writes the entry into a temporary folder, then renames it into place."""
     folder = _entry_dir(config, key)
     folder.parent.mkdir(parents=True, exist_ok=True)
@@ -212,6 +264,7 @@ def _write_entry(config, key, mesh, pieces, seconds, decomposed) -> None:
             volume=float(mesh.volume),
             decomposed=decomposed,
             decomposition_s=seconds,
+            fallback=fallback,
         )
         (tmp / "info.json").write_text(json.dumps(info, indent=2))
         try:

@@ -24,7 +24,7 @@ from pydrake.common.schema import Transform
 
 from w2s_drake.fileio import atomic_write
 from w2s_drake.scenes import spec as sp
-from w2s_drake.scenes.decomposition import DecompositionConfig
+from w2s_drake.scenes.decomposition import DecompositionConfig, PreparedMesh
 from w2s_drake.scenes.mesh import repair_mesh, write_obj
 from w2s_drake.scenes.object_categories import CONTAINERS, GRASPABLE
 
@@ -235,8 +235,11 @@ def prepare_library(
     config: DecompositionConfig | None = None,
     seed: int = 0,
     only: list[str] | None = None,
-) -> int:
+) -> dict[str, PreparedMesh]:
     """Writes and decomposes every instance the generator may draw from ``split``.
+
+    An instance coacd crashes on gets a fallback decomposition (decomposition.py:
+    FALLBACKS, else its convex hull), which its PreparedMesh.fallback names.
 
     Args:
         split: "train", "val" or "test".
@@ -246,7 +249,7 @@ def prepare_library(
         only: Restrict to these categories.
 
     Returns:
-        The number of instances prepared.
+        The prepared meshes by instance source (``category/index/seed``).
     """
     from tqdm import tqdm
 
@@ -262,6 +265,9 @@ def prepare_library(
         for index in range(INSTANCES_PER_CATEGORY)
         if split_of(index) == split
     ]
+    prepared = {}
     for obj in tqdm(todo, desc=f"library {split}", unit="mesh"):
-        prepare_mesh_file(obj.obj_path(config), config=config, field=obj.source)
-    return len(todo)
+        prepared[obj.source] = prepare_mesh_file(
+            obj.obj_path(config), config=config, field=obj.source
+        )
+    return prepared
