@@ -98,7 +98,8 @@ def test_scene_oracle_rejects_an_ungraspable_target(tmp_path, monkeypatch):
     # 9 cm on every side: wider than the open hand.
     scene.target.shape.size = [0.09, 0.09, 0.09]
     scene.target.X_WO = Transform(RigidTransform([0.55, 0.05, 0.045]))
-    assert not grasp_oracle_completes(scene)
+    verdict = grasp_oracle_completes(scene)
+    assert not verdict and verdict.reason.startswith("no grasp at all")
     with pytest.raises(ValueError, match="grasp scene"):
         scene.task = "place"
         grasp_oracle_completes(scene)

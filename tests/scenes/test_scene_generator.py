@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import dataclasses as dc
 
 import numpy as np
@@ -12,6 +13,7 @@ from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.generator import (
     OBSTACLE_COUNTS,
     GenerationError,
+    OracleVerdict,
     generate_scene,
 )
 from w2s_drake.scenes.validation import validate_scene
@@ -92,6 +94,29 @@ def test_oracle_hook_rejects_scenes(generator_config):
     config = dc.replace(generator_config, max_attempts=2)
     with pytest.raises(GenerationError, match="the oracle failed"):
         generate_scene(env_type=1, seed=0, config=config, oracle=lambda s: False)
+
+
+def test_an_oracle_verdict_says_why_and_rejections_are_counted(generator_config):
+    verdicts = iter(
+        [OracleVerdict(False, "no reachable start"), OracleVerdict(True, "")]
+    )
+    rejections = collections.Counter({"left from before": 5})
+    generate_scene(
+        env_type=1,
+        seed=0,
+        config=generator_config,
+        oracle=lambda s: next(verdicts),
+        rejections=rejections,
+    )
+    assert rejections == {"the oracle failed in the scene: no reachable start": 1}
+    config = dc.replace(generator_config, max_attempts=2)
+    with pytest.raises(GenerationError, match=r"scene: no grasp at all \(2x\)"):
+        generate_scene(
+            env_type=1,
+            seed=0,
+            config=config,
+            oracle=lambda s: OracleVerdict(False, "no grasp at all"),
+        )
 
 
 def test_impossible_placement_gives_up_with_a_clear_message(generator_config):

@@ -19,6 +19,7 @@ GROUPS = {
     "perception": "w2s_drake.station.benchmarks:run_perception",
     "station": "w2s_drake.station.benchmarks",
     "scenes": "w2s_drake.scenes.benchmarks",
+    "scene_oracle": "w2s_drake.oracles.benchmarks",
     "planning": "w2s_drake.planning.benchmarks",
     "skills": "w2s_drake.datasets.benchmarks",
     "bc": "w2s_drake.skills.benchmarks",

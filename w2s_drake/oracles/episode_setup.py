@@ -145,11 +145,16 @@ def oracle_diff_ik() -> TcpDiffIk:
     return TcpDiffIk(plant=robot.plant(), model=model, dt=1 / 30, velocity_scale=0.5)
 
 
-def oracle_reaches(diff_ik, policy, q0, *, limit_margin: float | None = None) -> bool:
+def oracle_reaches(
+    diff_ik, policy, q0, *, limit_margin: float | None = None, path=None
+) -> bool:
     """True if the oracle ``policy``, run kinematically from q0, gets to its gripper
     action (its straight-line path does not run into a joint limit); with
-    ``limit_margin``, also only if it ends that many rad inside every joint limit."""
-    reached, q = kinematic_dry_run(diff_ik=diff_ik, policy=policy, q0=q0, max_steps=200)
+    ``limit_margin``, also only if it ends that many rad inside every joint limit.
+    With ``path`` (a list), the joint angles of every step are appended to it."""
+    reached, q = kinematic_dry_run(
+        diff_ik=diff_ik, policy=policy, q0=q0, max_steps=200, path=path
+    )
     if not reached or limit_margin is None:
         return reached
     m = limit_margin

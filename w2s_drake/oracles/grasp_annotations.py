@@ -76,15 +76,32 @@ def _hand_boxes(width: float) -> list[tuple[np.ndarray, np.ndarray]]:
     ]
 
 
-def hand_hits_points(points_G: np.ndarray, width: float, sweep: float = 0.0) -> bool:
-    """True if any point lies in the hand at ``width``, swept by ``sweep`` along -z."""
+def hand_hits_points(
+    points_G: np.ndarray, width: float, sweep: float = 0.0, margin: float = 0.0
+) -> bool:
+    """True if any point lies in the hand at ``width``, swept by ``sweep`` along -z,
+    its boxes grown by ``margin`` on every side."""
     for centre, half in _hand_boxes(width):
-        lo = centre - half - [0, 0, sweep]
-        hi = centre + half
+        lo = centre - half - margin - [0, 0, sweep]
+        hi = centre + half + margin
         inside = np.all((points_G >= lo) & (points_G <= hi), axis=1)
         if inside.any():
             return True
     return False
+
+
+def hand_clears_object(
+    points_G: np.ndarray, width: float, config: GraspSamplerConfig
+) -> bool:
+    """True if the hand, opened a little wider than the grasp's ``width``, clears
+    the object's surface points (in the grasp frame G) all the way in from the
+    pre-grasp, except between the pads, where the object is."""
+    open_width = min(width + 2 * config.clearance + 0.01, 2 * panda.FINGER_MAX)
+    pads = np.abs(points_G[:, 1]) < open_width / 2
+    return not (
+        hand_hits_points(points_G[~pads], open_width, sweep=config.pregrasp_distance)
+        or hand_hits_points(points_G, open_width, sweep=0.0)
+    )
 
 
 def _frame(y: np.ndarray, z_seed: np.ndarray, centre: np.ndarray) -> np.ndarray:
@@ -138,13 +155,7 @@ def sample_antipodal_grasps(
             z = np.cos(angle) * base[:3, 2] + np.sin(angle) * base[:3, 0]
             X_OG = _frame(axis, z, centre)
             points_G = (surface - X_OG[:3, 3]) @ X_OG[:3, :3]
-            open_width = min(width + 2 * config.clearance + 0.01, 2 * panda.FINGER_MAX)
-            # The hand must clear the object all the way from the pre-grasp, except
-            # between the pads, where the object is.
-            pads = np.abs(points_G[:, 1]) < open_width / 2
-            if hand_hits_points(
-                points_G[~pads], open_width, sweep=config.pregrasp_distance
-            ) or hand_hits_points(points_G, open_width, sweep=0.0):
+            if not hand_clears_object(points_G, width, config):
                 continue
             grasps.append(
                 Grasp(X_OG=tuple(map(tuple, X_OG)), width=float(width), quality=quality)

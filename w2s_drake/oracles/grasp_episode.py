@@ -1,9 +1,11 @@
 """The grasp oracle's episode: a library target alone on the table, a physically
 validated grasp chosen first, a start behind its pre-grasp, the scripted expert run
 through the skill execution; and ``grasp_oracle_completes``, the scene generator's
-oracle check for a cluttered grasp scene.
+oracle check for a grasp scene of any env type (its grasps and starts come through
+the structure's open side: scene_grasps.py).
 """
 
+import collections
 import hashlib
 import time
 
@@ -27,6 +29,19 @@ from w2s_drake.oracles.grasp_validation import (
     PREGRASP,
     GraspValidityCache,
     iter_valid_grasps,
+    validate_grasp_in_station,
+)
+from w2s_drake.oracles.scene_grasps import (
+    MIN_RISE,
+    ArmClearance,
+    SceneCheckConfig,
+    headroom,
+    order_scene_grasps,
+    scene_grasp_candidates,
+    scene_start,
+    scene_surface_points,
+    support_scene,
+    target_surface_points,
 )
 from w2s_drake.oracles.waypoint_oracle import (
     WaypointOracle,
@@ -37,6 +52,7 @@ from w2s_drake.robot import panda
 from w2s_drake.scenes import library as lib
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.decomposition import DecompositionConfig
+from w2s_drake.scenes.generator import OracleVerdict
 from w2s_drake.scenes.mesh import mesh_hash
 from w2s_drake.skills.skill_episode import execute_skill_episode
 from w2s_drake.skills.start_pose import (
@@ -139,33 +155,101 @@ def _approach_start(rng, robot, model, X_WG, p_WT, diff_ik, config):
 
 
 def grasp_oracle_completes(
-    scene: sp.SceneSpec, config: RolloutConfig | None = None
-) -> bool:
-    """True if the grasp oracle grasps and lifts the scene's target without any
-    collision, from a start behind the pre-grasp of its preferred grasp, as in the
-    demonstrations (start_pose.approach_start_pose). The scene generator's oracle
-    hook (``generate_scene(oracle=grasp_oracle_completes)``): the oracle ignores
+    scene: sp.SceneSpec,
+    config: RolloutConfig | None = None,
+    check: SceneCheckConfig | None = None,
+) -> OracleVerdict:
+    """Whether the grasp oracle grasps and lifts the scene's target without any
+    collision; the scene generator's oracle hook
+    (``generate_scene(oracle=grasp_oracle_completes)``). The oracle ignores
     obstacles, so a scene it completes is one a converged skill can.
+
+    Every annotated grasp whose approach comes through the structure's open side
+    (from above down to horizontal, from any side: scene_grasps) is a candidate, in
+    order of cost; for each in turn, up to the budgets of ``check``, a start is
+    looked for behind its pre-grasp (start_pose.approach_start_pose, on a hand path
+    clear of the scene), the grasp is validated in physics (reach, close, lift,
+    shake, on the target and its support alone), and the oracle is run from the
+    start in the whole scene. The verdict is truthy iff a run succeeded; otherwise
+    its reason names the step that failed: no grasp at all, no grasp through the
+    open side, no reachable start, none survived physics validation, or the oracle
+    run failed (and why).
     """
     if scene.task != "grasp":
         raise ValueError(
             f"grasp_oracle_completes needs a grasp scene, got {scene.task!r}"
         )
     config = config or RolloutConfig()
+    check = check or SceneCheckConfig()
     rng = np.random.default_rng([scene.seed, 0x0AC1E])
     decomposition = DecompositionConfig()
     cache = decomposition.cache_root()
     mesh = target_mesh(scene.target)
     source = scene.target.source or f"mesh_{mesh_hash(mesh)[:16]}"
     grasps = load_or_sample_grasps(mesh=mesh, source=source, cache_root=cache)
+    if not grasps:
+        return OracleVerdict(False, "no grasp at all (no antipodal grasp fits)")
     X_WO = scene.target.X_WO.GetDeterministicValue()
-    # Validated in this very scene (clutter included), cached under its own key.
-    scene_key = hashlib.sha256(sp.scene_to_yaml(scene).encode()).hexdigest()[:16]
-    validity = GraspValidityCache(cache, f"{source}@scene_{scene_key}")
-    candidates = world_grasps(grasps, X_WO)
-    found = _grasp_and_start(rng, scene, candidates, grasps, mesh, validity, config)
-    if found is not None:
-        X_WG, q0 = found
+    points_W = scene_surface_points(scene, decomposition)
+    target_points_O = target_surface_points(mesh)
+    room = headroom((X_WO @ target_points_O.T).T, points_W)
+    if room < MIN_RISE:
+        return OracleVerdict(
+            False, f"no room to lift the target ({room * 100:.1f} cm above it)"
+        )
+    candidates = scene_grasp_candidates(
+        grasps, X_WO, points_W, target_points_O, pregrasp=PREGRASP
+    )
+    if not candidates:
+        return OracleVerdict(
+            False,
+            f"no grasp through the open side (none of {len(grasps)} leaves the open"
+            " hand clear of the scene)",
+        )
+    robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+    p_WCom = X_WO @ mesh.center_mass
+    X_WNominal = RigidTransform(
+        _home_tcp_rotation(robot, model), p_WCom + [0.0, 0.0, 0.3]
+    )
+    ordered = order_scene_grasps(candidates, p_WCom=p_WCom, X_WNominal=X_WNominal)
+    # Validated on the target and its support alone, cached under their own key.
+    support = support_scene(scene, decomposition)
+    key = hashlib.sha256(sp.scene_to_yaml(support).encode()).hexdigest()[:16]
+    validity = GraspValidityCache(cache, f"{source}@support_{key}")
+    diff_ik = oracle_diff_ik()
+    clearance = ArmClearance(robot, model, scene.target.name)
+    with_start = validations = 0
+    start_failures: collections.Counter[str] = collections.Counter()
+    failures: collections.Counter[str] = collections.Counter()
+    for grasp in ordered[: check.max_grasps]:
+        X_WG = grasp.X_WG
+        q0 = scene_start(
+            rng,
+            robot,
+            model,
+            grasp,
+            points_W,
+            p_WCom,
+            clearance=clearance,
+            diff_ik=diff_ik,
+            config=config.oracle,
+            check=check,
+            failures=start_failures,
+        )
+        if q0 is None:
+            continue
+        with_start += 1
+        known = validity.get(grasp.key)
+        if known is None:
+            if validations >= check.max_validations:
+                break
+            validations += 1
+            known = validate_grasp_in_station(
+                support, X_WG, width=grasp.width, closed_loop=False
+            )
+            validity.put(grasp.key, *known)
+        if not known[0]:
+            continue
         record = execute_skill_episode(
             spec=EpisodeSpec(task="grasp", index=0, seed=scene.seed),
             scene=scene,
@@ -174,8 +258,26 @@ def grasp_oracle_completes(
             object_source=source,
             timings={},
         )
-        return record.success and not record.collision
-    return False
+        if record.success and not record.collision:
+            return OracleVerdict(True)
+        failures[record.failure_reason] += 1
+        if sum(failures.values()) >= check.max_oracle_runs:
+            break
+    if failures:
+        runs = sum(failures.values())
+        why = failures.most_common(1)[0][0]
+        return OracleVerdict(False, f"the oracle run failed ({runs}x): {why}")
+    if with_start:
+        return OracleVerdict(
+            False,
+            f"none of {with_start} open-side grasps with a start survived physics"
+            " validation",
+        )
+    why = start_failures.most_common(1)[0][0] if start_failures else "none tried"
+    return OracleVerdict(
+        False,
+        f"no reachable start behind any open-side grasp (mostly: {why})",
+    )
 
 
 def run_grasp_oracle_episode(

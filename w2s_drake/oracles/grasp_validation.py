@@ -39,9 +39,10 @@ VALIDATION_VERSION = 3
 
 
 def validate_grasp_in_station(
-    scene: sp.SceneSpec, X_WG: RigidTransform, *, width: float
+    scene: sp.SceneSpec, X_WG: RigidTransform, *, width: float, closed_loop=True
 ) -> tuple[bool, str]:
-    """Runs reach-close-lift-shake on the scene's target; (valid, reason)."""
+    """Runs reach-close-lift-shake on the scene's target, then (if ``closed_loop``)
+    the grasp oracle from the pre-grasp; (valid, reason)."""
     robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
     X_WPre = X_WG @ RigidTransform([0, 0, -PREGRASP])
     try:
@@ -86,6 +87,8 @@ def validate_grasp_in_station(
     z1 = body.EvalPoseInWorld(plant_context).translation()[2]
     if z1 < z0 + 0.05:
         return False, f"object not held after the shake (lifted {z1 - z0:.3f} m)"
+    if not closed_loop:
+        return True, ""
     return _closed_loop_check(scene, X_WG, q_pre)
 
 
@@ -117,11 +120,11 @@ class GraspValidityCache:
         self.path = cache_root / "grasps" / f"{version}_{name}_valid.json"
         self._data = json.loads(self.path.read_text()) if self.path.is_file() else {}
 
-    def get(self, index: int):
+    def get(self, index: int | str):
         value = self._data.get(str(index))
         return None if value is None else (bool(value[0]), str(value[1]))
 
-    def put(self, index: int, valid: bool, reason: str) -> None:
+    def put(self, index: int | str, valid: bool, reason: str) -> None:
         self._data[str(index)] = [valid, reason]
         # Re-read and merge, so parallel workers on the same object lose nothing.
         if self.path.is_file():

@@ -12,7 +12,8 @@ config. One attempt:
 4. let everything settle briefly under gravity (SAP); the payload must stay put;
 5. check the robot at home clears the scene and the Panda reaches the payload from
    the structure's open side without collision (reachability.py);
-6. ask the oracle, if one is given, whether it completes the task in the scene.
+6. ask the oracle, if one is given, whether it completes the task in the scene (its
+   OracleVerdict says why not).
 
 A failed attempt is retried, up to ``max_attempts``; then GenerationError says why.
 """
@@ -52,9 +53,26 @@ OBSTACLE_COUNTS = {1: (1, 3), 2: (4, 10), 3: (1, 4), 4: (1, 4), 5: (0, 3), 6: (0
 # The band of the table the robot works in: distance of objects from the base, m.
 WORKSPACE_RADIUS = (0.25, 0.8)
 
+
+@dc.dataclass(frozen=True)
+class OracleVerdict:
+    """What an oracle check says about a scene: completed or not, and why not.
+
+    Truthy iff ``completed``, so a verdict reads like the bool older hooks return.
+    """
+
+    completed: bool
+    # Which step failed (empty when completed).
+    reason: str = ""
+
+    def __bool__(self) -> bool:
+        return self.completed
+
+
 # An oracle gets a generated scene and says whether it completes the task without
-# collision (the oracle arrives in its own issue).
-Oracle = Callable[[sp.SceneSpec], bool]
+# collision: a bool, or an OracleVerdict that also says why not (the generator's
+# rejection reasons then name the failed step).
+Oracle = Callable[[sp.SceneSpec], "bool | OracleVerdict"]
 
 
 class GenerationError(sp.SceneSpecError):
@@ -130,6 +148,7 @@ def generate_scene(
     task: str = "grasp",
     config: GeneratorConfig | None = None,
     oracle: Oracle | None = None,
+    rejections: collections.Counter[str] | None = None,
 ) -> sp.SceneSpec:
     """Generates a valid scene of ``env_type`` (see the module docstring).
 
@@ -138,7 +157,9 @@ def generate_scene(
         seed: The scene seed; the same arguments give the same scene.
         task: "grasp" or "place".
         config: Generation parameters.
-        oracle: Optional; a scene is kept only if ``oracle(scene)`` is True.
+        oracle: Optional; a scene is kept only if ``oracle(scene)`` is truthy.
+        rejections: Optional; counts the reasons of this call's rejected attempts
+            (the attempts made are their total plus one on success).
 
     Raises:
         SceneSpecError: an unknown env type or task.
@@ -160,12 +181,20 @@ def generate_scene(
         if path:
             prepare_mesh_file(path, config=config.decomposition, field=field)
     rng = np.random.default_rng([seed, env_type, sp.TASKS.index(task)])
-    reasons: collections.Counter[str] = collections.Counter()
+    reasons: collections.Counter[str] = (
+        rejections if rejections is not None else collections.Counter()
+    )
+    reasons.clear()
     for _ in range(config.max_attempts):
         try:
             scene = _attempt(env_type, seed, task, config, rng)
-            if oracle is not None and not oracle(scene):
-                raise _RejectedError("the oracle failed in the scene")
+            if oracle is not None:
+                verdict = oracle(scene)
+                if not verdict:
+                    why = getattr(verdict, "reason", "")
+                    raise _RejectedError(
+                        "the oracle failed in the scene" + (f": {why}" if why else "")
+                    )
             return scene
         except _RejectedError as e:
             reasons[str(e)] += 1

@@ -25,6 +25,10 @@ from w2s_drake.scenes import spec as sp
 STRUCTURE_RGBA = [0.82, 0.78, 0.7, 1.0]
 # Thickness of boards and panels, m.
 BOARD = 0.02
+# A cubby is at least this wide inside, with at least this much room above the
+# payload, m (the hand must fit in and lift; see _cubby).
+CUBBY_MIN_WIDTH = 0.26
+CUBBY_MIN_HEADROOM = 0.13
 
 
 @dc.dataclass(frozen=True)
@@ -261,6 +265,10 @@ def _cubby(rng, X_WS, *, r, h, dense):
     z = rng.uniform(0.0, 0.15)  # top of the bottom board (0: the table itself)
     width, depth = 2 * r + rng.uniform(0.14, 0.26), 2 * r + rng.uniform(0.1, 0.18)
     height = h + rng.uniform(0.1, 0.18)
+    # Room for the Panda's hand (20 cm across the fingers, its wrist camera 7 cm
+    # above the grasp) to come in from the open side and lift the target.
+    width = max(width, CUBBY_MIN_WIDTH)
+    height = max(height, h + CUBBY_MIN_HEADROOM)
     top = z + height
     support = "table"
     parts = [

@@ -185,15 +185,23 @@ class TcpDiffIk:
 
 
 def kinematic_dry_run(
-    *, diff_ik: TcpDiffIk, policy: SkillPolicy, q0: np.ndarray, max_steps: int
+    *,
+    diff_ik: TcpDiffIk,
+    policy: SkillPolicy,
+    q0: np.ndarray,
+    max_steps: int,
+    path: list | None = None,
 ) -> tuple[bool, np.ndarray]:
     """Runs a policy that ignores the clouds (an oracle) with perfect joint tracking
     and no physics; (reached its gripper action, final q). Tens of milliseconds: used
-    to pick oracle goals the arm can reach from q0 without running into a limit."""
+    to pick oracle goals the arm can reach from q0 without running into a limit.
+    With ``path``, every step's q is appended to it."""
     q, v = np.asarray(q0, float).copy(), np.zeros(7)
     memory = policy.initial_memory()
     empty = np.zeros((0, 3), np.float32)
     for step in range(max_steps):
+        if path is not None:
+            path.append(q.copy())
         X_WE = diff_ik.tcp_pose(q)
         a, logit, memory = policy.act(Observation(empty, 0, X_WE, step), memory)
         if logit > 0:
