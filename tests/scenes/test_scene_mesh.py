@@ -90,10 +90,13 @@ def test_decomposition_is_cached_by_content(cup_obj, decomposition, tmp_path):
     assert again.key == first.key and again.piece_paths == first.piece_paths
 
 
-def test_coacd_timeout_is_a_clear_error(cup_obj, tmp_path):
-    config = dc.replace(_fresh(tmp_path), timeout_s=0.05)
+def test_coacd_timeout_is_a_clear_error_or_a_hull(cup_obj, tmp_path):
+    config = dc.replace(_fresh(tmp_path), timeout_s=0.05, fallback=False)
     with pytest.raises(DecompositionError, match="timed out after 0.05 s"):
         prepare_mesh_file(cup_obj, config=config)
+    # With the fallback the coarser settings time out too: the convex hull.
+    prepared = prepare_mesh_file(cup_obj, config=dc.replace(config, fallback=True))
+    assert prepared.fallback.startswith("convex hull after: coacd timed out")
 
 
 def test_coacd_crash_is_a_clear_error_without_fallback(cup_obj, tmp_path, monkeypatch):

@@ -17,8 +17,10 @@ coacd aborts on a few meshes (SIGABRT, "unexpected code path was hit": some
 ring_stack instances). After a crash it is retried with another seed; after a second
 crash, unless ``DecompositionConfig.fallback`` is off, the mesh is decomposed with the
 FALLBACKS settings in turn (manifold preprocessing forced, then coarser), and as a
-last resort collided as its convex hull. The entry records which (``info.json``
-"fallback", ``PreparedMesh.fallback``), so a prepared mesh never fails at scene time.
+last resort collided as its convex hull. A timeout (a loaded machine) goes straight
+to the coarser settings, which are faster, then the hull. The entry records which
+(``info.json`` "fallback", ``PreparedMesh.fallback``), so a prepared mesh never fails
+at scene time; delete the entry to decompose it afresh.
 """
 
 from __future__ import annotations
@@ -187,7 +189,7 @@ def prepare_mesh(
         try:
             pieces = _run_coacd_retrying(mesh, config, crashed)
         except DecompositionError as e:
-            if not config.fallback or "timed out" in str(e):
+            if not config.fallback:
                 raise
             pieces, fallback = _fall_back(mesh, config, str(e))
         decomposed = True
@@ -239,9 +241,13 @@ FALLBACKS = (
 
 
 def _fall_back(mesh, config: DecompositionConfig, error: str):
-    """(pieces, what was used) after coacd crashed with ``error``: the FALLBACKS
-    settings in turn, else the mesh's convex hull."""
+    """(pieces, what was used) after coacd crashed or timed out with ``error``: the
+    FALLBACKS settings in turn (after a timeout only the coarser, faster ones), else
+    the mesh's convex hull."""
+    timed_out = "timed out" in error
     for name, changes in FALLBACKS:
+        if timed_out and name != "coarser settings":
+            continue
         try:
             pieces = _run_coacd(mesh, dc.replace(config, **changes))
         except DecompositionError:
