@@ -148,3 +148,26 @@ def test_a_decomposition_error_names_the_mesh(tmp_path, monkeypatch):
     config = dec.DecompositionConfig(cache_dir=str(tmp_path / "cache"))
     with pytest.raises(dec.DecompositionError, match="^ring_stack/0/0: coacd"):
         dec.prepare_mesh_file(path, config=config, field="ring_stack/0/0")
+
+
+@pytest.mark.slow
+def test_an_oracle_validated_cubby_grasp_scene_is_generated():
+    """A cubby (env type 6) grasp scene that the oracle completes: the way in is
+    through the open side, from a start behind the grasp's pre-grasp."""
+    import collections
+
+    from w2s_drake.scenes.generator import generate_scene
+
+    rejections = collections.Counter()
+    scene = generate_scene(
+        env_type=6,
+        seed=1,
+        task="grasp",
+        oracle=grasp_oracle_completes,
+        rejections=rejections,
+    )
+    assert scene.env_type == 6
+    assert {"cubby_top", "cubby_back"} <= {p.name for p in scene.structure}
+    # Every rejection says why; the verdict in the kept scene is reproducible.
+    assert all(why for why in rejections)
+    assert grasp_oracle_completes(scene)

@@ -221,9 +221,12 @@ def grasp_oracle_completes(
     with_start = validations = 0
     start_failures: collections.Counter[str] = collections.Counter()
     failures: collections.Counter[str] = collections.Counter()
-    for grasp in ordered[: check.max_grasps]:
+    searched = 0
+    for grasp in ordered:
+        if searched >= check.max_grasps:
+            break
         X_WG = grasp.X_WG
-        q0 = scene_start(
+        q0, tried = scene_start(
             rng,
             robot,
             model,
@@ -236,6 +239,7 @@ def grasp_oracle_completes(
             check=check,
             failures=start_failures,
         )
+        searched += tried
         if q0 is None:
             continue
         with_start += 1

@@ -319,8 +319,9 @@ class SceneCheckConfig:
     then at most ``max_start_iks`` IK solves), then validated in physics, then run.
     """
 
-    # Grasps searched for a start, at most.
-    max_grasps: int = 24
+    # Grasps searched for a start with IK, at most (those with no start pose that
+    # passes the cheap checks do not count).
+    max_grasps: int = 16
     # Start poses drawn per grasp, and of those, IK solves (with collisions) at most.
     start_draws: int = 40
     max_start_iks: int = 4
@@ -383,12 +384,14 @@ def scene_start(
     config: OracleConfig,
     check: SceneCheckConfig,
     failures: collections.Counter | None = None,
-) -> np.ndarray | None:
-    """Joint angles of a start behind ``grasp`` (scene_start_poses): IK (without
-    collisions, then the arm checked 1 cm clear of the scene), from which the
-    oracle's kinematic dry run gets to the grasp 0.1 rad inside the joint limits
-    and lifts it LIFT, the arm clear of everything but the target all the way; None
-    if no draw gives one. ``failures`` counts why draws were dropped."""
+) -> tuple[np.ndarray | None, bool]:
+    """(q, searched): the joint angles of a start behind ``grasp``
+    (scene_start_poses): IK (without collisions, then the arm checked 1 cm clear of
+    the scene), from which the oracle's kinematic dry run gets to the grasp 0.1 rad
+    inside the joint limits and lifts it LIFT, the arm clear of everything but the
+    target all the way; None if no draw gives one. ``searched`` is False when no
+    drawn pose passed the cheap checks (no IK was tried). ``failures`` counts why
+    draws were dropped."""
     failures = failures if failures is not None else collections.Counter()
     X_WG = grasp.X_WG
     policy = WaypointOracle(grasp_waypoints(X_WG, PREGRASP), config)
@@ -397,9 +400,11 @@ def scene_start(
     poses = scene_start_poses(
         rng, X_WG, points_W, p_WT, pregrasp=PREGRASP, tries=check.start_draws
     )
-    tried = 0
-    for X_WE in itertools.islice(poses, check.max_start_iks):
-        tried += 1
+    poses = list(itertools.islice(poses, check.max_start_iks))
+    if not poses:
+        failures["no start pose sees the target on a clear hand path"] += 1
+        return None, False
+    for X_WE in poses:
         q = start_ik(robot, model, X_WE)
         if q is None:
             failures["no IK solution at the start"] += 1
@@ -415,11 +420,9 @@ def scene_start(
             failures["the lift runs into a joint limit"] += 1
             continue
         if all(clearance.clear(p) for p in path[:: check.path_stride]):
-            return q
+            return q, True
         failures["the arm collides on the way in or up"] += 1
-    if not tried:
-        failures["no start pose sees the target on a clear hand path"] += 1
-    return None
+    return None, True
 
 
 def headroom(target_points_W: np.ndarray, points_W: np.ndarray) -> float:

@@ -25,10 +25,18 @@ from w2s_drake.scenes import spec as sp
 STRUCTURE_RGBA = [0.82, 0.78, 0.7, 1.0]
 # Thickness of boards and panels, m.
 BOARD = 0.02
-# A cubby is at least this wide inside, with at least this much room above the
-# payload, m (the hand must fit in and lift; see _cubby).
-CUBBY_MIN_WIDTH = 0.26
-CUBBY_MIN_HEADROOM = 0.13
+# Room above the payload under a shelf's upper board or a cubby's top, m. The hand
+# reaches 7 cm above a horizontal grasp (its wrist camera; more on a tilted one) and
+# the grasp skill lifts it 10 cm after closing: with the former 10-20 cm (shelf
+# 12-20) the oracle found no way in and out for most low targets (docs/scenes.md).
+HEADROOM = (0.17, 0.25)
+# A cubby is 14-26 cm wider inside than the payload or the hand (HAND_SPAN across
+# the fingers), whichever is wider, and the payload's centre at least
+# HAND_HALF_SPAN from its sides: swept back from a grasp whose approach is 20
+# degrees off the cubby's axis the hand spans 15 cm to either side (the payload's
+# yaw, and so its grasps', is random).
+HAND_SPAN = 0.2
+HAND_HALF_SPAN = 0.15
 
 
 @dc.dataclass(frozen=True)
@@ -217,7 +225,7 @@ def _box(rng, X_WS, *, r, h, dense):
 def _shelf(rng, X_WS, *, r, h, dense):
     z = rng.uniform(0.04, 0.2)  # top of the lower board
     depth, width = 2 * r + rng.uniform(0.12, 0.2), rng.uniform(0.4, 0.65)
-    headroom = h + rng.uniform(0.12, 0.2)
+    headroom = h + rng.uniform(*HEADROOM)
     top = z + headroom  # underside of the upper board
     parts = [
         _part("shelf_board", [depth, width, BOARD], [0, 0, z - BOARD / 2], X_WS),
@@ -263,12 +271,10 @@ def _shelf(rng, X_WS, *, r, h, dense):
 
 def _cubby(rng, X_WS, *, r, h, dense):
     z = rng.uniform(0.0, 0.15)  # top of the bottom board (0: the table itself)
-    width, depth = 2 * r + rng.uniform(0.14, 0.26), 2 * r + rng.uniform(0.1, 0.18)
-    height = h + rng.uniform(0.1, 0.18)
-    # Room for the Panda's hand (20 cm across the fingers, its wrist camera 7 cm
-    # above the grasp) to come in from the open side and lift the target.
-    width = max(width, CUBBY_MIN_WIDTH)
-    height = max(height, h + CUBBY_MIN_HEADROOM)
+    # As wide as the payload or the hand, whichever is wider, and some.
+    width = max(2 * r, HAND_SPAN) + rng.uniform(0.14, 0.26)
+    depth = 2 * r + rng.uniform(0.1, 0.18)
+    height = h + rng.uniform(*HEADROOM)
     top = z + height
     support = "table"
     parts = [
@@ -303,9 +309,11 @@ def _cubby(rng, X_WS, *, r, h, dense):
     inside = Region(
         x=(-depth / 2, depth / 2), y=(-width / 2, width / 2), z=z, support=support
     )
+    # The payload's centre leaves room for the hand on both sides of it.
+    side = max(width / 2 - HAND_HALF_SPAN, 0.0)
     payload = Region(
         x=(-depth / 2 + r + 0.02, depth / 2 - r - 0.01),
-        y=(-width / 2 + r + 0.02, width / 2 - r - 0.02),
+        y=(max(-width / 2 + r + 0.02, -side), min(width / 2 - r - 0.02, side)),
         z=z,
         support=support,
         contain=False,
