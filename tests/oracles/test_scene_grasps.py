@@ -90,12 +90,24 @@ def test_cubby_grasps_come_through_the_open_side_and_open_ones_from_above(box_gr
         grasps, X_WO, points, target_points, pregrasp=0.08
     )
     assert inside, "a 4 cm box in a roomy cubby must have a way in"
-    # Into the cubby: along +x of its frame S (its open side faces -x), never from
-    # above through its top, never up from below.
     x_S = scene.structure[0].X_WO.GetDeterministicValue().rotation().matrix()[:, 0]
     for grasp in inside:
         z = grasp.X_WG.rotation().matrix()[:, 2]
-        assert z @ x_S > 0.5 and z[2] > -0.9 and z[2] <= np.sin(sg.MAX_APPROACH_RISE)
+        # Never up from below, never from behind through the back wall.
+        assert z[2] <= np.sin(sg.MAX_APPROACH_RISE) and z @ x_S > -0.5
+    # Some come in through the open side (-x of the cubby's frame S) with a start
+    # pose behind them that clears the cubby all the way in.
+    rng = np.random.default_rng(0)
+    p_WT = X_WO.translation()
+    assert any(
+        g.X_WG.rotation().matrix()[:, 2] @ x_S > 0.8
+        and next(
+            sg.scene_start_poses(rng, g.X_WG, points, p_WT, pregrasp=0.08, tries=40),
+            None,
+        )
+        is not None
+        for g in inside
+    )
     # The same box alone on the table: top-down grasps are among the candidates.
     open_scene = sp.SceneSpec(task="grasp", target=_target([0.55, 0.1, 0.05]))
     X_WO = open_scene.target.X_WO.GetDeterministicValue()

@@ -25,6 +25,7 @@ import numpy as np
 import trimesh
 from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RotationMatrix
+from scipy.spatial import cKDTree
 
 from w2s_drake.oracles.episode_setup import oracle_reaches, start_ik
 from w2s_drake.oracles.grasp_annotations import (
@@ -131,9 +132,9 @@ def scene_surface_points(
     scene: sp.SceneSpec,
     decomposition: DecompositionConfig | None = None,
     spacing: float = SURFACE_SPACING,
-) -> np.ndarray:
-    """Points (N x 3, world) on everything near the target that the hand must not
-    touch: the structure, the obstacles, the container, the table top."""
+) -> "ScenePoints":
+    """Points on everything near the target that the hand must not touch: the
+    structure, the obstacles, the container, the table top."""
     p_WT = scene.target.X_WO.GetDeterministicValue().translation()
     others = [*scene.structure, *scene.obstacles]
     if scene.container is not None:
@@ -149,7 +150,7 @@ def scene_surface_points(
     )
     clouds.append(table[np.hypot(gx.ravel(), gy.ravel()) <= TABLE_RADIUS])
     points = np.vstack(clouds)
-    return points[np.linalg.norm(points - p_WT, axis=1) <= NEAR]
+    return ScenePoints(points[np.linalg.norm(points - p_WT, axis=1) <= NEAR])
 
 
 # The wrist camera's housing on the hand, beside the palm on +x of G (panda.urdf:
@@ -158,8 +159,28 @@ _CAMERA_CENTER = np.array([0.055, 0.0, 0.035 - 0.1034])
 _CAMERA_HALF = np.array([0.0125, 0.045, 0.0125])
 
 
+# Every point of the open hand (camera housing included) is within this distance
+# of the TCP, before any sweep, m.
+HAND_REACH = 0.2
+
+
+class ScenePoints:
+    """Surface points (N x 3, world) with a k-d tree, so that a hand check only
+    looks at those near the hand."""
+
+    def __init__(self, points_W: np.ndarray):
+        self.points = np.asarray(points_W, float).reshape(-1, 3)
+        self._tree = cKDTree(self.points) if len(self.points) else None
+
+    def near(self, p_W: np.ndarray, radius: float) -> np.ndarray:
+        """The points within ``radius`` of p_W."""
+        if self._tree is None:
+            return self.points
+        return self.points[self._tree.query_ball_point(p_W, radius)]
+
+
 def hand_clear(
-    points_W: np.ndarray,
+    points_W: "np.ndarray | ScenePoints",
     X_WG: RigidTransform,
     *,
     width: float = 2 * panda.FINGER_MAX,
@@ -169,6 +190,8 @@ def hand_clear(
     """True if no point lies in the hand (open to ``width``, its camera housing
     included) at TCP pose X_WG, swept back by ``sweep`` along its approach, grown
     by ``margin``."""
+    if isinstance(points_W, ScenePoints):
+        points_W = points_W.near(X_WG.translation(), HAND_REACH + sweep + margin)
     points_G = (X_WG.inverse() @ points_W.T).T
     if hand_hits_points(points_G, width, sweep=sweep, margin=margin):
         return False
@@ -425,9 +448,11 @@ def scene_start(
     return None, True
 
 
-def headroom(target_points_W: np.ndarray, points_W: np.ndarray) -> float:
+def headroom(target_points_W: np.ndarray, points_W: "np.ndarray | ScenePoints"):
     """How far the target can rise before its top meets a surface above its
     footprint (m; inf with nothing above)."""
+    if isinstance(points_W, ScenePoints):
+        points_W = points_W.points
     lo, hi = target_points_W[:, :2].min(axis=0), target_points_W[:, :2].max(axis=0)
     top = target_points_W[:, 2].max()
     xy = points_W[:, :2]
