@@ -28,10 +28,16 @@ from w2s_drake.scenes.generator import GenerationError, GeneratorConfig, generat
 
 
 def scene_oracle_figures(
-    env_types, seeds, *, config: GeneratorConfig | None = None, log=None
+    env_types,
+    seeds,
+    *,
+    config: GeneratorConfig | None = None,
+    oracle=grasp_oracle_completes,
+    log=None,
 ) -> dict[str, float | int]:
-    """The figures of the module docstring for these env types and seeds; ``log``
-    (a callable), if given, gets one line per seed."""
+    """The figures of the module docstring for these env types and seeds (the
+    generator's ``oracle`` hook: grasp_oracle_completes); ``log`` (a callable), if
+    given, gets one line per seed."""
     config = config or GeneratorConfig()
     figures: dict[str, float | int] = {"scene_oracle_seeds": len(seeds)}
     total_s, total_accepted = 0.0, 0
@@ -46,7 +52,7 @@ def scene_oracle_figures(
                     seed=seed,
                     task="grasp",
                     config=config,
-                    oracle=grasp_oracle_completes,
+                    oracle=oracle,
                     rejections=rejections,
                 )
                 ok = True
