@@ -17,7 +17,11 @@ from w2s_drake.robot import panda
 from w2s_drake.robot.inverse_kinematics import IkError, solve_tcp_ik
 from w2s_drake.scenes import library as lib
 from w2s_drake.scenes import spec as sp
-from w2s_drake.scenes.decomposition import DecompositionConfig, DecompositionError
+from w2s_drake.scenes.decomposition import (
+    DecompositionConfig,
+    DecompositionError,
+    prepare_mesh_file,
+)
 from w2s_drake.scenes.placement import (
     UnstableRestError,
     collision_points,
@@ -43,7 +47,8 @@ TARGET_BEARING = (-0.6, 0.6)
 
 
 # Why a drawn library object is unusable, and the episode draws another: it does not
-# come to rest on the table, or coacd crashes on its mesh (a few ring_stack meshes).
+# come to rest on the table, or coacd crashed on its mesh (a few ring_stack meshes;
+# their fallback decomposition is not used in the open episodes).
 UNUSABLE_OBJECT = (UnstableRestError, DecompositionError)
 
 
@@ -70,6 +75,11 @@ def table_object(
     random yaw, at a random distance (m) and bearing (rad) from the robot base."""
     instance = lib.sample_object(rng, kind=kind, split=split)
     obj = instance.scene_object(name=name, rgba=rgba, config=decomposition)
+    prepared = prepare_mesh_file(obj.shape.path, config=decomposition)
+    if prepared.fallback:
+        # As before fallbacks existed: an object coacd cannot decompose is drawn
+        # again, so the demonstration episodes are what they were.
+        raise DecompositionError(f"{instance.source}: {prepared.fallback}")
     points = collision_points(obj.shape, decomposition)
     r, phi = rng.uniform(*radius), rng.uniform(*bearing)
     # Put down with a small placement error (up to PLACEMENT_TILT) so that an
