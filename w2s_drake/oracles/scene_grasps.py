@@ -3,12 +3,15 @@
 
 The open-scene episodes choose among grasps from above (episode_setup.world_grasps);
 in a shelf or a cubby those are blocked and the way in is through the open side. Here
-every annotated grasp counts whose approach comes from above down to horizontal, from
-any side (``MAX_APPROACH_RISE``), and it is kept when the open hand, at the grasp and
-swept back along its approach, clears every surface of the scene but the target's
-(``OpenSideGrasps``). The survivors are ordered by a cost (``scene_grasp_cost``), and
-a start is then looked for behind each grasp's pre-grasp (``scene_start``), on a
-straight hand path clear of the scene.
+every annotated grasp counts (and each turned by ``ROLL_OFFSETS`` about its contact
+line) whose approach comes from above down to horizontal, from any side
+(``MAX_APPROACH_RISE``), and it is kept when the open hand, at the grasp, swept back
+to the pre-grasp and lifted as the skill lifts, clears every surface of the scene but
+the target's (``scene_grasp_candidates``). The survivors are ordered by a cost
+(``scene_grasp_cost``), and a start is then looked for behind each grasp's pre-grasp
+(``scene_start``), on a straight hand path clear of the scene, with the arm checked
+along the oracle's kinematic dry run (``ArmClearance``). ``grasp_oracle_completes``
+(grasp_episode.py) puts these steps together.
 
 Geometry is checked on points: the surfaces of the structure, the obstacles, the
 container and the table near the target, sampled every ``SURFACE_SPACING``, against

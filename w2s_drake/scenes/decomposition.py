@@ -16,11 +16,11 @@ else ``~/.cache/w2s_drake``.
 coacd aborts on a few meshes (SIGABRT, "unexpected code path was hit": some
 ring_stack instances). After a crash it is retried with another seed; after a second
 crash, unless ``DecompositionConfig.fallback`` is off, the mesh is decomposed with the
-FALLBACKS settings in turn (manifold preprocessing forced, then coarser), and as a
-last resort collided as its convex hull. A timeout (a loaded machine) goes straight
-to the coarser settings, which are faster, then the hull. The entry records which
-(``info.json`` "fallback", ``PreparedMesh.fallback``), so a prepared mesh never fails
-at scene time; delete the entry to decompose it afresh.
+FALLBACKS settings in turn (manifold preprocessing forced, then off, then coarser
+settings), and as a last resort collided as its convex hull. A timeout (a loaded
+machine) goes straight to the coarser settings, which are faster, then the hull. The
+entry records which (``info.json`` "fallback", ``PreparedMesh.fallback``), so a
+prepared mesh never fails at scene time; delete the entry to decompose it afresh.
 """
 
 from __future__ import annotations
@@ -233,6 +233,9 @@ def _load_entry(config: DecompositionConfig, key: str) -> PreparedMesh | None:
 # What is tried, in order, after coacd crashed twice with the configured settings.
 FALLBACKS = (
     ("forced manifold preprocessing", dict(preprocess_mode="on")),
+    # The library's meshes are already watertight (mesh.repair_mesh): ring_stack
+    # instances that abort with preprocessing decompose without it.
+    ("no manifold preprocessing", dict(preprocess_mode="off")),
     (
         "coarser settings",
         dict(preprocess_mode="on", preprocess_resolution=50, threshold=0.1, seed=7),
