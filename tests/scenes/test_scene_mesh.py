@@ -94,9 +94,12 @@ def test_coacd_timeout_is_a_clear_error_or_a_hull(cup_obj, tmp_path):
     config = dc.replace(_fresh(tmp_path), timeout_s=0.05, fallback=False)
     with pytest.raises(DecompositionError, match="timed out after 0.05 s"):
         prepare_mesh_file(cup_obj, config=config)
-    # With the fallback the coarser settings time out too: the convex hull.
-    prepared = prepare_mesh_file(cup_obj, config=dc.replace(config, fallback=True))
-    assert prepared.fallback.startswith("convex hull after: coacd timed out")
+    # With the fallback the coarser settings get three times as long: they time
+    # out too, which is an error (a hull would fill the cup), not remembered.
+    with pytest.raises(DecompositionError, match="timed out after 0.15 s"):
+        prepare_mesh_file(cup_obj, config=dc.replace(config, fallback=True))
+    prepared = prepare_mesh_file(cup_obj, config=dc.replace(config, timeout_s=120))
+    assert prepared.decomposed and not prepared.fallback
 
 
 def test_coacd_crash_is_a_clear_error_without_fallback(cup_obj, tmp_path, monkeypatch):

@@ -18,8 +18,9 @@ ring_stack instances). After a crash it is retried with another seed; after a se
 crash, unless ``DecompositionConfig.fallback`` is off, the mesh is decomposed with the
 FALLBACKS settings in turn (manifold preprocessing forced, then off, then coarser
 settings), and as a last resort collided as its convex hull. A timeout (a loaded
-machine) goes straight to the coarser settings, which are faster, then the hull. The
-entry records which (``info.json`` "fallback", ``PreparedMesh.fallback``), so a
+machine) goes to the coarser settings, which are faster, with three times the time,
+and if those time out too it is an error, not remembered. The entry records which
+fallback was used (``info.json`` "fallback", ``PreparedMesh.fallback``), so a
 prepared mesh never fails at scene time; delete the entry to decompose it afresh.
 """
 
@@ -244,13 +245,17 @@ FALLBACKS = (
 
 
 def _fall_back(mesh, config: DecompositionConfig, error: str):
-    """(pieces, what was used) after coacd crashed or timed out with ``error``: the
-    FALLBACKS settings in turn (after a timeout only the coarser, faster ones), else
-    the mesh's convex hull."""
-    timed_out = "timed out" in error
+    """(pieces, what was used) after coacd crashed with ``error``: the FALLBACKS
+    settings in turn, else the mesh's convex hull; after a timeout the coarser,
+    faster settings with three times the time, else DecompositionError."""
+    if "timed out" in error:
+        # A loaded machine, most likely: the coarser settings with more time, else
+        # the error (not remembered: a hull for a bowl would be a solid lump).
+        name, changes = FALLBACKS[-1]
+        slower = dc.replace(config, timeout_s=3 * config.timeout_s, **changes)
+        pieces = _run_coacd(mesh, slower)
+        return pieces, f"coacd {name} ({len(pieces)} pieces) after: {error}"
     for name, changes in FALLBACKS:
-        if timed_out and name != "coarser settings":
-            continue
         try:
             pieces = _run_coacd(mesh, dc.replace(config, **changes))
         except DecompositionError:
