@@ -12,10 +12,10 @@ oracle=grasp_oracle_completes)`` runs with the generator's attempt limit
 - ``scene_oracle_seeds``: seeds per env type; ``scene_oracle_s_per_scene``: all
   seconds per accepted scene over every env type measured.
 
-Full: seeds 0-9 of every type (about an hour on one core). ``quick``: seed 0 of
-types 1 and 6, at most 10 attempts each (a few minutes). The decomposition and grasp
-caches are the user's (``w2s scene --prepare-library`` warms them), so the figures
-are for a warm library.
+Full: seeds 0-9 of every type (34 min on a loaded 2-core machine, docs/scenes.md).
+``quick``: seed 0 of types 1 and 6, at most 10 attempts each (26 s). The
+decomposition and grasp caches are the user's (``w2s scene --prepare-library`` warms
+them), so the figures are for a warm library.
 """
 
 from __future__ import annotations
