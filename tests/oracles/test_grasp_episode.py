@@ -98,7 +98,8 @@ def test_scene_oracle_rejects_an_ungraspable_target(tmp_path, monkeypatch):
     # 9 cm on every side: wider than the open hand.
     scene.target.shape.size = [0.09, 0.09, 0.09]
     scene.target.X_WO = Transform(RigidTransform([0.55, 0.05, 0.045]))
-    assert not grasp_oracle_completes(scene)
+    verdict = grasp_oracle_completes(scene)
+    assert not verdict and verdict.reason.startswith("no grasp at all")
     with pytest.raises(ValueError, match="grasp scene"):
         scene.task = "place"
         grasp_oracle_completes(scene)
@@ -147,3 +148,26 @@ def test_a_decomposition_error_names_the_mesh(tmp_path, monkeypatch):
     config = dec.DecompositionConfig(cache_dir=str(tmp_path / "cache"))
     with pytest.raises(dec.DecompositionError, match="^ring_stack/0/0: coacd"):
         dec.prepare_mesh_file(path, config=config, field="ring_stack/0/0")
+
+
+@pytest.mark.slow
+def test_an_oracle_validated_cubby_grasp_scene_is_generated():
+    """A cubby (env type 6) grasp scene that the oracle completes: the way in is
+    through the open side, from a start behind the grasp's pre-grasp."""
+    import collections
+
+    from w2s_drake.scenes.generator import generate_scene
+
+    rejections = collections.Counter()
+    scene = generate_scene(
+        env_type=6,
+        seed=1,
+        task="grasp",
+        oracle=grasp_oracle_completes,
+        rejections=rejections,
+    )
+    assert scene.env_type == 6
+    assert {"cubby_top", "cubby_back"} <= {p.name for p in scene.structure}
+    # Every rejection says why; the verdict in the kept scene is reproducible.
+    assert all(why for why in rejections)
+    assert grasp_oracle_completes(scene)

@@ -17,7 +17,11 @@ from w2s_drake.robot import panda
 from w2s_drake.robot.inverse_kinematics import IkError, solve_tcp_ik
 from w2s_drake.scenes import library as lib
 from w2s_drake.scenes import spec as sp
-from w2s_drake.scenes.decomposition import DecompositionConfig, DecompositionError
+from w2s_drake.scenes.decomposition import (
+    DecompositionConfig,
+    DecompositionError,
+    prepare_mesh_file,
+)
 from w2s_drake.scenes.placement import (
     UnstableRestError,
     collision_points,
@@ -43,7 +47,8 @@ TARGET_BEARING = (-0.6, 0.6)
 
 
 # Why a drawn library object is unusable, and the episode draws another: it does not
-# come to rest on the table, or coacd crashes on its mesh (a few ring_stack meshes).
+# come to rest on the table, or coacd crashed on its mesh (a few ring_stack meshes;
+# their fallback decomposition is not used in the open episodes).
 UNUSABLE_OBJECT = (UnstableRestError, DecompositionError)
 
 
@@ -70,6 +75,11 @@ def table_object(
     random yaw, at a random distance (m) and bearing (rad) from the robot base."""
     instance = lib.sample_object(rng, kind=kind, split=split)
     obj = instance.scene_object(name=name, rgba=rgba, config=decomposition)
+    prepared = prepare_mesh_file(obj.shape.path, config=decomposition)
+    if prepared.fallback:
+        # As before fallbacks existed: an object coacd cannot decompose is drawn
+        # again, so the demonstration episodes are what they were.
+        raise DecompositionError(f"{instance.source}: {prepared.fallback}")
     points = collision_points(obj.shape, decomposition)
     r, phi = rng.uniform(*radius), rng.uniform(*bearing)
     # Put down with a small placement error (up to PLACEMENT_TILT) so that an
@@ -145,11 +155,16 @@ def oracle_diff_ik() -> TcpDiffIk:
     return TcpDiffIk(plant=robot.plant(), model=model, dt=1 / 30, velocity_scale=0.5)
 
 
-def oracle_reaches(diff_ik, policy, q0, *, limit_margin: float | None = None) -> bool:
+def oracle_reaches(
+    diff_ik, policy, q0, *, limit_margin: float | None = None, path=None
+) -> bool:
     """True if the oracle ``policy``, run kinematically from q0, gets to its gripper
     action (its straight-line path does not run into a joint limit); with
-    ``limit_margin``, also only if it ends that many rad inside every joint limit."""
-    reached, q = kinematic_dry_run(diff_ik=diff_ik, policy=policy, q0=q0, max_steps=200)
+    ``limit_margin``, also only if it ends that many rad inside every joint limit.
+    With ``path`` (a list), the joint angles of every step are appended to it."""
+    reached, q = kinematic_dry_run(
+        diff_ik=diff_ik, policy=policy, q0=q0, max_steps=200, path=path
+    )
     if not reached or limit_margin is None:
         return reached
     m = limit_margin
