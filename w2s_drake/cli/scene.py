@@ -16,8 +16,8 @@ import sys
 import time
 from pathlib import Path
 
-from w2s_drake.scenes import scene_file
-from w2s_drake.scenes import spec as sp
+# scenes.spec.TASKS (the parser is built without Drake; a test keeps them equal).
+TASKS = ("grasp", "place")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -29,7 +29,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--env-type", type=int, default=3, help="environment type 1-6")
     p.add_argument("--seed", type=int, default=0, help="scene seed")
-    p.add_argument("--task", default="grasp", choices=sp.TASKS)
+    p.add_argument("--task", default="grasp", choices=TASKS)
     p.add_argument("--in", dest="input", default="", help="load this scene YAML")
     p.add_argument("--out", default="", help="write the scene YAML here")
     p.add_argument("--render", default="", help="write a PNG of the scene here")
@@ -71,6 +71,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from w2s_drake.scenes import scene_file
+    from w2s_drake.scenes import spec as sp
+
     # Imports here keep `w2s --help` fast.
     from w2s_drake.scenes.decomposition import DecompositionConfig
     from w2s_drake.scenes.generator import GeneratorConfig, generate_scene
