@@ -15,6 +15,7 @@ import argparse
 import time
 from pathlib import Path
 
+from w2s_drake.fileio import atomic_write_text
 from w2s_drake.scenes.generator import generate_scene
 from w2s_drake.scenes.render import RenderConfig, save_render
 from w2s_drake.scenes.spec import save_scene
@@ -33,9 +34,13 @@ def main() -> None:
             start = time.perf_counter()
             scene = generate_scene(env_type=env_type, seed=args.seed, task=task)
             stem = out / f"env{env_type}_{task}"
-            # The YAML names library meshes in the local cache; their provenance
-            # (``source``) regenerates them elsewhere.
-            save_scene(scene, stem.with_suffix(".yaml"))
+            # The YAML names library meshes in the local cache, written as ~/...
+            # (shipped files name no home directory); their provenance (``source``)
+            # regenerates them elsewhere.
+            yaml_path = stem.with_suffix(".yaml")
+            save_scene(scene, yaml_path)
+            text = yaml_path.read_text().replace(str(Path.home()), "~")
+            atomic_write_text(yaml_path, text)
             save_render(scene, stem.with_suffix(".png"), config=config)
             seconds = time.perf_counter() - start
             print(f"{stem.with_suffix('.png')}  ({seconds:.1f} s)", flush=True)

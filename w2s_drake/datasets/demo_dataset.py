@@ -35,7 +35,6 @@ again. A directory with shards but no manifest is refused, never cleared
 from __future__ import annotations
 
 import collections
-import fcntl
 import hashlib
 import json
 import os
@@ -47,12 +46,17 @@ import h5py
 import numpy as np
 
 from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
+from w2s_drake.datasets.manifest import (
+    MANIFEST,
+    DatasetLayoutError,
+    failure_category,
+    lock_directory,
+    read_json_manifest,
+)
 from w2s_drake.fileio import atomic_write, atomic_write_json, one_line
 
 FORMAT = "w2s_drake.demos"
 FORMAT_VERSION = 1
-MANIFEST = "manifest.json"
-LOCK = ".writer.lock"
 SHARD_PATTERN = re.compile(r"^shard_(\d{5})\.hdf5$")
 
 # Per-step arrays: HDF5 path inside demo_<index> -> (record field, dtype, shape
@@ -78,10 +82,6 @@ DEMO_ATTRS = (
     "num_steps",
     "timings",
 )
-
-
-class DatasetLayoutError(ValueError):
-    """A dataset directory does not have the documented layout; says what is wrong."""
 
 
 def shard_name(number: int) -> str:
@@ -138,35 +138,18 @@ def shard_problem(root: Path, entry: dict, *, task: str, deep: bool) -> str:
     return ""
 
 
-def failure_category(reason: str) -> str:
-    """The part of a failure reason before its first ':' ("collision", "dropped")."""
-    return reason.split(":", 1)[0].strip() or "unknown"
-
-
 def read_manifest(out_dir: Path) -> dict | None:
     """The manifest in ``out_dir``, or None if there is none.
 
     Raises:
         DatasetLayoutError: it exists but is not a demo manifest of this version.
     """
-    path = Path(out_dir) / MANIFEST
-    if not path.exists():
-        return None
-    try:
-        manifest = json.loads(path.read_text())
-    except json.JSONDecodeError as e:
-        raise DatasetLayoutError(f"{path}: not valid JSON ({e})") from e
-    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
-        raise DatasetLayoutError(f"{path}: not a {FORMAT} manifest")
-    if manifest.get("format_version") != FORMAT_VERSION:
-        raise DatasetLayoutError(
-            f"{path}: format_version {manifest.get('format_version')!r}, "
-            f"this reader reads {FORMAT_VERSION}"
-        )
-    for key in ("task", "shards", "failed", "counts", "config"):
-        if key not in manifest:
-            raise DatasetLayoutError(f"{path}: has no {key!r}")
-    return manifest
+    return read_json_manifest(
+        out_dir,
+        format=FORMAT,
+        version=FORMAT_VERSION,
+        keys=("task", "shards", "failed", "counts", "config"),
+    )
 
 
 def count_summary(manifest: dict) -> dict:
@@ -250,17 +233,7 @@ class DemoWriter:
             raise ValueError(f"shard_size must be >= 1, got {shard_size}")
         self.out_dir = Path(out_dir)
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        # One writer per directory: an exclusive lock the OS drops when this
-        # process ends, however it ends (so a kill -9 leaves no stale lock).
-        fd = os.open(self.out_dir / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            os.close(fd)
-            raise ValueError(
-                f"{self.out_dir}: another run is writing this dataset"
-            ) from None
-        self._lock = fd
+        self._lock = lock_directory(self.out_dir)
         self.task, self.shard_size = task, shard_size
         try:
             manifest = read_manifest(self.out_dir)

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import collections
 import dataclasses as dc
-import fcntl
 import json
 import os
 import re
@@ -31,13 +30,17 @@ from pathlib import Path
 
 import numpy as np
 
-from w2s_drake.datasets.demo_dataset import DatasetLayoutError, failure_category
+from w2s_drake.datasets.manifest import (
+    MANIFEST,
+    DatasetLayoutError,
+    failure_category,
+    lock_directory,
+    read_json_manifest,
+)
 from w2s_drake.fileio import atomic_write, atomic_write_json
 
 FORMAT = "w2s_drake.rollouts"
 FORMAT_VERSION = 1
-MANIFEST = "manifest.json"
-LOCK = ".writer.lock"
 SCENES = "scenes"
 SCENE_PATTERN = re.compile(r"^scene_(\d{6})\.npz$")
 
@@ -225,24 +228,12 @@ def read_manifest(root: Path) -> dict | None:
     Raises:
         DatasetLayoutError: it exists but is not a rollout manifest of this version.
     """
-    path = Path(root) / MANIFEST
-    if not path.exists():
-        return None
-    try:
-        manifest = json.loads(path.read_text())
-    except json.JSONDecodeError as e:
-        raise DatasetLayoutError(f"{path}: not valid JSON ({e})") from None
-    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
-        raise DatasetLayoutError(f"{path}: not a {FORMAT} manifest")
-    if manifest.get("format_version") != FORMAT_VERSION:
-        raise DatasetLayoutError(
-            f"{path}: format_version {manifest.get('format_version')!r}, this reader "
-            f"reads {FORMAT_VERSION}"
-        )
-    for key in ("task", "scenes", "failed", "config"):
-        if key not in manifest:
-            raise DatasetLayoutError(f"{path}: has no {key!r}")
-    return manifest
+    return read_json_manifest(
+        root,
+        format=FORMAT,
+        version=FORMAT_VERSION,
+        keys=("task", "scenes", "failed", "config"),
+    )
 
 
 class RolloutWriter:
@@ -254,15 +245,7 @@ class RolloutWriter:
         if self.root.exists() and not self.root.is_dir():
             raise ValueError(f"{self.root} is a file, not a dataset directory")
         (self.root / SCENES).mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.root / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            os.close(fd)
-            raise ValueError(
-                f"{self.root}: another run is writing this dataset"
-            ) from None
-        self._lock = fd
+        self._lock = lock_directory(self.root)
         try:
             manifest = read_manifest(self.root)
         except DatasetLayoutError:
