@@ -6,7 +6,6 @@ the baselines.
 import time
 
 import numpy as np
-from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
 from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
@@ -53,8 +52,6 @@ class SkillEpisodeRunner:
         judge: ``judge(station, plant_context, speed) -> (success, reason)`` decides
             a place episode; speed is the object's mean speed over the last
             REST_WINDOW_S, m/s.
-        X_EHeld: place: the held object's pose in the TCP frame E; each run puts it
-            there for its start (None: where the scene says).
         video: add the scene camera, so runs can be filmed.
         q_build: the arm's joint angles when the station is built and checked for
             interpenetration (default: the station's home configuration).
@@ -69,7 +66,6 @@ class SkillEpisodeRunner:
         execution: ExecutionConfig | None = None,
         initial_width: float | None = None,
         judge=None,
-        X_EHeld: RigidTransform | None = None,
         video: bool = False,
         q_build: np.ndarray | None = None,
     ):
@@ -79,7 +75,6 @@ class SkillEpisodeRunner:
         self.scene, self.task, self._judge = scene, task, judge
         self.execution = execution or ExecutionConfig(task=task)
         self._width0 = 2 * panda.FINGER_MAX if initial_width is None else initial_width
-        self._X_EHeld = X_EHeld
         station_config = StationConfig(
             **({} if q_build is None else {"q0": list(q_build)}),
             gripper_width0=self._width0,
@@ -126,9 +121,6 @@ class SkillEpisodeRunner:
             q=q0,
             gripper_width=self._width0,
         )
-        if self._X_EHeld is not None:
-            X_WE = self.executor.tcp_pose(q0)
-            plant.SetFreeBodyPose(plant_context, self._body, X_WE @ self._X_EHeld)
         self.executor.initialize(self.executor.GetMyMutableContextFromRoot(context), q0)
         return context
 
