@@ -49,6 +49,7 @@ from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
 from w2s_drake.datasets.manifest import (
     MANIFEST,
     DatasetLayoutError,
+    DirectoryWriter,
     failure_category,
     lock_directory,
     read_json_manifest,
@@ -207,7 +208,7 @@ def new_manifest(task: str) -> dict:
     }
 
 
-class DemoWriter:
+class DemoWriter(DirectoryWriter):
     """Appends episodes to a dataset directory, in shards of ``shard_size`` demos.
 
     Successful episodes are buffered and written as a shard once ``shard_size`` have
@@ -264,21 +265,6 @@ class DemoWriter:
         self.dropped: list[dict] = self._drop_bad_shards()
         self._remove_unlisted_files()
         self._save_manifest()
-
-    def close(self) -> None:
-        """Releases the directory (buffered demos are not written: flush first)."""
-        if getattr(self, "_lock", -1) >= 0:
-            os.close(self._lock)
-            self._lock = -1
-
-    def __enter__(self) -> DemoWriter:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def __del__(self):
-        self.close()
 
     @property
     def recorded(self) -> set[int]:

@@ -64,3 +64,26 @@ def lock_directory(root: Path) -> int:
         os.close(fd)
         raise ValueError(f"{root}: another run is writing this dataset") from None
     return fd
+
+
+class DirectoryWriter:
+    """Base of the dataset writers: holds the directory's writer lock (taken with
+    ``self._lock = lock_directory(root)``) and releases it on close, at the end of a
+    ``with`` block, or when the writer is collected."""
+
+    _lock = -1
+
+    def close(self) -> None:
+        """Releases the directory (anything not yet written stays unwritten)."""
+        if self._lock >= 0:
+            os.close(self._lock)
+            self._lock = -1
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self):
+        self.close()

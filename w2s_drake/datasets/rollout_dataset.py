@@ -22,7 +22,6 @@ from __future__ import annotations
 import collections
 import dataclasses as dc
 import json
-import os
 import re
 import zipfile
 from collections.abc import Iterator
@@ -33,6 +32,7 @@ import numpy as np
 from w2s_drake.datasets.manifest import (
     MANIFEST,
     DatasetLayoutError,
+    DirectoryWriter,
     failure_category,
     lock_directory,
     read_json_manifest,
@@ -236,7 +236,7 @@ def read_manifest(root: Path) -> dict | None:
     )
 
 
-class RolloutWriter:
+class RolloutWriter(DirectoryWriter):
     """Records scenes into a rollout dataset directory, one file per scene; see the
     module docstring for what opening it checks and repairs."""
 
@@ -269,20 +269,6 @@ class RolloutWriter:
         self._manifest = manifest
         self.repairs = self._check_files()
         self._save()
-
-    def close(self) -> None:
-        if getattr(self, "_lock", -1) >= 0:
-            os.close(self._lock)
-            self._lock = -1
-
-    def __enter__(self) -> RolloutWriter:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def __del__(self):
-        self.close()
 
     @property
     def recorded(self) -> set[int]:
