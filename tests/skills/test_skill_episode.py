@@ -60,3 +60,24 @@ def test_a_place_runner_needs_a_judge(box_grasp):
     scene, policy, _ = box_grasp
     with pytest.raises(ValueError, match="needs a judge"):
         SkillEpisodeRunner(scene=scene, policy=policy, task="place")
+
+
+def test_a_reach_runs_before_the_skill_and_must_end_at_its_start(box_grasp):
+    from pydrake.trajectories import PiecewisePolynomial
+
+    scene, policy, (q_a, q_b) = box_grasp
+    spec = EpisodeSpec(task="grasp", index=0, seed=5)
+    runner = SkillEpisodeRunner(scene=scene, policy=policy, task="grasp", reach=True)
+    reach = PiecewisePolynomial.CubicShapePreserving(
+        [0.0, 1.5], np.column_stack([q_b, q_a]), zero_end_point_derivatives=True
+    )
+    record = runner.run(spec=spec, q0=q_a, object_source="box", reach=reach)
+    assert record.success, record.failure_reason
+    # The skill's first step comes after the hand-over, from (about) its start.
+    assert runner.executor.log[0].t >= 1.5 - 1e-9
+    np.testing.assert_allclose(record.q[0], q_a, atol=5e-3)
+    with pytest.raises(ValueError, match="not at the skill's start"):
+        runner.run(spec=spec, q0=q_b, object_source="box", reach=reach)
+    plain = SkillEpisodeRunner(scene=scene, policy=policy, task="grasp")
+    with pytest.raises(ValueError, match="reach=True"):
+        plain.run(spec=spec, q0=q_a, object_source="box", reach=reach)

@@ -22,6 +22,7 @@ VERBS = {
     "eval-skill": "w2s_drake.cli.eval_skill",
     "rollouts": "w2s_drake.cli.rollouts",
     "train-affordance": "w2s_drake.cli.train_affordance",
+    "run": "w2s_drake.cli.run",
 }
 
 

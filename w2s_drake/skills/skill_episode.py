@@ -11,6 +11,7 @@ from pydrake.systems.analysis import Simulator
 from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
 from w2s_drake.robot import panda
 from w2s_drake.scenes import spec as sp
+from w2s_drake.skills.pipeline_supervisor import HoldTrajectory, PipelineSupervisor
 from w2s_drake.skills.skill_execution import (
     ExecutionConfig,
     SkillExecutor,
@@ -55,6 +56,10 @@ class SkillEpisodeRunner:
         video: add the scene camera, so runs can be filmed.
         q_build: the arm's joint angles when the station is built and checked for
             interpenetration (default: the station's home configuration).
+        reach: add a PipelineSupervisor, so each run may first follow a reach
+            trajectory to its start (the deployed pipeline).
+        video_side: where the video camera films from (station.action_video_camera:
+            "front", or "robot" for scenes whose structure hides the front).
     """
 
     def __init__(
@@ -68,6 +73,8 @@ class SkillEpisodeRunner:
         judge=None,
         video: bool = False,
         q_build: np.ndarray | None = None,
+        reach: bool = False,
+        video_side: str = "front",
     ):
         t0 = time.perf_counter()
         if task == "place" and judge is None:
@@ -78,7 +85,11 @@ class SkillEpisodeRunner:
         station_config = StationConfig(
             **({} if q_build is None else {"q0": list(q_build)}),
             gripper_width0=self._width0,
-            scene_cameras=[action_video_camera(_action_point(scene))] if video else [],
+            scene_cameras=(
+                [action_video_camera(_action_point(scene), side=video_side)]
+                if video
+                else []
+            ),
         )
         scene.require_target("a skill episode")
         self.station = MakeStation(scene=scene, config=station_config)
@@ -98,31 +109,54 @@ class SkillEpisodeRunner:
             table_body=bodies.bodies.get("table"),
             fingers_may_touch_table=task == "grasp",
         )
+        self.supervisor = (
+            PipelineSupervisor(reach_width=self._width0) if reach else None
+        )
         self.diagram, self._recorder = MakeSkillDiagram(
             station=self.station,
             executor=self.executor,
             monitor=self.monitor,
+            supervisor=self.supervisor,
             video_camera_name="video" if video else None,
         )
         self._body = self.station.plant.get_body(bodies.target)
         self._scene_yaml = sp.scene_to_yaml(scene)
         self.build_s = time.perf_counter() - t0
 
-    def _start(self, q0: np.ndarray, seed: int):
-        """A fresh context: the scene as specified, the arm at q0, noise seeded."""
+    def _start(self, q0: np.ndarray, seed: int, reach):
+        """A fresh context: the scene as specified, the arm at q0 (or at the reach's
+        start, the skill to start from q0 when the reach ends), noise seeded."""
         station, plant = self.station, self.station.plant
         context = self.diagram.CreateDefaultContext()
         station.start_episode(context, seed=seed)
+        handover = None
+        q_initial = q0
+        if self.supervisor is not None:
+            reach = HoldTrajectory(q0) if reach is None else reach
+            q_end = reach.value(reach.end_time()).ravel()
+            if np.max(np.abs(q_end - q0)) > 1e-6:
+                raise ValueError(
+                    f"the reach ends at {np.round(q_end, 4).tolist()}, not at the "
+                    f"skill's start {np.round(q0, 4).tolist()}"
+                )
+            handover = self.supervisor.set_reach(
+                self.supervisor.GetMyMutableContextFromRoot(context), reach
+            )
+            q_initial = reach.value(0.0).ravel()
+        elif reach is not None:
+            raise ValueError("this runner was built without reach=True")
         plant_context = plant.GetMyMutableContextFromRoot(context)
         SetPandaPositions(
             plant=plant,
             plant_context=plant_context,
             model=station.panda,
-            q=q0,
+            q=q_initial,
             gripper_width=self._width0,
         )
-        self.executor.initialize(self.executor.GetMyMutableContextFromRoot(context), q0)
-        return context
+        self.executor.initialize(
+            self.executor.GetMyMutableContextFromRoot(context), q0, start_time=handover
+        )
+        return context, handover or 0.0
 
     def run(
         self,
@@ -132,14 +166,20 @@ class SkillEpisodeRunner:
         object_source: str,
         timings: dict[str, float] | None = None,
         video_path: str | None = None,
+        reach=None,
     ) -> EpisodeRecord:
-        """Runs the policy from q0 (7 joint angles, rad) and judges the outcome."""
+        """Runs the policy from q0 (7 joint angles, rad) and judges the outcome.
+
+        With ``reach`` (a runner built with reach=True), the arm starts at the
+        reach trajectory's start and follows it to q0 (where it must end) before
+        the skill runs; a collision during the reach fails the episode too.
+        """
         if video_path and self._recorder is None:
             raise ValueError("this runner was built without video=True")
         timings = {} if timings is None else timings
         timings.setdefault("build_s", self.build_s)
         q0 = np.asarray(q0, dtype=float)
-        context = self._start(q0, spec.seed)
+        context, handover = self._start(q0, spec.seed, reach)
         if self._recorder is not None:
             self._recorder.clear()
         execution, executor, monitor = self.execution, self.executor, self.monitor
@@ -151,7 +191,8 @@ class SkillEpisodeRunner:
 
         t1 = time.perf_counter()
         simulator = Simulator(self.diagram, context)
-        limit = execution.settle_s + (execution.max_steps + 2) / execution.rate_hz
+        limit = handover + execution.settle_s
+        limit += (execution.max_steps + 2) / execution.rate_hz
         limit += execution.duration_after_skill() + 0.5
         z_hold = []
         dt = 0.1

@@ -268,14 +268,19 @@ class SkillExecutor(LeafSystem):
         )
 
     # --- context set-up -------------------------------------------------------------
-    def initialize(self, context, q0: np.ndarray) -> None:
-        """Starts a fresh episode in this system's ``context`` from joint angles q0."""
+    def initialize(
+        self, context, q0: np.ndarray, *, start_time: float | None = None
+    ) -> None:
+        """Starts a fresh episode in this system's ``context`` from joint angles q0.
+
+        The skill waits until ``start_time`` (default: the context's time) plus the
+        config's ``settle_s``, holding q0: in the pipeline, the reach to q0 ends at
+        ``start_time`` and the supervisor hands the station over then."""
         state = context.get_mutable_discrete_state(self._q_cmd)
         state.SetFromVector(np.r_[q0, np.zeros(7), self._skill_width])
+        t0 = context.get_time() if start_time is None else float(start_time)
         context.get_mutable_abstract_state(self._exec).set_value(
-            _ExecState(
-                memory=self._policy.initial_memory(), phase_start=context.get_time()
-            )
+            _ExecState(memory=self._policy.initial_memory(), phase_start=t0)
         )
         self.log = []
 

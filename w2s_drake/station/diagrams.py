@@ -1,7 +1,8 @@
 """The diagrams that drive the station: a joint trajectory, or a skill's SkillExecutor
-(skills/skill_execution.py) with a ContactMonitor and an optional video recorder. The
-pipeline diagram (observe -> choose start -> reach -> skill) is wired in pipeline.py,
-above the layers whose systems it connects.
+(skills/skill_execution.py) with a ContactMonitor and an optional video recorder, and,
+for the deployed pipeline, a PipelineSupervisor that runs the reach to the chosen
+start before the skill (w2s_drake/pipeline.py observes the scene and chooses the
+start; the diagram is wired here).
 """
 
 from __future__ import annotations
@@ -63,10 +64,16 @@ def MakeSkillDiagram(
     station: Station,
     executor,
     monitor=None,
+    supervisor=None,
     video_camera_name: str | None = None,
 ) -> tuple[Diagram, VideoRecorder | None]:
     """The station driven by a SkillExecutor (skills/skill_execution.py), with an
-    optional ContactMonitor (evaluation/outcome.py) and video recorder."""
+    optional ContactMonitor (station/outcome.py) and video recorder.
+
+    With a PipelineSupervisor (skills/pipeline_supervisor.py) the executor's
+    commands go through it: it drives the station along the reach to the start,
+    then passes the skill's commands on (the deployed pipeline's diagram).
+    """
     builder = DiagramBuilder()
     plant_station = builder.AddNamedSystem("station", station.diagram)
     builder.AddNamedSystem("skill_executor", executor)
@@ -77,8 +84,25 @@ def MakeSkillDiagram(
         plant_station.GetOutputPort("segmented_clouds"),
         executor.GetInputPort("segmented_clouds"),
     )
-    for port in ("panda_q_desired", "panda_v_desired", "gripper_width_desired"):
-        builder.Connect(executor.GetOutputPort(port), plant_station.GetInputPort(port))
+    commands = ("panda_q_desired", "panda_v_desired", "gripper_width_desired")
+    if supervisor is None:
+        for port in commands:
+            builder.Connect(
+                executor.GetOutputPort(port), plant_station.GetInputPort(port)
+            )
+    else:
+        builder.AddNamedSystem("pipeline_supervisor", supervisor)
+        for port, skill_port in zip(
+            commands,
+            ("skill_q_desired", "skill_v_desired", "skill_width_desired"),
+            strict=True,
+        ):
+            builder.Connect(
+                executor.GetOutputPort(port), supervisor.GetInputPort(skill_port)
+            )
+            builder.Connect(
+                supervisor.GetOutputPort(port), plant_station.GetInputPort(port)
+            )
     if monitor is not None:
         builder.AddNamedSystem("contact_monitor", monitor)
         builder.Connect(

@@ -121,16 +121,29 @@ def video_camera(
 
 
 def action_video_camera(
-    p_WTarget, *, name: str = "video", distance: float = 1.0, **kw
+    p_WTarget,
+    *,
+    name: str = "video",
+    distance: float = 1.0,
+    side: str = "front",
+    **kw,
 ) -> CameraConfig:
     """A scene camera framed on the action around a target at p_WTarget: from the
     front and the robot's right of the target, 25 degrees up, ``distance`` m away,
     aimed 15 cm above it (the hand's approach and the lift stay in the frame); at
     45 degrees of vertical field of view a 10 cm object fills about an eighth of the
-    frame's height."""
+    frame's height.
+
+    ``side="robot"`` films from the robot's side of the target instead (70 degrees
+    to its right, 40 degrees up): walls, shelves and cubbies open towards the robot,
+    so their back and sides do not hide the hand."""
+    if side not in ("front", "robot"):
+        raise ValueError(f"action_video_camera: side {side!r} not 'front' or 'robot'")
     p_WT = np.asarray(p_WTarget, float) + [0.0, 0.0, 0.15]
     bearing = np.arctan2(p_WT[1], p_WT[0])
     azimuth, elevation = bearing - np.deg2rad(50.0), np.deg2rad(25.0)
+    if side == "robot":
+        azimuth, elevation = bearing + np.pi - np.deg2rad(70.0), np.deg2rad(40.0)
     direction = np.array(
         [
             np.cos(elevation) * np.cos(azimuth),

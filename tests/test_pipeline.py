@@ -1,0 +1,108 @@
+"""The deployed pipeline: each stage's failure is a reason in the result, and a
+naive and an optimised start each run end to end (reach, then the skill)."""
+
+import numpy as np
+import pytest
+import torch
+from pydrake.common.schema import Transform
+from pydrake.math import RigidTransform
+from w2s_test_geometry import robot_env_distance
+
+from w2s_drake.affordance.affordance_model import AffordanceModel
+from w2s_drake.affordance.network import AffordanceNetwork, AffordanceNetworkConfig, _sa
+from w2s_drake.optimisation.start_configuration import StartOptimiserConfig
+from w2s_drake.pipeline import PipelineConfig, run_pipeline_episode
+from w2s_drake.scenes import spec as sp
+
+SMALL = AffordanceNetworkConfig(
+    preset="custom",
+    target_sa1=_sa(32, 0.03, 8, [16, 16]),
+    target_sa2=_sa(8, 0.08, 8, [16, 32]),
+    obstacle_sa1=_sa(32, 0.05, 8, [16, 16]),
+    obstacle_sa2=_sa(8, 0.15, 8, [16, 32]),
+    hidden=16,
+)
+
+
+def obj(name, shape, p, **kw):
+    return sp.SceneObject(
+        name=name, shape=shape, X_WO=Transform(RigidTransform(list(p))), **kw
+    )
+
+
+def clutter(target_xyz=(0.55, 0.0, 0.03), structure=()):
+    return sp.SceneSpec(
+        env_type=2,
+        task="grasp",
+        target=obj("target", sp.Box(size=[0.05, 0.05, 0.06]), target_xyz, source="box"),
+        obstacles=[
+            obj("can", sp.Cylinder(radius=0.04, length=0.15), [0.5, 0.18, 0.075]),
+            obj("block", sp.Box(size=[0.06, 0.06, 0.2]), [0.62, -0.15, 0.1]),
+        ],
+        structure=list(structure),
+    )
+
+
+@pytest.fixture(scope="module")
+def model():
+    torch.manual_seed(0)
+    return AffordanceModel(network=AffordanceNetwork(SMALL))
+
+
+def test_a_hidden_target_fails_at_observe_with_the_reason():
+    walls = [
+        obj(f"wall{i}", sp.Box(size=size), p, fixed=True)
+        for i, (size, p) in enumerate(
+            [
+                ([0.3, 0.3, 0.02], [0.55, 0.0, 0.2]),
+                ([0.02, 0.3, 0.19], [0.41, 0.0, 0.095]),
+                ([0.02, 0.3, 0.19], [0.69, 0.0, 0.095]),
+                ([0.26, 0.02, 0.19], [0.55, 0.14, 0.095]),
+                ([0.26, 0.02, 0.19], [0.55, -0.14, 0.095]),
+            ]
+        )
+    ]
+    scene = sp.SceneSpec(
+        env_type=6,
+        task="grasp",
+        target=obj("target", sp.Box(size=[0.05, 0.05, 0.06]), [0.55, 0.0, 0.03]),
+        structure=walls,
+    )
+    result = run_pipeline_episode(scene=scene, config=PipelineConfig(chooser="naive"))
+    assert not result.success and result.stage == "observe"
+    assert "no observation view saw the target" in result.failure_reason
+    assert result.q_start is None and "observe" in result.wall_s
+
+
+def test_no_start_fails_at_choose_with_the_sampler_report():
+    config = PipelineConfig(chooser="naive")
+    # More target pixels than the 160 x 120 wrist image has: no start passes.
+    config.sampler.min_target_pixels = 20_000
+    config.sampler.max_tries_per_start = 5
+    result = run_pipeline_episode(scene=clutter(), config=config)
+    assert result.stage == "choose" and not result.success
+    assert "no start" in result.failure_reason
+    assert "target occluded or too small" in result.failure_reason
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("chooser", ["naive", "affordance"])
+def test_an_episode_runs_end_to_end_from_a_chosen_start(chooser, model):
+    scene = clutter()
+    config = PipelineConfig(
+        chooser=chooser, optimiser=StartOptimiserConfig(max_iterations=20)
+    )
+    result = run_pipeline_episode(scene=scene, config=config, seed=0, model=model)
+    assert result.stage in ("", "skill"), result.failure_reason
+    q = np.array(result.q_start)
+    # The start keeps the sampler's margin from the true scene (perceived geometry
+    # planned it), and the reach came first.
+    assert robot_env_distance(scene, q) >= 0.01
+    assert result.handover_s > 0 and result.sim_s > result.handover_s
+    assert result.steps > 0 and result.plan["success"]
+    assert set(result.wall_s) >= {"observe", "know", "choose", "reach", "skill"}
+    if chooser == "affordance":
+        assert result.optimiser["cost_evaluations"] > 0
+        assert np.isfinite(result.logit) and 0 < result.score < 1
+    else:
+        assert np.isnan(result.score) and result.optimiser is None

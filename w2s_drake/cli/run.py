@@ -1,0 +1,139 @@
+"""``w2s run``: one deployed episode of the full pipeline (observe, choose where to
+start, reach it, run the unchanged skill) in a cluttered scene.
+
+    w2s run                        # grasp, env type 3, seed 0, the shipped models
+    w2s run --env-type 6 --seed 2 --video out/run.mp4 --json
+    w2s run --scene my_scene.yaml --method naive --privileged-geometry
+
+Exit status: 0 the episode succeeded, 1 it failed (the reason is printed), 2 bad
+input, 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+from w2s_drake.fileio import atomic_write_text
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "run",
+        help="one full pipeline episode in a cluttered scene (where to start + skill)",
+        description=(
+            "Observes the scene, chooses the start with the affordance model and the "
+            "start-configuration program (or --method naive: the sampler's start), "
+            "plans the reach, runs the skill, and judges the episode "
+            "(w2s_drake/pipeline.py)."
+        ),
+    )
+    p.add_argument("--task", default="grasp", help="grasp (place: not yet)")
+    p.add_argument("--env-type", type=int, default=3, help="1-6 (default 3, a wall)")
+    p.add_argument("--seed", type=int, default=0, help="scene and episode seed")
+    p.add_argument("--split", default="test", help="object split (default test)")
+    p.add_argument("--scene", default="", help="a scene YAML instead of generating")
+    p.add_argument(
+        "--target-mesh", default="", help="your own target mesh in a generated scene"
+    )
+    p.add_argument(
+        "--method", default="affordance", help="affordance (default) or naive"
+    )
+    p.add_argument("--skill", default="", help="skill checkpoint directory")
+    p.add_argument("--affordance", default="", help="affordance checkpoint directory")
+    p.add_argument(
+        "--privileged-geometry",
+        action="store_true",
+        help="plan against the scene's meshes, not the perceived geometry",
+    )
+    p.add_argument("--video", default="", help="film the episode to this .mp4")
+    p.add_argument("--json", action="store_true", help="JSON result on the last line")
+    p.set_defaults(func=run)
+
+
+def _scene(args):
+    from w2s_drake.oracles.grasp_episode import grasp_oracle_completes
+    from w2s_drake.scenes.generator import GeneratorConfig, generate_scene
+    from w2s_drake.scenes.scene_file import load_scene
+
+    if args.scene:
+        if args.target_mesh:
+            raise ValueError("--scene and --target-mesh: give one or the other")
+        return load_scene(Path(args.scene))
+    # As the rollouts do (shared/paper/ §3): a scene is kept only where the oracle
+    # completes the task in it without collision.
+    return generate_scene(
+        env_type=args.env_type,
+        seed=args.seed,
+        task=args.task,
+        config=GeneratorConfig(split=args.split, target_mesh=args.target_mesh),
+        oracle=grasp_oracle_completes,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from pydrake.common.yaml import yaml_dump_typed
+
+    from w2s_drake.pipeline import PipelineConfig, run_pipeline_episode
+    from w2s_drake.scenes.generator import GenerationError
+
+    video = Path(args.video) if args.video else None
+    if video is not None and video.suffix != ".mp4":
+        raise ValueError(f"--video must be an .mp4 path, got {args.video!r}")
+    config = PipelineConfig(
+        task=args.task,
+        chooser=args.method,
+        privileged_geometry=args.privileged_geometry,
+    )
+    if args.skill:
+        config.skill = args.skill
+    if args.affordance:
+        config.affordance = args.affordance
+    for what, path in (("skill", config.skill), ("affordance", config.affordance)):
+        if what == "affordance" and config.chooser != "affordance":
+            continue
+        if not (Path(path) / "config.yaml").is_file():
+            raise ValueError(
+                f"no {what} checkpoint at {path} (train one: w2s train-"
+                f"{'skill' if what == 'skill' else 'affordance'}; or --method naive)"
+            )
+    try:
+        scene = _scene(args)
+    except GenerationError as e:
+        raise ValueError(f"no scene: {e}") from None
+    if video is not None:
+        video.parent.mkdir(parents=True, exist_ok=True)
+        # The config and the scene travel with the output.
+        atomic_write_text(video.with_suffix(".config.yaml"), yaml_dump_typed(config))
+        from w2s_drake.scenes.spec import save_scene
+
+        save_scene(scene, video.with_suffix(".scene.yaml"))
+    result = run_pipeline_episode(
+        scene=scene,
+        config=config,
+        seed=args.seed,
+        video_path=str(video) if video else None,
+    )
+    verdict = (
+        "succeeded"
+        if result.success
+        else f"failed at {result.stage}: {result.failure_reason}"
+    )
+    score = "" if math.isnan(result.score) else f", score {result.score:.2f}"
+    print(
+        f"{args.task} in env type {scene.env_type} (seed {scene.seed}, "
+        f"{scene.target.source}), {config.chooser} start"
+        f"{score}: {verdict}; "
+        + ", ".join(f"{k} {v:.1f} s" for k, v in result.wall_s.items())
+    )
+    if video is not None and result.video:
+        atomic_write_text(
+            video.with_suffix(".result.json"),
+            json.dumps(result.to_json(), indent=1, sort_keys=True),
+        )
+        print(f"video: {video}")
+    if args.json:
+        print(json.dumps(result.to_json(), sort_keys=True))
+    return 0 if result.success else 1

@@ -1,0 +1,325 @@
+"""The deployed pipeline (shared/paper/ §2.3): observe the scene, choose where to
+start the unchanged skill, reach that start without collision, run the skill.
+
+``run_pipeline_episode(scene=..., config=..., seed=...)`` reads top to bottom, one
+step per stage:
+
+1. **observe**: the wrist camera's views of the target fused into target and
+   obstacle clouds (skills/scene_observation.py, the same procedure as the
+   affordance rollouts), in the true scene;
+2. **know**: the geometry the robot plans against, by default the perceived scene
+   built from those clouds (skills/perceived_scene.py), or with
+   ``privileged_geometry`` the scene's own meshes, as the seed's simulation did;
+3. **choose**: ``starts`` starts from the start sampler in that geometry, then, for
+   the method (``chooser="affordance"``), the start-configuration program
+   (optimisation/start_configuration.py) maximises the affordance model's score from
+   them; the naive baseline (``chooser="naive"``) takes the sampler's starts as they
+   are;
+4. **reach**: the planner (planning/planner.py) from the initial configuration to
+   the best start; where it cannot, the next best start is tried;
+5. **skill**: one Drake diagram (station/diagrams.MakeSkillDiagram with a
+   PipelineSupervisor) follows the reach, then runs the skill's SkillExecutor from
+   the start, with the ContactMonitor judging the whole episode on the true
+   geometry (DESIGN §5).
+
+Every failure is an outcome with a reason (``PipelineResult.failure_reason`` and the
+``stage`` it happened in), never a traceback: no visible target, no start, no
+feasible optimised start, no reachable start, a collision, a dropped object.
+"""
+
+# No ``from __future__ import annotations``: Drake's YAML reader needs real types.
+import dataclasses as dc
+import functools
+import time
+from pathlib import Path
+
+import numpy as np
+
+from w2s_drake.datasets.episode import EpisodeSpec
+from w2s_drake.optimisation.start_configuration import (
+    SolveStartConfiguration,
+    StartOptimiserConfig,
+)
+from w2s_drake.planning.planner import MakePandaCollisionChecker, plan
+from w2s_drake.planning.planner_config import PlannerConfig
+from w2s_drake.robot import panda
+from w2s_drake.scenes import spec as sp
+from w2s_drake.skills.kinematic_view import KinematicView, without_held_object
+from w2s_drake.skills.perceived_scene import PerceivedScene, PerceivedSceneConfig
+from w2s_drake.skills.scene_observation import (
+    ObservationConfig,
+    TargetNotVisibleError,
+    observe_scene,
+)
+from w2s_drake.skills.skill_episode import SkillEpisodeRunner
+from w2s_drake.skills.start_sampler import (
+    NoStartError,
+    StartDomain,
+    StartSampler,
+    StartSamplerConfig,
+)
+
+CHOOSERS = ("affordance", "naive")
+# The stages a result names, in order.
+STAGES = ("observe", "know", "choose", "reach", "skill")
+
+
+@dc.dataclass
+class PipelineConfig:
+    """Everything one deployed episode depends on besides the scene and seed."""
+
+    task: str = "grasp"
+    # The skill's checkpoint directory (it holds start_domain.json).
+    skill: str = "models/skills/grasp_cpu"
+    # The affordance model's checkpoint directory (chooser "affordance").
+    affordance: str = "models/affordance/grasp_cpu"
+    # "affordance" (the method) or "naive" (the sampler's start, the baseline).
+    chooser: str = "affordance"
+    # Starts drawn by the sampler: the optimiser's initial guesses.
+    starts: int = 3
+    # Plan against the scene's own meshes instead of the perceived geometry.
+    privileged_geometry: bool = False
+    # The arm's configuration when the episode begins, rad.
+    q_initial: list[float] = dc.field(default_factory=lambda: list(panda.Q_HOME))
+    # The skill's gripper logit offset (None: the checkpoint's gripper.json).
+    gripper_logit_offset: float | None = None
+    observation: ObservationConfig = dc.field(default_factory=ObservationConfig)
+    perceived: PerceivedSceneConfig = dc.field(default_factory=PerceivedSceneConfig)
+    sampler: StartSamplerConfig = dc.field(default_factory=StartSamplerConfig)
+    optimiser: StartOptimiserConfig = dc.field(default_factory=StartOptimiserConfig)
+    planner: PlannerConfig = dc.field(default_factory=PlannerConfig)
+
+    def __post_init__(self):
+        if self.task not in sp.TASKS:
+            raise ValueError(f"PipelineConfig.task: {self.task!r} not in {sp.TASKS}")
+        if self.chooser not in CHOOSERS:
+            raise ValueError(
+                f"PipelineConfig.chooser: {self.chooser!r} not in {CHOOSERS}"
+            )
+        if self.starts < 1:
+            raise ValueError(f"PipelineConfig.starts: must be >= 1, got {self.starts}")
+        if len(self.q_initial) != 7:
+            raise ValueError("PipelineConfig.q_initial: need 7 joint angles (rad)")
+
+
+@dc.dataclass
+class PipelineResult:
+    """One deployed episode: the outcome, the chosen start and where time went."""
+
+    success: bool
+    collision: bool
+    # "" on success; else why, and the stage it happened in (one of STAGES).
+    failure_reason: str
+    stage: str
+    # The start reached (7, rad), its score and logit from the affordance model
+    # (NaN for the naive chooser), and which candidate it was (0: the best).
+    q_start: list[float] | None = None
+    score: float = float("nan")
+    logit: float = float("nan")
+    candidate: int = -1
+    # The optimiser's result (StartResult.to_json) and the plan's summary.
+    optimiser: dict | None = None
+    plan: dict | None = None
+    # Sampler's report, observation's pixel counts, perceived boxes.
+    sampling: str = ""
+    observed_target_points: int = 0
+    perceived_boxes: int = 0
+    # Skill steps at 30 Hz, simulated seconds (reach included) and when the skill
+    # took over, s.
+    steps: int = 0
+    sim_s: float = 0.0
+    handover_s: float = 0.0
+    # Wall time per stage, s (STAGES, plus "build" of the simulation diagram).
+    wall_s: dict = dc.field(default_factory=dict)
+    video: str = ""
+
+    def to_json(self) -> dict:
+        return dc.asdict(self)
+
+
+@functools.lru_cache(maxsize=2)
+def _skill(checkpoint: str, offset: float | None):
+    from w2s_drake.skills.bc_policy import BCSkillPolicy
+
+    return BCSkillPolicy(Path(checkpoint), gripper_logit_offset=offset)
+
+
+@functools.lru_cache(maxsize=2)
+def _affordance(checkpoint: str):
+    from w2s_drake.affordance.affordance_model import AffordanceModel
+
+    return AffordanceModel(Path(checkpoint))
+
+
+def _candidates(config, view, sampler_starts, observation, model, result):
+    """The starts to try, best first: (q, logit) pairs."""
+    if config.chooser == "naive":
+        return [(s.q, float("nan")) for s in sampler_starts]
+    encoding = model.encode(observation.target_W, observation.obstacles_W)
+    solved = SolveStartConfiguration(
+        view=view,
+        model=model,
+        encoding=encoding,
+        initial=[s.q for s in sampler_starts],
+        config=config.optimiser,
+    )
+    result.optimiser = solved.to_json()
+    feasible = sorted(
+        (s for s in solved.starts if s["feasible"]), key=lambda s: -s["logit"]
+    )
+    if not feasible:
+        raise _StageError("choose", solved.reason)
+    return [(s["q"], s["logit"]) for s in feasible]
+
+
+class _StageError(Exception):
+    def __init__(self, stage: str, reason: str):
+        super().__init__(reason)
+        self.stage, self.reason = stage, reason
+
+
+def run_pipeline_episode(
+    *,
+    scene: sp.SceneSpec,
+    config: PipelineConfig | None = None,
+    seed: int = 0,
+    video_path: str | None = None,
+    model=None,
+    policy=None,
+) -> PipelineResult:
+    """Runs one deployed episode in ``scene`` (see the module docstring).
+
+    Args:
+        scene: the true scene (its target is the object to grasp).
+        config: the pipeline's settings (default PipelineConfig()).
+        seed: seeds the observation's noise, the sampler, the planner and the
+            episode's sensor noise.
+        video_path: film the episode (reach and skill) to this MP4.
+        model, policy: an AffordanceModel and skill policy to use instead of the
+            checkpoints the config names (tests, evaluation workers).
+    """
+    config = config or PipelineConfig()
+    if config.task != "grasp":
+        raise NotImplementedError(
+            "the place pipeline needs the held object's in-hand pose at the start "
+            "(issue 21); only grasp episodes are deployed so far"
+        )
+    if scene.task != config.task:
+        raise ValueError(f"the scene is for {scene.task}, the pipeline {config.task}")
+    scene.require_target("the pipeline")
+    wall: dict[str, float] = {}
+    result = PipelineResult(success=False, collision=False, failure_reason="", stage="")
+    result.wall_s = wall
+    rng = np.random.default_rng([seed, 0x9199])
+    policy = policy or _skill(config.skill, config.gripper_logit_offset)
+    if policy.task != config.task:
+        raise ValueError(f"{config.skill} is a {policy.task} skill, not {config.task}")
+    if config.chooser == "affordance" and model is None:
+        model = _affordance(config.affordance)
+    domain = StartDomain.load(Path(config.skill))
+    q_initial = np.asarray(config.q_initial, float)
+    stage = "observe"
+    try:
+        # 1. Observe the true scene with the wrist camera.
+        t = time.perf_counter()
+        true_view = KinematicView(scene=scene, margin_m=config.sampler.margin_m)
+        try:
+            observation = observe_scene(true_view, seed=seed, config=config.observation)
+        except TargetNotVisibleError as e:
+            raise _StageError("observe", str(e)) from None
+        result.observed_target_points = observation.target_raw_count
+        wall["observe"] = time.perf_counter() - t
+
+        # 2. The geometry the robot plans against.
+        stage, t = "know", time.perf_counter()
+        if config.privileged_geometry:
+            known = scene
+        else:
+            known = PerceivedScene(
+                scene=scene,
+                target_W=observation.target_W,
+                obstacles_W=observation.obstacles_W,
+                config=config.perceived,
+            )
+            result.perceived_boxes = len(known.structure)
+        sampler = StartSampler(scene=known, domain=domain, config=config.sampler)
+        wall["know"] = time.perf_counter() - t
+
+        # 3. Choose the start.
+        stage, t = "choose", time.perf_counter()
+        try:
+            starts, report = sampler.sample(rng, config.starts)
+        except NoStartError as e:
+            raise _StageError("choose", str(e)) from None
+        result.sampling = report.summary()
+        candidates = _candidates(
+            config, sampler.view, starts, observation, model, result
+        )
+        wall["choose"] = time.perf_counter() - t
+
+        # 4. Reach the best start the planner can, in the known geometry.
+        stage, t = "reach", time.perf_counter()
+        checker = MakePandaCollisionChecker(
+            scene=without_held_object(known), config=config.planner
+        )
+        reasons = []
+        for i, candidate in enumerate(candidates):
+            q, logit = candidate
+            planned = plan(
+                checker=checker,
+                q_start=q_initial,
+                q_goal=q,
+                config=config.planner,
+                rng=np.random.default_rng([seed, 0x9A7, i]),
+            )
+            if planned.success:
+                break
+            reasons.append(f"start {i}: {planned.failure_reason} ({planned.message})")
+        else:
+            raise _StageError(
+                "reach", "the planner reached none of the starts: " + "; ".join(reasons)
+            )
+        result.q_start, result.logit, result.candidate = list(map(float, q)), logit, i
+        result.score = float(1 / (1 + np.exp(-logit))) if np.isfinite(logit) else logit
+        summary = planned.to_json()
+        summary.pop("path")
+        result.plan = summary
+        wall["reach"] = time.perf_counter() - t
+
+        # 5. One diagram: the reach, then the unchanged skill, judged on the truth.
+        stage, t = "skill", time.perf_counter()
+        runner = SkillEpisodeRunner(
+            scene=scene,
+            policy=policy,
+            task=config.task,
+            video=bool(video_path),
+            q_build=q_initial,
+            reach=True,
+            video_side="robot",
+        )
+        wall["build"] = time.perf_counter() - t
+        t = time.perf_counter()
+        timings: dict[str, float] = {}
+        record = runner.run(
+            spec=EpisodeSpec(task=config.task, index=0, seed=seed, split="test"),
+            q0=np.asarray(q, float),
+            object_source=scene.target.source,
+            timings=timings,
+            video_path=video_path,
+            reach=planned.trajectory,
+        )
+        wall["skill"] = time.perf_counter() - t
+        result.steps, result.sim_s = record.num_steps, timings["sim_s"]
+        result.handover_s = float(planned.trajectory.end_time())
+        result.success = bool(record.success and not record.collision)
+        result.collision = bool(record.collision)
+        result.failure_reason = record.failure_reason
+        if record.collision and timings["sim_s"] <= result.handover_s + 1e-9:
+            result.failure_reason += " (during the reach)"
+            stage = "reach"
+        result.stage = "" if result.success else stage
+        result.video = str(video_path) if video_path else ""
+    except _StageError as e:
+        result.failure_reason, result.stage = e.reason, e.stage
+        wall[e.stage] = time.perf_counter() - t
+    return result
