@@ -1,16 +1,21 @@
 """Build the station around a hand-made scene, command the arm, and look at the clouds.
 
-Run: ``python scripts/simulate_station.py``
+Run: ``python scripts/simulate_station.py`` (station settings: diagrams/station.yaml)
 """
+
+from pathlib import Path
 
 import numpy as np
 from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
+from w2s_drake.fileio import load_yaml_typed
 from w2s_drake.robot import panda
 from w2s_drake.scenes import spec as sp
 from w2s_drake.station.station import MakeStation, StationConfig
+
+SCENARIO = Path(__file__).resolve().parents[1] / "diagrams" / "station.yaml"
 
 
 def main() -> None:
@@ -30,8 +35,10 @@ def main() -> None:
         ],
     )
 
-    # 2. The station: plant, PD-controlled arm, gripper, wrist camera, perception.
-    station = MakeStation(scene=scene, config=StationConfig())
+    # 2. The station: plant, PD-controlled arm, gripper, wrist camera, perception,
+    # its settings read from a scenario file with Drake's yaml_load_typed.
+    config = load_yaml_typed(StationConfig, path=SCENARIO)
+    station = MakeStation(scene=scene, config=config)
     context = station.diagram.CreateDefaultContext()
     station.set_default_state(context)
 

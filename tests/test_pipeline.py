@@ -104,5 +104,7 @@ def test_an_episode_runs_end_to_end_from_a_chosen_start(chooser, model):
     if chooser == "affordance":
         assert result.optimiser["cost_evaluations"] > 0
         assert np.isfinite(result.logit) and 0 < result.score < 1
+        # The scorer in the diagram scored the start the arm actually reached.
+        assert result.reached_score == pytest.approx(result.score, abs=0.05)
     else:
         assert np.isnan(result.score) and result.optimiser is None

@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from w2s_drake.affordance.scorer import AffordanceScorer
 from w2s_drake.datasets.episode import EpisodeSpec
 from w2s_drake.optimisation.start_configuration import (
     SolveStartConfiguration,
@@ -103,6 +104,54 @@ class PipelineConfig:
 
 
 @dc.dataclass
+class PipelineScenario:
+    """A deployed episode as data (the files in diagrams/, read with Drake's
+    ``yaml_load_typed`` through ``load_scenario``)."""
+
+    # A scene file (YAML, as `w2s scene` writes); empty: generate one.
+    scene_file: str = ""
+    # The generated scene: env type (1-6), seed and object split; the generator
+    # keeps it only where the oracle completes the task (shared/paper/ §3).
+    env_type: int = 3
+    seed: int = 0
+    split: str = "test"
+    # Your own target mesh in the generated scene (empty: a library object).
+    target_mesh: str = ""
+    # The episode's seed (observation, sampler, planner, sensor noise).
+    episode_seed: int = 0
+    pipeline: PipelineConfig = dc.field(default_factory=PipelineConfig)
+
+
+def load_scenario(path: str | Path) -> PipelineScenario:
+    """A PipelineScenario from a YAML file; a one-line ValueError naming the bad
+    field otherwise."""
+    from w2s_drake.fileio import load_yaml_typed
+
+    return load_yaml_typed(PipelineScenario, path=path)
+
+
+def scenario_scene(scenario: PipelineScenario) -> sp.SceneSpec:
+    """The scenario's scene: its file, or generated and oracle-validated."""
+    from w2s_drake.oracles.grasp_episode import grasp_oracle_completes
+    from w2s_drake.scenes.generator import GeneratorConfig, generate_scene
+    from w2s_drake.scenes.scene_file import load_scene
+
+    if scenario.scene_file:
+        if scenario.target_mesh:
+            raise ValueError("a scenario has a scene_file or a target_mesh, not both")
+        return load_scene(Path(scenario.scene_file).expanduser())
+    if scenario.pipeline.task != "grasp":
+        raise NotImplementedError("only grasp scenes are deployed so far (issue 21)")
+    return generate_scene(
+        env_type=scenario.env_type,
+        seed=scenario.seed,
+        task=scenario.pipeline.task,
+        config=GeneratorConfig(split=scenario.split, target_mesh=scenario.target_mesh),
+        oracle=grasp_oracle_completes,
+    )
+
+
+@dc.dataclass
 class PipelineResult:
     """One deployed episode: the outcome, the chosen start and where time went."""
 
@@ -117,6 +166,9 @@ class PipelineResult:
     score: float = float("nan")
     logit: float = float("nan")
     candidate: int = -1
+    # The model's score of the configuration the arm reached, read in the diagram
+    # at the hand-over (AffordanceScorer; NaN without a model).
+    reached_score: float = float("nan")
     # The optimiser's result (StartResult.to_json) and the plan's summary.
     optimiser: dict | None = None
     plan: dict | None = None
@@ -295,6 +347,8 @@ def run_pipeline_episode(
             video=bool(video_path),
             q_build=q_initial,
             reach=True,
+            # The model in the diagram scores the configuration the arm reached.
+            scorer=None if model is None else AffordanceScorer(model),
             video_side="robot",
         )
         wall["build"] = time.perf_counter() - t
@@ -307,9 +361,11 @@ def run_pipeline_episode(
             timings=timings,
             video_path=video_path,
             reach=planned.trajectory,
+            observation=observation,
         )
         wall["skill"] = time.perf_counter() - t
         result.steps, result.sim_s = record.num_steps, timings["sim_s"]
+        result.reached_score = timings.get("start_score", float("nan"))
         result.handover_s = float(planned.trajectory.end_time())
         result.success = bool(record.success and not record.collision)
         result.collision = bool(record.collision)

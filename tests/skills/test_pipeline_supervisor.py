@@ -52,3 +52,20 @@ def test_a_hold_hands_over_at_once_and_bad_reaches_are_refused():
     late = PiecewisePolynomial.FirstOrderHold([1.0, 2.0], np.column_stack([Q0, Q1]))
     with pytest.raises(ValueError, match="t = 0"):
         system.set_reach(context, late)
+
+
+def test_the_start_score_is_read_once_at_the_handover():
+    from pydrake.systems.analysis import Simulator
+
+    system = PipelineSupervisor(reach_width=0.08)
+    reach = PiecewisePolynomial.FirstOrderHold([0.0, 0.5], np.column_stack([Q0, Q1]))
+    context, _ = context_at(system, 0.0, reach)
+    score = system.GetInputPort("start_score").FixValue(context, [0.25])
+    simulator = Simulator(system, context)
+    simulator.AdvanceTo(0.4)
+    assert np.isnan(system.start_score(context))
+    simulator.AdvanceTo(0.6)
+    assert system.start_score(context) == pytest.approx(0.25)
+    score.GetMutableData().set_value(np.array([0.9]))  # later scores are not kept
+    simulator.AdvanceTo(1.0)
+    assert system.start_score(context) == pytest.approx(0.25)

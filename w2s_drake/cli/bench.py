@@ -25,6 +25,7 @@ GROUPS = {
     "skills": "w2s_drake.datasets.benchmarks",
     "bc": "w2s_drake.skills.benchmarks",
     "rollouts": "w2s_drake.affordance.benchmarks",
+    "pipeline": "w2s_drake.evaluation.benchmarks",
 }
 
 

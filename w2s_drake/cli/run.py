@@ -34,6 +34,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--env-type", type=int, default=3, help="1-6 (default 3, a wall)")
     p.add_argument("--seed", type=int, default=0, help="scene and episode seed")
     p.add_argument("--split", default="test", help="object split (default test)")
+    p.add_argument(
+        "--scenario", default="", help="a scenario YAML (diagrams/) instead of flags"
+    )
     p.add_argument("--scene", default="", help="a scene YAML instead of generating")
     p.add_argument(
         "--target-mesh", default="", help="your own target mesh in a generated scene"
@@ -53,40 +56,38 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _scene(args):
-    from w2s_drake.oracles.grasp_episode import grasp_oracle_completes
-    from w2s_drake.scenes.generator import GeneratorConfig, generate_scene
-    from w2s_drake.scenes.scene_file import load_scene
-
-    if args.scene:
-        if args.target_mesh:
-            raise ValueError("--scene and --target-mesh: give one or the other")
-        return load_scene(Path(args.scene))
-    # As the rollouts do (shared/paper/ §3): a scene is kept only where the oracle
-    # completes the task in it without collision.
-    return generate_scene(
-        env_type=args.env_type,
-        seed=args.seed,
-        task=args.task,
-        config=GeneratorConfig(split=args.split, target_mesh=args.target_mesh),
-        oracle=grasp_oracle_completes,
-    )
-
-
 def run(args: argparse.Namespace) -> int:
     from pydrake.common.yaml import yaml_dump_typed
 
-    from w2s_drake.pipeline import PipelineConfig, run_pipeline_episode
+    from w2s_drake.pipeline import (
+        PipelineConfig,
+        PipelineScenario,
+        load_scenario,
+        run_pipeline_episode,
+        scenario_scene,
+    )
     from w2s_drake.scenes.generator import GenerationError
 
     video = Path(args.video) if args.video else None
     if video is not None and video.suffix != ".mp4":
         raise ValueError(f"--video must be an .mp4 path, got {args.video!r}")
-    config = PipelineConfig(
-        task=args.task,
-        chooser=args.method,
-        privileged_geometry=args.privileged_geometry,
-    )
+    if args.scenario:
+        scenario = load_scenario(args.scenario)
+    else:
+        scenario = PipelineScenario(
+            scene_file=args.scene,
+            env_type=args.env_type,
+            seed=args.seed,
+            split=args.split,
+            target_mesh=args.target_mesh,
+            episode_seed=args.seed,
+            pipeline=PipelineConfig(
+                task=args.task,
+                chooser=args.method,
+                privileged_geometry=args.privileged_geometry,
+            ),
+        )
+    config = scenario.pipeline
     if args.skill:
         config.skill = args.skill
     if args.affordance:
@@ -94,26 +95,28 @@ def run(args: argparse.Namespace) -> int:
     for what, path in (("skill", config.skill), ("affordance", config.affordance)):
         if what == "affordance" and config.chooser != "affordance":
             continue
-        if not (Path(path) / "config.yaml").is_file():
+        if not (Path(path).expanduser() / "config.yaml").is_file():
             raise ValueError(
-                f"no {what} checkpoint at {path} (train one: w2s train-"
-                f"{'skill' if what == 'skill' else 'affordance'}; or --method naive)"
+                f"no {what} checkpoint at {path} (train one: w2s train-{what}; "
+                "or --method naive)"
             )
     try:
-        scene = _scene(args)
+        scene = scenario_scene(scenario)
     except GenerationError as e:
         raise ValueError(f"no scene: {e}") from None
     if video is not None:
         video.parent.mkdir(parents=True, exist_ok=True)
-        # The config and the scene travel with the output.
-        atomic_write_text(video.with_suffix(".config.yaml"), yaml_dump_typed(config))
+        # The scenario (every setting) and the scene travel with the output.
+        atomic_write_text(
+            video.with_suffix(".scenario.yaml"), yaml_dump_typed(scenario)
+        )
         from w2s_drake.scenes.spec import save_scene
 
         save_scene(scene, video.with_suffix(".scene.yaml"))
     result = run_pipeline_episode(
         scene=scene,
         config=config,
-        seed=args.seed,
+        seed=scenario.episode_seed,
         video_path=str(video) if video else None,
     )
     verdict = (
@@ -123,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
     )
     score = "" if math.isnan(result.score) else f", score {result.score:.2f}"
     print(
-        f"{args.task} in env type {scene.env_type} (seed {scene.seed}, "
+        f"{config.task} in env type {scene.env_type} (seed {scene.seed}, "
         f"{scene.target.source}), {config.chooser} start"
         f"{score}: {verdict}; "
         + ", ".join(f"{k} {v:.1f} s" for k, v in result.wall_s.items())

@@ -12,8 +12,6 @@ with bf = 35130 when z is in cm (Kinect v1), i.e. 351.30 with z in metres. Every
 function takes an explicit ``rng`` and returns its input unchanged when disabled.
 """
 
-from __future__ import annotations
-
 import dataclasses as dc
 import functools
 

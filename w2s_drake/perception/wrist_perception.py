@@ -1,7 +1,5 @@
 """The wrist-camera perception LeafSystem: noisy depth + labels -> segmented clouds."""
 
-from __future__ import annotations
-
 import dataclasses as dc
 
 import numpy as np
@@ -42,7 +40,7 @@ class PerceptionConfig:
     table_points: int = 256
 
     @staticmethod
-    def noiseless(**kwargs) -> PerceptionConfig:
+    def noiseless(**kwargs) -> "PerceptionConfig":
         """All noise switched off."""
         return PerceptionConfig(
             depth_noise=DepthNoiseConfig(enabled=False),

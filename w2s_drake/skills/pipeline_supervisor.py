@@ -34,6 +34,7 @@ class PipelineSupervisor(LeafSystem):
         - skill_q_desired
         - skill_v_desired
         - skill_width_desired
+        - start_score (optional)
         output_ports:
         - panda_q_desired
         - panda_v_desired
@@ -44,13 +45,17 @@ class PipelineSupervisor(LeafSystem):
     context (``set_reach``), so one diagram serves every episode of a scene. Until
     the reach ends the outputs are q(t), dq/dt(t) and the open gripper width (m);
     from then on they pass the skill's commands through. ``stage`` is the index
-    into STAGES.
+    into STAGES. ``start_score``, where connected (the AffordanceScorer's score of
+    the measured configuration), is read once, at the first 30 Hz tick after the
+    hand-over, and kept (``start_score(context)``): the model's score of the start
+    the arm actually reached.
     """
 
     def __init__(self, *, reach_width: float):
         super().__init__()
         self._reach_width = float(reach_width)
         self._reach = self.DeclareAbstractState(Value(HoldTrajectory(np.zeros(7))))
+        self._score = self.DeclareDiscreteState([np.nan])
         self._skill_q = self.DeclareVectorInputPort("skill_q_desired", 7)
         self._skill_v = self.DeclareVectorInputPort("skill_v_desired", 7)
         self._skill_width = self.DeclareVectorInputPort("skill_width_desired", 1)
@@ -60,6 +65,21 @@ class PipelineSupervisor(LeafSystem):
             "gripper_width_desired", BasicVector(1), self._calc_width
         )
         self.DeclareVectorOutputPort("stage", BasicVector(1), self._calc_stage)
+        self._score_port = self.DeclareVectorInputPort("start_score", 1)
+        self.DeclarePeriodicDiscreteUpdateEvent(1 / 30, 0.0, self._record_score)
+
+    def _record_score(self, context, state):
+        if not self._score_port.HasValue(context):
+            return
+        if np.isnan(context.get_discrete_state(self._score).value()[0]) and (
+            self._reaching(context) is None
+        ):
+            value = self._score_port.Eval(context)[0]
+            state.get_mutable_vector(self._score).SetAtIndex(0, value)
+
+    def start_score(self, context) -> float:
+        """The score read at the hand-over (NaN: not yet, or no scorer)."""
+        return float(context.get_discrete_state(self._score).value()[0])
 
     def set_reach(self, context, trajectory: Trajectory) -> float:
         """Sets this episode's reach (in this system's context); returns the
@@ -74,6 +94,7 @@ class PipelineSupervisor(LeafSystem):
                 f"the reach must start at t = 0, not {trajectory.start_time()}"
             )
         context.get_mutable_abstract_state(self._reach).set_value(trajectory.Clone())
+        context.get_mutable_discrete_state(self._score).SetAtIndex(0, np.nan)
         return trajectory.end_time()
 
     def handover_time(self, context) -> float:

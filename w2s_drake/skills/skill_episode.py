@@ -58,6 +58,9 @@ class SkillEpisodeRunner:
             interpenetration (default: the station's home configuration).
         reach: add a PipelineSupervisor, so each run may first follow a reach
             trajectory to its start (the deployed pipeline).
+        scorer: with reach, an AffordanceScorer in the diagram: ``run`` then takes
+            the scene observation it scores, and the record's timings carry its
+            score of the configuration reached (``start_score``).
         video_side: where the video camera films from (station.action_video_camera:
             "front", or "robot" for scenes whose structure hides the front).
     """
@@ -74,6 +77,7 @@ class SkillEpisodeRunner:
         video: bool = False,
         q_build: np.ndarray | None = None,
         reach: bool = False,
+        scorer=None,
         video_side: str = "front",
     ):
         t0 = time.perf_counter()
@@ -109,6 +113,7 @@ class SkillEpisodeRunner:
             table_body=bodies.bodies.get("table"),
             fingers_may_touch_table=task == "grasp",
         )
+        self._scorer = scorer
         self.supervisor = (
             PipelineSupervisor(reach_width=self._width0) if reach else None
         )
@@ -117,6 +122,7 @@ class SkillEpisodeRunner:
             executor=self.executor,
             monitor=self.monitor,
             supervisor=self.supervisor,
+            scorer=scorer,
             video_camera_name="video" if video else None,
         )
         self._body = self.station.plant.get_body(bodies.target)
@@ -167,6 +173,7 @@ class SkillEpisodeRunner:
         timings: dict[str, float] | None = None,
         video_path: str | None = None,
         reach=None,
+        observation=None,
     ) -> EpisodeRecord:
         """Runs the policy from q0 (7 joint angles, rad) and judges the outcome.
 
@@ -180,6 +187,12 @@ class SkillEpisodeRunner:
         timings.setdefault("build_s", self.build_s)
         q0 = np.asarray(q0, dtype=float)
         context, handover = self._start(q0, spec.seed, reach)
+        if self._scorer is not None:
+            if observation is None:
+                raise ValueError("a runner with a scorer needs the scene observation")
+            self._scorer.GetInputPort("scene_observation").FixValue(
+                self._scorer.GetMyMutableContextFromRoot(context), observation
+            )
         if self._recorder is not None:
             self._recorder.clear()
         execution, executor, monitor = self.execution, self.executor, self.monitor
@@ -217,6 +230,10 @@ class SkillEpisodeRunner:
                     break
         timings["rollout_s"] = time.perf_counter() - t1
         timings["sim_s"] = context.get_time()
+        if self._scorer is not None:
+            timings["start_score"] = self.supervisor.start_score(
+                self.supervisor.GetMyContextFromRoot(context)
+            )
 
         collision = monitor.collision(monitor_context)
         end = executor.end_reason(executor_context)

@@ -65,6 +65,7 @@ def MakeSkillDiagram(
     executor,
     monitor=None,
     supervisor=None,
+    scorer=None,
     video_camera_name: str | None = None,
 ) -> tuple[Diagram, VideoRecorder | None]:
     """The station driven by a SkillExecutor (skills/skill_execution.py), with an
@@ -72,7 +73,9 @@ def MakeSkillDiagram(
 
     With a PipelineSupervisor (skills/pipeline_supervisor.py) the executor's
     commands go through it: it drives the station along the reach to the start,
-    then passes the skill's commands on (the deployed pipeline's diagram).
+    then passes the skill's commands on (the deployed pipeline's diagram). A
+    scorer (the AffordanceScorer, affordance/scorer.py) scores the measured arm
+    configuration; the supervisor keeps its score at the hand-over.
     """
     builder = DiagramBuilder()
     plant_station = builder.AddNamedSystem("station", station.diagram)
@@ -85,6 +88,8 @@ def MakeSkillDiagram(
         executor.GetInputPort("segmented_clouds"),
     )
     commands = ("panda_q_desired", "panda_v_desired", "gripper_width_desired")
+    if scorer is not None and supervisor is None:
+        raise ValueError("a scorer needs the supervisor (it scores the hand-over)")
     if supervisor is None:
         for port in commands:
             builder.Connect(
@@ -102,6 +107,16 @@ def MakeSkillDiagram(
             )
             builder.Connect(
                 supervisor.GetOutputPort(port), plant_station.GetInputPort(port)
+            )
+        if scorer is not None:
+            builder.AddNamedSystem("affordance_scorer", scorer)
+            state = builder.AddNamedSystem("panda_state_split", Demultiplexer([7, 7]))
+            builder.Connect(
+                plant_station.GetOutputPort("panda_state"), state.get_input_port()
+            )
+            builder.Connect(state.get_output_port(0), scorer.GetInputPort("panda_q"))
+            builder.Connect(
+                scorer.GetOutputPort("score"), supervisor.GetInputPort("start_score")
             )
     if monitor is not None:
         builder.AddNamedSystem("contact_monitor", monitor)

@@ -17,8 +17,6 @@ Station ports (names carry frames and units):
   ``<name>_rgb_image`` for each scene camera.
 """
 
-from __future__ import annotations
-
 import copy
 import dataclasses as dc
 

@@ -1,0 +1,67 @@
+"""Pipeline benchmarks: the start optimisation's time for all three starts (one
+torch thread, the cpu preset) with its number of cost evaluations, and one deployed
+episode's wall time by stage (w2s_drake/pipeline.py), on seeded generated scenes of
+env types 1-6 with the shipped grasp skill and affordance model.
+"""
+
+import numpy as np
+import torch
+
+from w2s_drake import MODELS_DIR
+from w2s_drake.pipeline import (
+    PipelineConfig,
+    PipelineScenario,
+    run_pipeline_episode,
+    scenario_scene,
+)
+
+BENCH_SEED = 31
+SKILL = MODELS_DIR / "skills" / "grasp_cpu"
+AFFORDANCE = MODELS_DIR / "affordance" / "grasp_cpu"
+
+
+def run(quick: bool) -> dict:
+    """``start_optimisation_*`` and ``pipeline_stage_*_s`` (medians over episodes).
+
+    Args:
+        quick: env types 3 and 6 once each instead of 1-6.
+
+    Raises:
+        ValueError: the shipped affordance model is missing.
+    """
+    if not (AFFORDANCE / "config.yaml").is_file():
+        raise ValueError(
+            f"no shipped affordance model at {AFFORDANCE} (docs/affordance.md)"
+        )
+    torch.set_num_threads(1)
+    env_types = (3, 6) if quick else (1, 2, 3, 4, 5, 6)
+    results = []
+    for env_type in env_types:
+        scenario = PipelineScenario(
+            env_type=env_type,
+            seed=BENCH_SEED,
+            episode_seed=BENCH_SEED,
+            pipeline=PipelineConfig(skill=str(SKILL), affordance=str(AFFORDANCE)),
+        )
+        scene = scenario_scene(scenario)
+        results.append(
+            run_pipeline_episode(
+                scene=scene, config=scenario.pipeline, seed=scenario.episode_seed
+            )
+        )
+    solved = [r.optimiser for r in results if r.optimiser is not None]
+    out: dict = {"pipeline_bench_episodes": len(results)}
+    if solved:
+        times = [s["time_s"] for s in solved]
+        evaluations = [s["cost_evaluations"] for s in solved]
+        out["start_optimisation_median_s"] = round(float(np.median(times)), 3)
+        out["start_optimisation_cost_evaluations_median"] = int(np.median(evaluations))
+        out["start_optimisation_ms_per_evaluation"] = round(
+            1e3 * float(np.sum(times)) / max(1, int(np.sum(evaluations))), 1
+        )
+    for stage in ("observe", "know", "choose", "reach", "build", "skill"):
+        values = [r.wall_s[stage] for r in results if stage in r.wall_s]
+        if values:
+            out[f"pipeline_stage_{stage}_s"] = round(float(np.median(values)), 2)
+    out["pipeline_bench_successes"] = sum(r.success for r in results)
+    return out
