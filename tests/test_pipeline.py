@@ -108,3 +108,26 @@ def test_an_episode_runs_end_to_end_from_a_chosen_start(chooser, model):
         assert result.reached_score == pytest.approx(result.score, abs=0.05)
     else:
         assert np.isnan(result.score) and result.optimiser is None
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env_type", [1, 2, 3, 4, 5, 6])
+def test_w2s_run_runs_end_to_end_in_every_env_type(env_type, tmp_path, capsys):
+    """`w2s run` with the shipped models: an outcome with a reason, never a
+    traceback; the scenario, scene and result travel with the video."""
+    import json
+
+    from w2s_drake.cli.main import main
+
+    video = tmp_path / "run.mp4"
+    code = main(
+        ["run", "--env-type", str(env_type), "--seed", "0", "--video", str(video)]
+        + ["--json"]
+    )
+    assert code in (0, 1)
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert result["success"] == (code == 0)
+    assert result["success"] or (result["stage"] and result["failure_reason"])
+    for suffix in (".scenario.yaml", ".scene.yaml", ".result.json"):
+        assert video.with_suffix(suffix).is_file()
+    assert video.is_file() == (result["q_start"] is not None)

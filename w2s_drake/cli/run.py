@@ -131,12 +131,13 @@ def run(args: argparse.Namespace) -> int:
         f"{score}: {verdict}; "
         + ", ".join(f"{k} {v:.1f} s" for k, v in result.wall_s.items())
     )
-    if video is not None and result.video:
+    if video is not None:
         atomic_write_text(
             video.with_suffix(".result.json"),
             json.dumps(result.to_json(), indent=1, sort_keys=True),
         )
-        print(f"video: {video}")
+        if result.video:
+            print(f"video: {video}")
     if args.json:
         print(json.dumps(result.to_json(), sort_keys=True))
     return 0 if result.success else 1
