@@ -161,3 +161,25 @@ def test_the_dense_evaluation_is_pygs_message_passing(variant):
     (g_sparse,) = torch.autograd.grad(sparse.sum(), Q)
     torch.testing.assert_close(dense, sparse, atol=1e-10, rtol=1e-9)
     torch.testing.assert_close(g_dense, g_sparse, atol=1e-10, rtol=1e-9)
+
+
+def test_eval_mode_caches_the_q_independent_parts_with_the_same_result():
+    torch.manual_seed(5)
+    config = affordance_preset("cpu")
+    net = AffordanceNetwork(config).double()
+    rng = np.random.default_rng(6)
+    t, o, st, so = scene_inputs(config, rng)
+    enc = net.encode_scene(t.double(), o.double(), st, so).detach()
+    Q = torch.as_tensor(rng.uniform(panda.Q_LOWER, panda.Q_UPPER, (3, 7)))
+    index = torch.zeros(3, dtype=torch.long)
+    grads = []
+    for mode in ("train", "eval", "eval"):
+        net.train(mode == "train")
+        q = Q.clone().requires_grad_(True)
+        logits = net.score(enc, q, index)
+        (g,) = torch.autograd.grad(logits.sum(), q)
+        grads.append((logits.detach(), g))
+        assert len(enc.cache) == (0 if mode == "train" else 1)
+    for logits, g in grads[1:]:
+        torch.testing.assert_close(logits, grads[0][0], atol=1e-12, rtol=1e-10)
+        torch.testing.assert_close(g, grads[0][1], atol=1e-12, rtol=1e-10)

@@ -148,10 +148,17 @@ class SceneEncoding:
     target_pos: torch.Tensor
     obstacle_x: torch.Tensor
     obstacle_pos: torch.Tensor
+    # What scoring computes once per encoding in eval mode (the graph's parts that
+    # do not depend on q); filled by AffordanceNetwork.score.
+    cache: dict = dc.field(default_factory=dict, repr=False, compare=False)
 
     def detach(self) -> "SceneEncoding":
-        fields = (getattr(self, f.name) for f in dc.fields(self))
-        return SceneEncoding(*(t.detach() for t in fields))
+        return SceneEncoding(
+            self.target_x.detach(),
+            self.target_pos.detach(),
+            self.obstacle_x.detach(),
+            self.obstacle_pos.detach(),
+        )
 
 
 def _conv(config: AffordanceNetworkConfig) -> nn.Module:
@@ -267,7 +274,11 @@ class AffordanceNetwork(nn.Module):
         kp = self.keypoints(q)  # (B, 8, 3)
         one_hot = self.link_one_hot.expand(B, -1, -1)
         scale = config.position_scale_m
-        if config.graph == "hetero":
+        if config.graph == "hetero" and dense and not self.training:
+            static = self._static_parts(encoding, scale)
+            static = {k: v[scene_index] for k, v in static.items()}
+            x = self._hetero_dense(tx, tpos, ox, opos, kp, one_hot, scale, static)
+        elif config.graph == "hetero":
             hetero = self._hetero_dense if dense else self._hetero
             x = hetero(tx, tpos, ox, opos, kp, one_hot, scale)
         else:
@@ -303,17 +314,64 @@ class AffordanceNetwork(nn.Module):
             return dense_graph_conv(conv, x_src, x_dst)
         return dense_gatv2(conv, x_src, x_dst, pos_src, pos_dst, scale)
 
-    def _hetero_dense(self, tx, tpos, ox, opos, kp, one_hot, scale) -> torch.Tensor:
-        feats = {
-            "target": torch.cat([tx, tpos / scale], -1),
-            "obstacle": torch.cat([ox, opos / scale], -1),
-            "robot": torch.cat([one_hot, kp / scale], -1),
-        }
+    @torch.no_grad()
+    def _static_parts(self, encoding: SceneEncoding, scale: float) -> dict:
+        """Per encoded scene (S, ...): the target and obstacle nodes' embeddings and
+        the first layer's messages among them, which do not depend on q (4 of the 9
+        edge types). Kept in ``encoding.cache`` for this network, eval mode only."""
+        key = ("hetero_static", id(self))
+        if key not in encoding.cache:
+            tpos, opos = encoding.target_pos, encoding.obstacle_pos
+            x = {
+                "target": self.embed["target"](
+                    torch.cat([encoding.target_x, tpos / scale], -1)
+                ),
+                "obstacle": self.embed["obstacle"](
+                    torch.cat([encoding.obstacle_x, opos / scale], -1)
+                ),
+            }
+            pos = {"target": tpos, "obstacle": opos}
+            parts = {"x_target": x["target"], "x_obstacle": x["obstacle"]}
+            layer = self.convs[0]
+            for d in ("target", "obstacle"):
+                parts[f"m_{d}"] = sum(
+                    self._dense_conv(
+                        layer.convs[(s, "to", d)], x[s], x[d], pos[s], pos[d], scale
+                    )
+                    for s in ("target", "obstacle")
+                )
+            encoding.cache[key] = parts
+        return encoding.cache[key]
+
+    def _hetero_dense(
+        self, tx, tpos, ox, opos, kp, one_hot, scale, static=None
+    ) -> torch.Tensor:
+        """The heterogeneous graph, densely; with ``static`` (``_static_parts``
+        indexed per configuration) the q-independent parts are not recomputed."""
         pos = {"target": tpos, "obstacle": opos, "robot": kp}
-        x = {t: self.embed[t](f) for t, f in feats.items()}
-        for layer in self.convs:
+        robot = self.embed["robot"](torch.cat([one_hot, kp / scale], -1))
+        if static is None:
+            x = {
+                "target": self.embed["target"](torch.cat([tx, tpos / scale], -1)),
+                "obstacle": self.embed["obstacle"](torch.cat([ox, opos / scale], -1)),
+                "robot": robot,
+            }
+        else:
+            x = {
+                "target": static["x_target"],
+                "obstacle": static["x_obstacle"],
+                "robot": robot,
+            }
+        for i, layer in enumerate(self.convs):
             out = dict.fromkeys(NODE_TYPES, 0.0)
+            if static is not None and i == 0:
+                out["target"], out["obstacle"] = (
+                    static["m_target"],
+                    static["m_obstacle"],
+                )
             for s, r, d in EDGE_TYPES:
+                if static is not None and i == 0 and "robot" not in (s, d):
+                    continue  # cached
                 conv = layer.convs[(s, r, d)]
                 out[d] = out[d] + self._dense_conv(
                     conv, x[s], x[d], pos[s], pos[d], scale
