@@ -32,6 +32,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--no-edge-features", action="store_true")
     p.add_argument("--epochs", type=int, default=30)
     p.add_argument("--batch-scenes", type=int, default=8)
+    p.add_argument("--lr", type=float, default=1e-4, help="Adam's learning rate")
     p.add_argument("--fraction", type=float, default=1.0, help="share of the data")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=0, help="torch threads (0: auto)")
@@ -55,6 +56,7 @@ def run(args: argparse.Namespace) -> int:
         val_data=list(args.val_data),
         epochs=args.epochs,
         batch_scenes=args.batch_scenes,
+        lr=args.lr,
         fraction=args.fraction,
         seed=args.seed,
         num_threads=args.threads,
