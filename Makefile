@@ -20,8 +20,10 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
+# The full pipeline on the default scene. Exit status 1 is a failed episode (its
+# video, scenario and result are written all the same); 2 is an error.
 demo: $(STAMP)
-	$(BIN)/w2s demo --video out/demo.mp4
+	$(BIN)/w2s run --video out/demo.mp4 || test $$? -eq 1
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -m "not slow" -p no:cacheprovider
