@@ -15,7 +15,8 @@ from w2s_drake.scenes.decomposition import (
     prepare_mesh,
     prepare_mesh_file,
 )
-from w2s_drake.scenes.mesh import MeshError, load_mesh, repair_mesh
+from w2s_drake.scenes.mesh import MeshError, RepairReport, load_mesh, repair_mesh
+from w2s_drake.scenes.mesh_repair import REMESH_TOLERANCE
 
 
 def test_repair_merges_split_vertices_and_fixes_winding(tmp_path):
@@ -31,14 +32,19 @@ def test_repair_merges_split_vertices_and_fixes_winding(tmp_path):
     assert repaired.volume == pytest.approx(0.04 * 0.05 * 0.06, rel=1e-6)
 
 
-def test_open_mesh_is_rejected_with_the_field(tmp_path):
+def test_open_mesh_is_remeshed_closed_near_its_surface(tmp_path):
     sphere = trimesh.creation.icosphere(subdivisions=2, radius=0.03)
-    # Remove a band of faces: a hole too large to fill.
+    # Remove the top: a hole too large to fill, an open bowl of zero thickness.
     keep = sphere.triangles_center[:, 2] < 0.01
     path = tmp_path / "open.obj"
     trimesh.Trimesh(sphere.vertices, sphere.faces[keep]).export(path)
-    with pytest.raises(MeshError, match=r"target.shape.path: .* not watertight"):
-        load_mesh(path, field="target.shape.path")
+    report = RepairReport()
+    mesh = load_mesh(path, field="target.shape.path", report=report)
+    assert mesh.is_watertight and mesh.is_winding_consistent
+    assert report.remeshed and "open edges" in report.steps[-1]
+    # Within the stated tolerance, and a thin wall: far less than the solid cap.
+    assert 0 < report.deviation <= REMESH_TOLERANCE * 0.06
+    assert mesh.volume < 0.3 * 4 / 3 * np.pi * 0.03**3
 
 
 def test_degenerate_meshes_are_rejected(tmp_path):
@@ -90,16 +96,40 @@ def test_decomposition_is_cached_by_content(cup_obj, decomposition, tmp_path):
     assert again.key == first.key and again.piece_paths == first.piece_paths
 
 
-def test_coacd_timeout_is_a_clear_error_or_a_hull(cup_obj, tmp_path):
+def test_coacd_timeout_is_a_clear_error_or_always_ends(cup_obj, tmp_path):
     config = dc.replace(_fresh(tmp_path), timeout_s=0.05, fallback=False)
-    with pytest.raises(DecompositionError, match="timed out after 0.05 s"):
+    with pytest.raises(DecompositionError, match="timed out after 0.05 s.*--decomp"):
         prepare_mesh_file(cup_obj, config=config)
-    # With the fallback the coarser settings get three times as long: they time
-    # out too, which is an error (a hull would fill the cup), not remembered.
-    with pytest.raises(DecompositionError, match="timed out after 0.15 s"):
-        prepare_mesh_file(cup_obj, config=dc.replace(config, fallback=True))
+    # With the fallback: the cup fills little of its hull, so the coarser settings
+    # (same time, they time out too), then the hull, said so.
+    hull = prepare_mesh_file(cup_obj, config=dc.replace(config, fallback=True))
+    assert hull.fallback.startswith("convex hull (the mesh fills")
+    assert "timed out after 0.05 s" in hull.fallback and len(hull.piece_paths) == 1
+    # Cached for that timeout (no coacd run: instant, the same entry) ...
+    again = prepare_mesh_file(cup_obj, config=dc.replace(config, fallback=True))
+    assert (
+        again.fallback == hull.fallback
+        and again.decomposition_s == hull.decomposition_s
+    )
+    # ... not for a caller that refuses fallbacks, nor for a longer timeout.
+    with pytest.raises(DecompositionError, match="timed out"):
+        prepare_mesh_file(cup_obj, config=config)
     prepared = prepare_mesh_file(cup_obj, config=dc.replace(config, timeout_s=120))
     assert prepared.decomposed and not prepared.fallback
+    assert len(prepared.piece_paths) >= 2
+
+
+def test_a_nearly_convex_mesh_is_its_hull_after_a_timeout(tmp_path):
+    # A box with a shallow dent: 97 % of its hull, and not convex.
+    box = trimesh.creation.box([0.06, 0.06, 0.06])
+    dent = trimesh.creation.box([0.02, 0.02, 0.01])
+    dent.apply_translation([0.0, 0.0, 0.03])
+    path = tmp_path / "dented.obj"
+    box.difference(dent).export(path)
+    config = dc.replace(_fresh(tmp_path), timeout_s=0.05)
+    prepared = prepare_mesh_file(path, config=config)
+    assert prepared.fallback.startswith("convex hull (the mesh fills 9")
+    assert len(prepared.piece_paths) == 1
 
 
 def test_coacd_crash_is_a_clear_error_without_fallback(cup_obj, tmp_path, monkeypatch):
@@ -125,7 +155,8 @@ def test_a_mesh_coacd_crashes_on_falls_back_and_says_so(cup_obj, tmp_path, monke
     config = dc.replace(_fresh(tmp_path), worker_module="crashing_worker")
     # Every coacd setting crashes: the convex hull, recorded as such and cached.
     prepared = prepare_mesh_file(cup_obj, config=config)
-    assert prepared.fallback.startswith("convex hull after: coacd was killed by")
+    assert prepared.fallback.startswith("convex hull (the mesh fills")
+    assert "after: coacd was killed by" in prepared.fallback
     assert "SIGABRT" in prepared.fallback and len(prepared.piece_paths) == 1
     hull = trimesh.load(prepared.piece_paths[0], force="mesh")
     cup = trimesh.load(cup_obj, force="mesh")

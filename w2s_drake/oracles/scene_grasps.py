@@ -47,7 +47,7 @@ from w2s_drake.oracles.waypoint_oracle import (
 )
 from w2s_drake.robot import panda
 from w2s_drake.scenes import spec as sp
-from w2s_drake.scenes.decomposition import DecompositionConfig, prepare_mesh_file
+from w2s_drake.scenes.decomposition import DecompositionConfig, prepare_mesh_shape
 from w2s_drake.scenes.placement import collision_points
 from w2s_drake.skills.start_pose import approach_start_pose, camera_sees
 
@@ -122,9 +122,7 @@ def object_surface_points(
         mesh = trimesh.creation.icosphere(subdivisions=3, radius=shape.radius)
         points_O = _mesh_surface(mesh, spacing)
     else:
-        prepared = prepare_mesh_file(
-            shape.path, scale=shape.scale, config=decomposition
-        )
+        prepared = prepare_mesh_shape(shape, config=decomposition)
         pieces = [trimesh.load(p, force="mesh") for p in prepared.piece_paths]
         points_O = np.vstack([_mesh_surface(p, spacing) for p in pieces])
     X_WO = obj.X_WO.GetDeterministicValue()

@@ -35,6 +35,7 @@ from w2s_drake.scenes.spec import (
     SceneSpec,
     SceneSpecError,
     Sphere,
+    mesh_scale,
 )
 
 # Structure board thickness, m.
@@ -245,7 +246,7 @@ def _target_box(obj: SceneObject) -> tuple[np.ndarray, float]:
     elif isinstance(shape, Sphere):
         corners = np.array(np.meshgrid(*[[-1, 1]] * 3)).reshape(3, -1).T * shape.radius
     else:  # A mesh: its vertices.
-        corners = trimesh.load(shape.path, force="mesh").vertices * shape.scale
+        corners = trimesh.load(shape.path, force="mesh").vertices * mesh_scale(shape)
     points_W = X_WO @ np.asarray(corners, dtype=float).T
     lo, hi = points_W.min(axis=1), points_W.max(axis=1)
     return (lo + hi) / 2, (hi[2] - lo[2]) / 2

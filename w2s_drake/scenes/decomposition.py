@@ -18,10 +18,14 @@ ring_stack instances). After a crash it is retried with another seed; after a se
 crash, unless ``DecompositionConfig.fallback`` is off, the mesh is decomposed with the
 FALLBACKS settings in turn (manifold preprocessing forced, then off, then coarser
 settings), and as a last resort collided as its convex hull. A timeout (a loaded
-machine) goes to the coarser settings, which are faster, with three times the time,
-and if those time out too it is an error, not remembered. The entry records which
-fallback was used (``info.json`` "fallback", ``PreparedMesh.fallback``), so a
-prepared mesh never fails at scene time; delete the entry to decompose it afresh.
+machine, or a mesh coacd is slow on) goes to the mesh's convex hull when the mesh
+fills at least ``HULL_SOLIDITY`` of it, else to the coarser settings with the same
+time, and if those time out too to the convex hull: a decomposition always ends. The
+entry records which fallback was used (``info.json`` "fallback",
+``PreparedMesh.fallback``), so a prepared mesh never fails at scene time; a fallback
+taken after a timeout is recomputed when a later call allows more time (its
+``timeout_s`` is part of the entry), and with ``DecompositionConfig.fallback`` off an
+entry with a fallback is not used. Delete an entry to decompose it afresh.
 """
 
 from __future__ import annotations
@@ -36,13 +40,25 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
 from w2s_drake.fileio import atomic_write_json
-from w2s_drake.scenes.mesh import MeshError, load_mesh, mesh_hash, write_obj
+from w2s_drake.scenes import spec as sp
+from w2s_drake.scenes.mesh import (
+    MeshError,
+    RepairReport,
+    load_mesh,
+    mesh_hash,
+    write_obj,
+)
+
+# After a timeout, a mesh that fills at least this fraction of its convex hull
+# collides as the hull (coacd would give little more).
+HULL_SOLIDITY = 0.9
 
 
 class DecompositionError(MeshError):
@@ -67,14 +83,14 @@ class DecompositionConfig:
     mcts_nodes: int = 10
     # coacd's own seed (its search is randomised).
     seed: int = 0
-    # Wall-clock limit of one decomposition, s.
+    # Wall-clock limit of one coacd run, s (``--decomposition-timeout``).
     timeout_s: float = 120.0
     # Cache root; "" uses $W2S_DRAKE_CACHE or ~/.cache/w2s_drake.
     cache_dir: str = ""
     # The module run as the worker process (tests substitute a crashing one).
     worker_module: str = "w2s_drake.scenes.coacd_worker"
-    # After coacd crashed twice: try FALLBACKS, then the convex hull (True), or
-    # raise DecompositionError (False). Not part of the cache key.
+    # After coacd crashed twice or timed out: FALLBACKS, then the convex hull
+    # (True), or raise DecompositionError (False). Not part of the cache key.
     fallback: bool = True
     # coacd's manifold preprocessing: "auto", "on" or "off".
     preprocess_mode: str = "auto"
@@ -118,48 +134,82 @@ class PreparedMesh:
     decomposed: bool
     # Seconds the decomposition took when it was computed (0 for convex meshes).
     decomposition_s: float
-    # Empty, or what replaced coacd's decomposition after it crashed (FALLBACKS).
+    # Empty, or what replaced coacd's decomposition after it crashed or timed out.
     fallback: str = ""
+    # What the repair did to the source file (mesh.RepairReport.steps), and what
+    # the user should know (separate parts, ...); empty for prepare_mesh.
+    repairs: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+
+
+def prepare_mesh_shape(
+    shape: sp.Mesh, *, config: DecompositionConfig | None = None, field: str = "mesh"
+) -> PreparedMesh:
+    """prepare_mesh_file for a scene spec's Mesh shape (its units and scales)."""
+    return prepare_mesh_file(
+        shape.path, scale=sp.mesh_scale(shape), config=config, field=field
+    )
 
 
 def prepare_mesh_file(
     path: str | Path,
     *,
-    scale: float = 1.0,
+    scale: float | Sequence[float] = 1.0,
     config: DecompositionConfig | None = None,
     field: str = "mesh",
 ) -> PreparedMesh:
-    """Repairs, decomposes and caches a mesh file (a user's OBJ or a library mesh).
+    """Repairs, decomposes and caches a mesh file (a user's mesh or a library OBJ).
 
     Args:
-        path: The mesh file.
-        scale: Uniform scale baked into the prepared outputs.
+        path: The mesh file (any format mesh.load_mesh reads).
+        scale: Uniform scale, or one per axis, baked into the prepared outputs.
         config: coacd parameters and cache location.
         field: The spec field naming the mesh, used in error messages.
 
     Raises:
-        MeshError: the file is missing, unreadable, degenerate or not watertight.
-        DecompositionError: coacd crashed or timed out.
+        MeshError: the file is missing, unreadable, degenerate or beyond repair.
+        DecompositionError: coacd crashed or timed out and fallbacks are off.
     """
     config = config or DecompositionConfig()
     path = Path(path)
     if not path.is_file():
         raise MeshError(f"{field}: mesh file {str(path)!r} does not exist")
+    if not isinstance(scale, (int, float)):
+        scale = [float(v) for v in scale]
+        if len(scale) != 3:
+            raise MeshError(f"{field}: scale needs 1 or 3 factors, got {scale}")
     # Fast path: the same file bytes, scale and parameters were prepared before.
     file_key = _digest(path.read_bytes(), scale, config.coacd_params())
     index = config.cache_root() / "files" / f"{file_key}.json"
     if index.is_file():
-        prepared = _load_entry(config, json.loads(index.read_text())["key"])
+        known = json.loads(index.read_text())
+        prepared = _load_entry(config, known["key"])
         if prepared is not None:
-            return prepared
+            return dc.replace(
+                prepared,
+                repairs=tuple(known.get("repairs", ())),
+                warnings=tuple(known.get("warnings", ())),
+            )
+    report = RepairReport()
     try:
         prepared = prepare_mesh(
-            load_mesh(path, scale=scale, field=field), config=config
+            load_mesh(path, scale=scale, field=field, report=report), config=config
         )
     except DecompositionError as e:
         raise DecompositionError(f"{field}: {e}") from e
-    atomic_write_json(index, {"key": prepared.key, "source": str(path), "scale": scale})
-    return prepared
+    atomic_write_json(
+        index,
+        {
+            "key": prepared.key,
+            "source": str(path),
+            "scale": scale,
+            "repairs": report.steps,
+            "warnings": report.warnings,
+        },
+    )
+    return dc.replace(
+        prepared, repairs=tuple(report.steps), warnings=tuple(report.warnings)
+    )
 
 
 def prepare_mesh(
@@ -195,7 +245,8 @@ def prepare_mesh(
             pieces, fallback = _fall_back(mesh, config, str(e))
         decomposed = True
     seconds = time.perf_counter() - start if decomposed else 0.0
-    _write_entry(config, key, mesh, pieces, seconds, decomposed, fallback)
+    timed_out = config.timeout_s if "timed out" in fallback else None
+    _write_entry(config, key, mesh, pieces, seconds, decomposed, fallback, timed_out)
     entry = _load_entry(config, key)
     assert entry is not None
     return entry
@@ -220,6 +271,11 @@ def _load_entry(config: DecompositionConfig, key: str) -> PreparedMesh | None:
     pieces = tuple(folder / f"piece_{i:03d}.obj" for i in range(info["pieces"]))
     if not all(p.is_file() for p in pieces):
         return None
+    if info.get("fallback") and not config.fallback:
+        return None  # made with a fallback the caller does not accept
+    timed_out = info.get("timed_out_s")
+    if timed_out is not None and config.timeout_s > timed_out:
+        return None  # a fallback after a timeout: try again with the longer one
     return PreparedMesh(
         key=key,
         visual_path=folder / "visual.obj",
@@ -246,14 +302,20 @@ FALLBACKS = (
 
 def _fall_back(mesh, config: DecompositionConfig, error: str):
     """(pieces, what was used) after coacd crashed with ``error``: the FALLBACKS
-    settings in turn, else the mesh's convex hull; after a timeout the coarser,
-    faster settings with three times the time, else DecompositionError."""
+    settings in turn, else the mesh's convex hull; after a timeout the hull of a
+    mesh that nearly fills it, else the coarser settings with the same time, else
+    the hull."""
+    hull = mesh.convex_hull
+    solidity = mesh.volume / hull.volume if hull.volume > 0 else 0.0
+    as_hull = f"convex hull (the mesh fills {solidity:.0%} of it) after: {error}"
     if "timed out" in error:
-        # A loaded machine, most likely: the coarser settings with more time, else
-        # the error (not remembered: a hull for a bowl would be a solid lump).
+        if solidity >= HULL_SOLIDITY:
+            return [hull], as_hull
         name, changes = FALLBACKS[-1]
-        slower = dc.replace(config, timeout_s=3 * config.timeout_s, **changes)
-        pieces = _run_coacd(mesh, slower)
+        try:
+            pieces = _run_coacd(mesh, dc.replace(config, **changes))
+        except DecompositionError as again:
+            return [hull], f"{as_hull}; coacd {name}: {again}"
         return pieces, f"coacd {name} ({len(pieces)} pieces) after: {error}"
     for name, changes in FALLBACKS:
         try:
@@ -261,10 +323,12 @@ def _fall_back(mesh, config: DecompositionConfig, error: str):
         except DecompositionError:
             continue
         return pieces, f"coacd {name} ({len(pieces)} pieces) after: {error}"
-    return [mesh.convex_hull], f"convex hull after: {error}"
+    return [hull], as_hull
 
 
-def _write_entry(config, key, mesh, pieces, seconds, decomposed, fallback="") -> None:
+def _write_entry(
+    config, key, mesh, pieces, seconds, decomposed, fallback="", timed_out_s=None
+) -> None:
     """Writes the entry into a temporary folder, then renames it into place."""
     folder = _entry_dir(config, key)
     folder.parent.mkdir(parents=True, exist_ok=True)
@@ -279,8 +343,12 @@ def _write_entry(config, key, mesh, pieces, seconds, decomposed, fallback="") ->
             decomposed=decomposed,
             decomposition_s=seconds,
             fallback=fallback,
+            **({} if timed_out_s is None else {"timed_out_s": timed_out_s}),
         )
         (tmp / "info.json").write_text(json.dumps(info, indent=2))
+        if folder.is_dir():
+            # A stale entry (a timeout fallback, now with more time): replaced.
+            shutil.rmtree(folder, ignore_errors=True)
         try:
             os.rename(tmp, folder)
         except OSError:
@@ -329,7 +397,8 @@ def _run_coacd(mesh: trimesh.Trimesh, config: DecompositionConfig) -> list:
         except subprocess.TimeoutExpired:
             raise DecompositionError(
                 f"coacd timed out after {config.timeout_s:g} s on a mesh with "
-                f"{len(mesh.faces)} faces; raise DecompositionConfig.timeout_s or "
+                f"{len(mesh.faces)} faces; raise the timeout "
+                "(--decomposition-timeout, DecompositionConfig.timeout_s) or "
                 "simplify the mesh"
             ) from None
         if result.returncode != 0:

@@ -212,18 +212,17 @@ def collision_points(shape, decomposition: DecompositionConfig | None) -> np.nda
     if isinstance(shape, sp.Sphere):
         return np.vstack([np.eye(3), -np.eye(3)]) * shape.radius
     if isinstance(shape, sp.Mesh):
-        return _mesh_points(shape.path, shape.scale, decomposition)
+        return _mesh_points(shape.path, sp.mesh_scale(shape), decomposition)
     raise sp.SceneSpecError(f"shape: unknown type {type(shape).__name__}")
 
 
 def _mesh_points(path, scale, decomposition) -> np.ndarray:
-    return _mesh_points_cached(
-        str(path), float(scale), decomposition or DecompositionConfig()
-    )
+    scale = float(scale) if np.ndim(scale) == 0 else tuple(map(float, scale))
+    return _mesh_points_cached(str(path), scale, decomposition or DecompositionConfig())
 
 
 @functools.lru_cache(maxsize=512)
-def _mesh_points_cached(path: str, scale: float, config: DecompositionConfig):
+def _mesh_points_cached(path: str, scale, config: DecompositionConfig):
     prepared = prepare_mesh_file(path, scale=scale, config=config)
     points = [trimesh.load(p, force="mesh").vertices for p in prepared.piece_paths]
     return np.vstack(points)

@@ -39,7 +39,7 @@ from pydrake.multibody.tree import (
 from pydrake.systems.framework import Context
 
 from w2s_drake.scenes import spec as sp
-from w2s_drake.scenes.decomposition import DecompositionConfig, prepare_mesh_file
+from w2s_drake.scenes.decomposition import DecompositionConfig, prepare_mesh_shape
 
 ROLES = ("table", "target", "obstacle", "structure", "container")
 # Coulomb friction (static = dynamic) of the target / held object, and of the rest.
@@ -210,11 +210,8 @@ def _drake_geometry(obj: sp.SceneObject, field: str, decomposition):
     elif isinstance(shape, sp.Sphere):
         drake_shape = Sphere(shape.radius)
     elif isinstance(shape, sp.Mesh):
-        prepared = prepare_mesh_file(
-            shape.path,
-            scale=shape.scale,
-            config=decomposition,
-            field=f"{field}.shape.path",
+        prepared = prepare_mesh_shape(
+            shape, config=decomposition, field=f"{field}.shape.path"
         )
         visual = Mesh(str(prepared.visual_path))
         M = CalcSpatialInertia(visual, mass / prepared.volume)

@@ -59,15 +59,35 @@ class Sphere:
     radius: float = 0.03  # m
 
 
+# Length units a mesh file may be in, and their size in metres.
+UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+
+
 @dc.dataclass
 class Mesh:
-    """A triangle mesh (OBJ) in O. Collision uses its convex decomposition.
+    """A triangle mesh (OBJ, STL, PLY) in O. Collision uses its convex decomposition.
 
-    ``path`` is absolute or relative to the YAML file that names it.
+    ``path`` is absolute or relative to the YAML file that names it. The file's
+    coordinates times the units, times ``scale``, times ``scale_xyz`` per axis (if
+    given) are metres in O (``mesh_scale``).
     """
 
     path: str = ""
+    # Uniform scale factor.
     scale: float = 1.0
+    # Per-axis factors [sx, sy, sz] on top of ``scale``; empty for none.
+    scale_xyz: list[float] = dc.field(default_factory=list)
+    # The file's length unit: "m", "cm" or "mm".
+    units: str = "m"
+
+
+def mesh_scale(shape: Mesh) -> float | tuple[float, float, float]:
+    """The factor from a Mesh file's coordinates to metres in O: one number when
+    uniform, else one per axis."""
+    factor = UNITS.get(shape.units, 1.0) * shape.scale
+    if not shape.scale_xyz or len(set(shape.scale_xyz)) == 1:
+        return factor * (shape.scale_xyz[0] if shape.scale_xyz else 1.0)
+    return tuple(factor * float(v) for v in shape.scale_xyz)
 
 
 Shape = Union[Box, Cylinder, Sphere, Mesh]
@@ -203,7 +223,7 @@ def _validate_object(field: str, obj: SceneObject) -> None:
     elif isinstance(shape, Mesh):
         if not shape.path:
             raise SceneSpecError(
-                f"{field}.shape.path: a Mesh needs a path to an OBJ file"
+                f"{field}.shape.path: a Mesh needs a path to a mesh file"
             )
         if not Path(shape.path).is_file():
             raise SceneSpecError(
@@ -212,6 +232,17 @@ def _validate_object(field: str, obj: SceneObject) -> None:
         if not _positive(shape.scale):
             raise SceneSpecError(
                 f"{field}.shape.scale: must be positive and finite, got {shape.scale}"
+            )
+        if shape.scale_xyz and (
+            len(shape.scale_xyz) != 3 or not all(_positive(v) for v in shape.scale_xyz)
+        ):
+            raise SceneSpecError(
+                f"{field}.shape.scale_xyz: need 3 positive finite factors, got "
+                f"{shape.scale_xyz}"
+            )
+        if shape.units not in UNITS:
+            raise SceneSpecError(
+                f"{field}.shape.units: {shape.units!r} is not one of {list(UNITS)}"
             )
     if not math.isfinite(obj.mass):
         raise SceneSpecError(f"{field}.mass: must be finite, got {obj.mass}")
@@ -265,6 +296,12 @@ def scene_to_yaml(scene: SceneSpec) -> str:
     for obj in objects:
         if obj is not None and "_tag" not in obj["shape"]:
             obj["shape"]["_tag"] = "!Box"
+        if obj is not None and obj["shape"]["_tag"] == "!Mesh":
+            # Written as before they existed when unused: metres, no per-axis scale.
+            if not obj["shape"].get("scale_xyz"):
+                obj["shape"].pop("scale_xyz", None)
+            if obj["shape"].get("units") == "m":
+                obj["shape"].pop("units", None)
     return yaml.dump(
         tree, Dumper=_TaggedDumper, sort_keys=False, default_flow_style=None
     )
