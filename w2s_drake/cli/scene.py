@@ -5,6 +5,7 @@ Examples::
     w2s scene --env-type 5 --seed 3 --task grasp --out scene.yaml --render scene.png
     w2s scene --in scene.yaml --validate --json
     w2s scene --env-type 1 --seed 0 --target-mesh my_mug.obj --out mine.yaml
+    w2s scene --env-type 1 --target-mesh mug.stl --units mm --target-pose stable
     w2s scene --prepare-library --split train
 """
 
@@ -15,6 +16,13 @@ import json
 import sys
 import time
 from pathlib import Path
+
+from w2s_drake.cli.mesh_options import (
+    add_mesh_arguments,
+    apply_decomposition_timeout,
+    describe,
+    user_object,
+)
 
 # scenes.spec.TASKS (the parser is built without Drake; a test keeps them equal).
 TASKS = ("grasp", "place")
@@ -49,10 +57,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--categories", default="", help="comma-separated library categories to use"
     )
-    p.add_argument("--target-mesh", default="", help="your OBJ as the target")
-    p.add_argument("--container-mesh", default="", help="your OBJ as the container")
+    add_mesh_arguments(p)
     p.add_argument(
-        "--obstacle-mesh", action="append", default=[], help="your OBJ as an obstacle"
+        "--obstacle-mesh",
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="your own mesh as an obstacle (repeatable; --units apply)",
     )
     p.add_argument("--max-attempts", type=int, default=25)
     p.add_argument(
@@ -78,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
     from w2s_drake.scenes.decomposition import DecompositionConfig
     from w2s_drake.scenes.generator import GeneratorConfig, generate_scene
 
+    apply_decomposition_timeout(args)
     decomposition = DecompositionConfig(cache_dir=args.cache_dir)
     if args.prepare_library:
         from w2s_drake.scenes.library import prepare_library
@@ -100,13 +112,14 @@ def run(args: argparse.Namespace) -> int:
     if args.input:
         scene = scene_file.load_scene(args.input)
     else:
+        meshes = _user_meshes(args, decomposition)
         config = GeneratorConfig(
             max_attempts=args.max_attempts,
             split=args.split,
             categories=[c for c in args.categories.split(",") if c],
-            target_mesh=args.target_mesh,
-            container_mesh=args.container_mesh,
-            obstacle_meshes=list(args.obstacle_mesh),
+            target_mesh=meshes["target"],
+            container_mesh=meshes["container"],
+            obstacle_meshes=meshes["obstacles"],
             decomposition=decomposition,
         )
         oracle = None
@@ -164,3 +177,55 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary, sort_keys=True))
     return code
+
+
+def _user_meshes(args: argparse.Namespace, decomposition) -> dict:
+    """The user's meshes repaired, scaled and rested (scenes.user_object), as the
+    files the generator places; prints what was done, and why a target the hand
+    cannot grasp from above has no grasp."""
+    from w2s_drake.scenes.user_object import UserObject
+
+    out: dict = {"target": "", "container": "", "obstacles": []}
+    for role in ("target", "container"):
+        obj = user_object(args, role)
+        if obj is None:
+            continue
+        flag = f"--{role}-mesh"
+        prepared = obj.prepare(seed=args.seed, config=decomposition, field=flag)
+        describe(prepared, flag)
+        if role == "target" and args.task == "grasp":
+            _say_if_ungraspable(prepared, flag, decomposition)
+        out[role] = prepared.path
+    for i, path in enumerate(args.obstacle_mesh):
+        flag = f"--obstacle-mesh[{i}]"
+        prepared = UserObject(path=path, units=args.units).prepare(
+            seed=args.seed, config=decomposition, field=flag
+        )
+        describe(prepared, flag)
+        out["obstacles"].append(prepared.path)
+    return out
+
+
+def _say_if_ungraspable(prepared, flag: str, decomposition) -> None:
+    """Prints why the Panda hand has no grasp from above on the prepared target
+    (the annotations are cached under the key the scene's oracle check uses)."""
+    from w2s_drake.oracles import grasp_annotations as ga
+    from w2s_drake.oracles.episode_setup import target_mesh
+    from w2s_drake.scenes.mesh import mesh_hash
+
+    mesh = target_mesh(prepared.scene_object(name="target"))
+    grasps = ga.load_or_sample_grasps(
+        mesh=mesh,
+        source=f"mesh_{mesh_hash(mesh)[:16]}",
+        cache_root=decomposition.cache_root(),
+    )
+    support_z = float(mesh.bounds[0][2])
+    above = [
+        g
+        for g in grasps
+        if ga.usable_on_support(g.pose(), g.width, support_z, ga.FROM_ABOVE_RISE_DEG)
+    ]
+    print(f"{flag}: {len(grasps)} grasps, {len(above)} from above")
+    if not above:
+        why = ga.explain_no_grasp(mesh) or "none found on this pose"
+        print(f"{flag}: warning: the Panda hand cannot grasp it from above: {why}")

@@ -8,8 +8,11 @@ at the step where the skill closes (grasp) or opens (place) the gripper and ends
 """
 
 import dataclasses as dc
+from typing import Optional
 
 import numpy as np
+
+from w2s_drake.scenes.user_object import UserObject
 
 TASKS = ("grasp", "place")
 
@@ -26,6 +29,10 @@ class EpisodeSpec:
     seed: int
     # Object split the episode's objects come from: "train", "val" or "test".
     split: str = "train"
+    # A user's own object instead of a library one: the target (grasp) or the held
+    # object (place), and the container (place); None draws from the library.
+    target_object: Optional[UserObject] = None  # noqa: UP045
+    container_object: Optional[UserObject] = None  # noqa: UP045
 
     def __post_init__(self):
         if self.task not in TASKS:
@@ -34,6 +41,8 @@ class EpisodeSpec:
             raise ValueError(f"split {self.split!r} is not train, val or test")
         if self.index < 0:
             raise ValueError(f"index must be >= 0, got {self.index}")
+        if self.container_object is not None and self.task != "place":
+            raise ValueError("container_object: only the place task has a container")
 
 
 @dc.dataclass

@@ -21,6 +21,7 @@ from w2s_drake.scenes.decomposition import (
     DecompositionConfig,
     DecompositionError,
     prepare_mesh_file,
+    prepare_mesh_shape,
 )
 from w2s_drake.scenes.placement import (
     UnstableRestError,
@@ -28,6 +29,7 @@ from w2s_drake.scenes.placement import (
     rest_pose,
     settled_on_table,
 )
+from w2s_drake.scenes.user_object import PreparedUserObject, UserObject
 from w2s_drake.skills.skill_execution import (
     TcpDiffIk,
     kinematic_dry_run,
@@ -70,13 +72,20 @@ def table_object(
     radius: tuple[float, float],
     bearing: tuple[float, float],
     decomposition: DecompositionConfig,
-) -> tuple[sp.SceneObject, lib.LibraryObject]:
-    """A random library object of ``kind`` standing upright on the table with a
-    random yaw, at a random distance (m) and bearing (rad) from the robot base."""
-    instance = lib.sample_object(rng, kind=kind, split=split)
+    user: UserObject | None = None,
+) -> tuple[sp.SceneObject, "lib.LibraryObject | PreparedUserObject"]:
+    """A random library object of ``kind`` (or the ``user``'s object, on a resting
+    pose drawn by rng) standing upright on the table with a random yaw, at a random
+    distance (m) and bearing (rad) from the robot base."""
+    if user is None:
+        instance = lib.sample_object(rng, kind=kind, split=split)
+    else:
+        field = "target_object" if kind == "graspable" else "container_object"
+        seed = int(rng.integers(2**31))
+        instance = user.prepare(seed=seed, config=decomposition, field=field)
     obj = instance.scene_object(name=name, rgba=rgba, config=decomposition)
     prepared = prepare_mesh_file(obj.shape.path, config=decomposition)
-    if prepared.fallback:
+    if prepared.fallback and user is None:
         # As before fallbacks existed: an object coacd cannot decompose is drawn
         # again, so the demonstration episodes are what they were.
         raise DecompositionError(f"{instance.source}: {prepared.fallback}")
@@ -97,9 +106,14 @@ def table_object(
 
 
 def open_grasp_scene(
-    rng: np.random.Generator, *, split: str, decomposition: DecompositionConfig
-) -> tuple[sp.SceneSpec, lib.LibraryObject]:
-    """A target from the library, upright with a random yaw, alone on the table."""
+    rng: np.random.Generator,
+    *,
+    split: str,
+    decomposition: DecompositionConfig,
+    user: UserObject | None = None,
+):
+    """A target from the library (or the ``user``'s object), upright with a random
+    yaw, alone on the table; the scene and the library or prepared user object."""
     target, instance = table_object(
         rng,
         kind="graspable",
@@ -109,6 +123,7 @@ def open_grasp_scene(
         radius=TARGET_RADIUS,
         bearing=TARGET_BEARING,
         decomposition=decomposition,
+        user=user,
     )
     scene = sp.SceneSpec(env_type=0, seed=0, task="grasp", target=target)
     return scene, instance
@@ -204,15 +219,15 @@ def start_ik(
 
 def target_mesh(obj: sp.SceneObject):
     """The object's mesh in its frame O (a trimesh), for grasp annotation: the
-    library instance, the user's OBJ (scaled), or the primitive."""
+    library instance, the user's mesh as repaired (closed) and scaled for the
+    simulation, or the primitive."""
     import trimesh
 
     shape = obj.shape
     if obj.source and obj.source.count("/") == 2:
         return lib.parse_source(obj.source).mesh()
     if isinstance(shape, sp.Mesh):
-        mesh = trimesh.load(shape.path, force="mesh")
-        return mesh.apply_scale(shape.scale)
+        return trimesh.load(prepare_mesh_shape(shape).visual_path, force="mesh")
     if isinstance(shape, sp.Box):
         return trimesh.creation.box(shape.size)
     if isinstance(shape, sp.Cylinder):

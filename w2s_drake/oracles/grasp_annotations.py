@@ -9,6 +9,12 @@ within the friction cone of the line p1-p2. Each pair gets several approach dire
 around that line; a grasp is kept when the open hand, swept along its approach from
 the pre-grasp, touches none of the object's surface samples. Physics re-validation in
 the station (close, lift, shake) is done by grasp_validation.py.
+
+Objects rest with O's z up on their lowest point. When fewer than ``MIN_USABLE`` of
+the best grasps are usable there (approach not from below, fingertips clear of the
+support: low and flat objects, whose best contacts are near the table), the object
+is sampled again with ``USABLE_PASS_FACTOR`` times the candidates, keeping only usable
+grasps before ranking; ``explain_no_grasp`` says why an object has none.
 """
 
 import dataclasses as dc
@@ -23,6 +29,13 @@ from w2s_drake.robot import panda
 
 # Bump when sampling changes, so cached annotations are not reused.
 ANNOTATION_VERSION = 1
+# Fewer usable grasps than this among the best: sample again, usable ones only.
+MIN_USABLE = 8
+USABLE_PASS_FACTOR = 4
+# Usable on a support: the approach rises at most this much (the scene check's
+# MAX_APPROACH_RISE) and the lowest fingertip corner stays this high above it, m.
+MAX_RISE_DEG = 10.0
+TIP_CLEARANCE = 0.004
 
 # The hand in the TCP frame G (boxes: centre, half extents), from the URDF: fingers
 # (pads 0.018 thick, 0.02 wide, from z = -0.045 to +0.009 about the TCP) at a given
@@ -113,14 +126,50 @@ def _frame(y: np.ndarray, z_seed: np.ndarray, centre: np.ndarray) -> np.ndarray:
     return X
 
 
+def usable_on_support(
+    X_OG: np.ndarray, width: float, support_z: float, max_rise_deg=MAX_RISE_DEG
+) -> bool:
+    """Whether a grasp can be made with the object resting on the plane z =
+    support_z of O (z up): its approach rises at most ``max_rise_deg`` (negative:
+    comes down at least that steeply), and the lowest fingertip corner (9 mm past
+    the TCP, pads 2 cm wide) stays TIP_CLEARANCE above the plane."""
+    X_OG = np.asarray(X_OG, dtype=float)
+    if X_OG[2, 2] > np.sin(np.deg2rad(max_rise_deg)):
+        return False
+    corners = np.array(
+        [
+            [sx * 0.01, sy * (width / 2 + 0.018), 0.009]
+            for sx in (-1, 1)
+            for sy in (-1, 1)
+        ]
+    )
+    tips_z = corners @ X_OG[2, :3] + X_OG[2, 3]
+    return bool(tips_z.min() >= support_z + TIP_CLEARANCE)
+
+
 def sample_antipodal_grasps(
-    mesh: trimesh.Trimesh, *, rng: np.random.Generator, config: GraspSamplerConfig
+    mesh: trimesh.Trimesh,
+    *,
+    rng: np.random.Generator,
+    config: GraspSamplerConfig,
+    support_z: float | None = None,
+    candidates: int | None = None,
 ) -> list[Grasp]:
-    """Antipodal grasps of a watertight mesh (in its own frame O), best first."""
+    """Antipodal grasps of a watertight mesh (in its own frame O), best first.
+
+    Args:
+        mesh: The closed mesh in O.
+        rng: The random source.
+        config: Sampling parameters.
+        support_z: If given, only grasps usable on the plane z = support_z of O
+            (usable_on_support) are kept, before ranking.
+        candidates: Surface points sampled (default config.candidates).
+    """
     if not mesh.is_watertight:
         raise ValueError("grasp sampling needs a watertight mesh")
     seed = int(rng.integers(2**31))
-    p1, faces = trimesh.sample.sample_surface(mesh, config.candidates, seed=seed)
+    count = candidates or config.candidates
+    p1, faces = trimesh.sample.sample_surface(mesh, count, seed=seed)
     n1 = mesh.face_normals[faces]
     hits, rays, tri = mesh.ray.intersects_location(
         p1 - 1e-5 * n1, -n1, multiple_hits=True
@@ -157,6 +206,8 @@ def sample_antipodal_grasps(
             points_G = (surface - X_OG[:3, 3]) @ X_OG[:3, :3]
             if not hand_clears_object(points_G, width, config):
                 continue
+            if support_z is not None and not usable_on_support(X_OG, width, support_z):
+                continue
             grasps.append(
                 Grasp(X_OG=tuple(map(tuple, X_OG)), width=float(width), quality=quality)
             )
@@ -180,21 +231,84 @@ def load_or_sample_grasps(
     """The annotations from the cache; sampled (seeded by source) if missing."""
     config = config or GraspSamplerConfig()
     path = grasp_cache_path(cache_root, source)
+    support_z = float(mesh.bounds[0][2])
     if path.is_file():
         data = json.loads(path.read_text())
         if data.get("config") == dc.asdict(config):
-            return [
+            grasps = [
                 Grasp(tuple(map(tuple, g["X_OG"])), g["width"], g["quality"])
                 for g in data["grasps"]
             ]
+            # Written before the usable-only pass existed: keep it if it did not
+            # need one.
+            if data.get("usable_pass") is not None or not _too_few_usable(
+                grasps, support_z
+            ):
+                return grasps
     rng = np.random.default_rng(list(source.encode()))
     grasps = sample_antipodal_grasps(mesh, rng=rng, config=config)
+    usable_pass = _too_few_usable(grasps, support_z)
+    if usable_pass:
+        grasps = sample_antipodal_grasps(
+            mesh,
+            rng=rng,
+            config=config,
+            support_z=support_z,
+            candidates=USABLE_PASS_FACTOR * config.candidates,
+        )
     atomic_write_json(
         path,
         {
             "source": source,
             "config": dc.asdict(config),
+            "usable_pass": usable_pass,
             "grasps": [dc.asdict(g) for g in grasps],
         },
     )
     return grasps
+
+
+# The open-scene episodes take grasps from above: within 60 deg of straight down.
+FROM_ABOVE_RISE_DEG = -30.0
+
+
+def _too_few_usable(grasps: list[Grasp], support_z: float) -> bool:
+    """Fewer than MIN_USABLE grasps from above with the fingertips clear."""
+    usable = sum(
+        usable_on_support(g.pose(), g.width, support_z, FROM_ABOVE_RISE_DEG)
+        for g in grasps
+    )
+    return usable < min(MIN_USABLE, len(grasps)) or not grasps
+
+
+def explain_no_grasp(
+    mesh: trimesh.Trimesh, config: GraspSamplerConfig | None = None
+) -> str:
+    """Why the Panda hand cannot grasp a closed mesh resting on its lowest point in
+    O (z up), in one sentence; empty if it has usable grasps."""
+    config = config or GraspSamplerConfig()
+    rng = np.random.default_rng(0)
+    support_z = float(mesh.bounds[0][2])
+    grasps = sample_antipodal_grasps(
+        mesh, rng=rng, config=config, candidates=USABLE_PASS_FACTOR * config.candidates
+    )
+    usable = [
+        g
+        for g in grasps
+        if usable_on_support(g.pose(), g.width, support_z, FROM_ABOVE_RISE_DEG)
+    ]
+    if usable:
+        return ""
+    height = float(np.ptp(mesh.vertices[:, 2]))
+    if grasps:
+        return (
+            f"every grasp that fits comes from below or puts the fingertips into the "
+            f"table (the object is {height * 100:.1f} cm high; the fingertips need "
+            f"{TIP_CLEARANCE * 1000:.0f} mm above it)"
+        )
+    return (
+        "no pair of opposite surfaces the hand can close on: none "
+        f"{config.min_width * 100:.1f}-{config.max_width * 100:.1f} cm apart with "
+        f"normals within the {config.friction_cone_deg:g} deg friction cone and room "
+        "for the open fingers (the hand opens to 8 cm)"
+    )

@@ -24,7 +24,7 @@ from w2s_drake.oracles.episode_setup import (
     target_mesh,
     world_grasps,
 )
-from w2s_drake.oracles.grasp_annotations import load_or_sample_grasps
+from w2s_drake.oracles.grasp_annotations import explain_no_grasp, load_or_sample_grasps
 from w2s_drake.oracles.grasp_validation import (
     PREGRASP,
     GraspValidityCache,
@@ -49,7 +49,6 @@ from w2s_drake.oracles.waypoint_oracle import (
     order_grasps,
 )
 from w2s_drake.robot import panda
-from w2s_drake.scenes import library as lib
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.decomposition import DecompositionConfig
 from w2s_drake.scenes.generator import OracleVerdict
@@ -69,12 +68,15 @@ def _grasp_setup(rng, spec, config, decomposition):
     for _ in range(config.max_object_tries):
         try:
             scene, instance = open_grasp_scene(
-                rng, split=spec.split, decomposition=decomposition
+                rng,
+                split=spec.split,
+                decomposition=decomposition,
+                user=spec.target_object,
             )
         except UNUSABLE_OBJECT as e:
             reasons.append(str(e))
             continue
-        mesh = lib.LibraryObject.mesh(instance)
+        mesh = instance.mesh()
         cache = decomposition.cache_root()
         grasps = load_or_sample_grasps(
             mesh=mesh, source=instance.source, cache_root=cache
@@ -82,6 +84,12 @@ def _grasp_setup(rng, spec, config, decomposition):
         X_WO = scene.target.X_WO.GetDeterministicValue()
         candidates = world_grasps(grasps, X_WO)
         if not candidates:
+            if spec.target_object is not None:
+                # The same object again would not do better: say why it has none.
+                why = explain_no_grasp(mesh) or "none on this pose"
+                raise EpisodeSetupError(
+                    f"{instance.source}: no grasp from above: {why}"
+                )
             reasons.append(f"{instance.source}: no grasp from above")
             continue
         validity = GraspValidityCache(cache, instance.source)
@@ -185,7 +193,11 @@ def grasp_oracle_completes(
     decomposition = DecompositionConfig()
     cache = decomposition.cache_root()
     mesh = target_mesh(scene.target)
-    source = scene.target.source or f"mesh_{mesh_hash(mesh)[:16]}"
+    # Library provenance names the annotations; any other mesh its content ("user"
+    # is every user's mesh).
+    source = scene.target.source
+    if source.count("/") != 2:
+        source = f"mesh_{mesh_hash(mesh)[:16]}"
     grasps = load_or_sample_grasps(mesh=mesh, source=source, cache_root=cache)
     if not grasps:
         return OracleVerdict(False, "no grasp at all (no antipodal grasp fits)")

@@ -111,14 +111,14 @@ def _clear_width(points_O: np.ndarray, X_GO: RigidTransform, width: float) -> fl
     return float(min(max(needed, width) + 0.002, 2 * panda.FINGER_MAX))
 
 
-def _held_grasp(rng, split, decomposition, config):
-    """A library object and one of its validated top grasps (validated in an open
-    grasp scene, as for the grasp oracle)."""
+def _held_grasp(rng, split, decomposition, config, user=None):
+    """A library object (or the ``user``'s) and one of its validated top grasps
+    (validated in an open grasp scene, as for the grasp oracle)."""
 
     for _ in range(config.max_object_tries):
         try:
             scene, instance = open_grasp_scene(
-                rng, split=split, decomposition=decomposition
+                rng, split=split, decomposition=decomposition, user=user
             )
         except UNUSABLE_OBJECT:
             continue
@@ -149,7 +149,9 @@ def _place_scene(rng, spec, config, decomposition):
 
     reasons = []
     for _ in range(config.max_object_tries):
-        held = _held_grasp(rng, spec.split, decomposition, config)
+        held = _held_grasp(
+            rng, spec.split, decomposition, config, user=spec.target_object
+        )
         if held is None:
             raise EpisodeSetupError("no held object with a validated grasp")
         try:
@@ -172,6 +174,7 @@ def _place_start(rng, spec, config, decomposition, held):
             radius=CONTAINER_RADIUS,
             bearing=CONTAINER_BEARING,
             decomposition=decomposition,
+            user=spec.container_object,
         )
     except UNUSABLE_OBJECT as e:
         raise EpisodeSetupError(str(e)) from e

@@ -65,6 +65,15 @@ class DecompositionError(MeshError):
     """coacd crashed, timed out or produced no usable convex pieces."""
 
 
+def default_timeout_s() -> float:
+    """$W2S_DECOMPOSITION_TIMEOUT (s) if set and positive, else 120."""
+    try:
+        value = float(os.environ.get("W2S_DECOMPOSITION_TIMEOUT", "120"))
+    except ValueError:
+        value = 120.0
+    return value if value > 0 else 120.0
+
+
 @dc.dataclass(frozen=True)
 class DecompositionConfig:
     """coacd parameters (small budgets: objects are small and simple) and the cache."""
@@ -83,8 +92,10 @@ class DecompositionConfig:
     mcts_nodes: int = 10
     # coacd's own seed (its search is randomised).
     seed: int = 0
-    # Wall-clock limit of one coacd run, s (``--decomposition-timeout``).
-    timeout_s: float = 120.0
+    # Wall-clock limit of one coacd run, s: $W2S_DECOMPOSITION_TIMEOUT if set (the
+    # CLI's --decomposition-timeout sets it, so that every part of a run and its
+    # workers use the same), else 120.
+    timeout_s: float = dc.field(default_factory=lambda: default_timeout_s())
     # Cache root; "" uses $W2S_DRAKE_CACHE or ~/.cache/w2s_drake.
     cache_dir: str = ""
     # The module run as the worker process (tests substitute a crashing one).
@@ -247,6 +258,41 @@ def prepare_mesh(
     seconds = time.perf_counter() - start if decomposed else 0.0
     timed_out = config.timeout_s if "timed out" in fallback else None
     _write_entry(config, key, mesh, pieces, seconds, decomposed, fallback, timed_out)
+    entry = _load_entry(config, key)
+    assert entry is not None
+    return entry
+
+
+def adopt_decomposition(
+    prepared: PreparedMesh,
+    mesh: trimesh.Trimesh,
+    X_NM: np.ndarray,
+    *,
+    config: DecompositionConfig | None = None,
+) -> PreparedMesh:
+    """The entry of ``mesh``, which is ``prepared``'s mesh moved rigidly by X_NM
+    (4x4), made from ``prepared``'s pieces moved the same way: no second coacd run
+    (a user's object turned onto a resting pose)."""
+    config = config or DecompositionConfig()
+    key = _digest(mesh_hash(mesh).encode(), 1.0, config.coacd_params())[:24]
+    cached = _load_entry(config, key)
+    if cached is not None:
+        return cached
+    pieces = [
+        trimesh.load(p, force="mesh").apply_transform(X_NM)
+        for p in prepared.piece_paths
+    ]
+    info = json.loads((prepared.visual_path.parent / "info.json").read_text())
+    _write_entry(
+        config,
+        key,
+        mesh,
+        pieces,
+        prepared.decomposition_s,
+        prepared.decomposed,
+        prepared.fallback,
+        info.get("timed_out_s"),
+    )
     entry = _load_entry(config, key)
     assert entry is not None
     return entry
