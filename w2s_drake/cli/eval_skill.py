@@ -2,9 +2,12 @@
 
     w2s eval-skill --task grasp --checkpoint models/skills/grasp_cpu \\
         --episodes 200 --split test --out out/eval/grasp --backend ray --workers 2
+    w2s eval-skill --task grasp --checkpoint models/skills/grasp_cpu \\
+        --target-mesh mug.stl --units mm --episodes 20 --out out/eval/mug
 
 Runs the learnt skill from close-proximity starts in open scenes on objects of
-``--split`` (test: never seen in training) and the oracle on the same episodes;
+``--split`` (test: never seen in training), or on your own mesh (``--target-mesh``;
+``--container-mesh`` for the place task), and the oracle on the same episodes;
 prints both success rates. Rerun the same command to resume. The checkpoint is
 loaded and checked before any episode runs. Episodes that ended in an error (not an
 outcome) are left out of the rates and run again by a rerun. Exit status: 0 done,
@@ -18,6 +21,12 @@ import argparse
 import json
 import sys
 
+from w2s_drake.cli.mesh_options import (
+    add_mesh_arguments,
+    apply_decomposition_timeout,
+    describe,
+    user_object,
+)
 from w2s_drake.datasets.episode import TASKS
 from w2s_drake.executor import ExecutorConfig, add_executor_arguments
 
@@ -43,6 +52,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="lower the learnt skill's gripper logit by this (default: the "
         "checkpoint's gripper.json, else 0)",
     )
+    add_mesh_arguments(p)
     add_executor_arguments(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="JSON summary on the last line")
@@ -52,6 +62,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from w2s_drake.evaluation.skill_evaluation import SkillEvalConfig, evaluate_skill
 
+    apply_decomposition_timeout(args)
+    target, container = user_object(args, "target"), user_object(args, "container")
+    if container is not None and args.task != "place":
+        raise ValueError("--container-mesh: only the place task has a container")
+    for flag, obj in (("--target-mesh", target), ("--container-mesh", container)):
+        if obj is not None:
+            describe(obj.prepare(seed=args.seed, field=flag), flag)
     config = SkillEvalConfig(
         task=args.task,
         checkpoint=args.checkpoint,
@@ -63,7 +80,12 @@ def run(args: argparse.Namespace) -> int:
         gripper_logit_offset=args.gripper_logit_offset,
         out=args.out,
         executor=ExecutorConfig.from_arguments(args),
+        target_object=target,
+        container_object=container,
     )
+    objects = f"{config.split} objects"
+    if target is not None or container is not None:
+        objects = " and ".join(o.path for o in (target, container) if o is not None)
     summary = evaluate_skill(config, progress=not args.no_progress)
     errors = 0
     for name in ("learnt", "oracle"):
@@ -75,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
             reasons = ", ".join(f"{k} {v}" for k, v in s["failure_reasons"].items())
             print(
                 f"{config.task} {name}: {s['succeeded']}/{s['episodes']} "
-                f"({100 * s['success_rate']:.1f}%) on {config.split} objects"
+                f"({100 * s['success_rate']:.1f}%) on {objects}"
                 + (f"; failures: {reasons}" if reasons else "")
             )
         if s["errors"]:

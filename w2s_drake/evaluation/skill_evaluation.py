@@ -41,6 +41,7 @@ from w2s_drake.fileio import (
     load_yaml_typed,
     output_directory,
 )
+from w2s_drake.scenes.user_object import UserObject
 
 RESULTS = "results.jsonl"
 SUMMARY = "summary.json"
@@ -56,6 +57,8 @@ IDENTITY = (
     "seed",
     "split",
     "episode_fn",
+    "target_object",
+    "container_object",
 )
 
 
@@ -83,6 +86,11 @@ class SkillEvalConfig:
     executor: ExecutorConfig = dc.field(default_factory=ExecutorConfig)
     # "module:function" taking an EvalItem and returning a result row.
     episode_fn: str = EPISODE_FN
+    # A user's own object instead of library ones (``split`` then only names the
+    # run): the target (grasp) or the held object (place), and the container
+    # (place). Both policies run on it in the same episodes.
+    target_object: Optional[UserObject] = None
+    container_object: Optional[UserObject] = None
 
     def __post_init__(self):
         if self.task not in TASKS:
@@ -96,6 +104,14 @@ class SkillEvalConfig:
         offset = self.gripper_logit_offset
         if offset is not None and not math.isfinite(offset):
             raise ValueError(f"gripper_logit_offset must be finite, got {offset!r}")
+        if self.container_object is not None and self.task != "place":
+            raise ValueError("container_object: only the place task has a container")
+
+    def user_objects(self) -> list[tuple[str, UserObject]]:
+        """(field, object) of the user's objects given."""
+        pairs = [("target_object", self.target_object)]
+        pairs.append(("container_object", self.container_object))
+        return [(field, obj) for field, obj in pairs if obj is not None]
 
 
 @dc.dataclass(frozen=True)
@@ -159,6 +175,8 @@ def _items(config: SkillEvalConfig) -> list[EvalItem]:
             index=i,
             seed=episode_seed(config.seed, i),
             split=config.split,
+            target_object=config.target_object,
+            container_object=config.container_object,
         )
         items.append(
             EvalItem(
@@ -251,8 +269,8 @@ def evaluate_skill(config: SkillEvalConfig, *, progress: bool = False) -> dict:
 
     Raises:
         ValueError: (CheckpointError) the checkpoint cannot be loaded or is not a
-            ``config.task`` skill; ``out`` is a file or holds another evaluation.
-            Nothing is written then.
+            ``config.task`` skill; (MeshError) a user object cannot be used;
+            ``out`` is a file or holds another evaluation. Nothing is written then.
     """
     # Checked here, not in __post_init__: yaml_load_typed builds a default first.
     if not (Path(config.checkpoint) / "config.yaml").is_file():
@@ -261,6 +279,9 @@ def evaluate_skill(config: SkillEvalConfig, *, progress: bool = False) -> dict:
             "(no config.yaml; train one with w2s train-skill)"
         )
     check_learnt_policy(config)
+    # A user's mesh that cannot be used is an error now, not in every episode.
+    for field, obj in config.user_objects():
+        obj.prepare(field=field)
     digest = weights_digest(config)
     # Resolved here, so config.yaml says which offset the results are of.
     config = _with_offset(config)

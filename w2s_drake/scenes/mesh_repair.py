@@ -313,26 +313,25 @@ def _surface_samples(mesh: trimesh.Trimesh, spacing: float) -> np.ndarray:
 
 def _trilinear(grid: np.ndarray, lo: np.ndarray, h: float):
     """f(x, y, z): the grid's values interpolated trilinearly (manifold3d calls it
-    point by point); outside the grid, the nearest border value."""
-    nx, ny, nz = (n - 1 for n in grid.shape)
-    g = grid.tolist()
+    point by point, so it is plain Python on nested lists). Points must lie in the
+    grid's box; the last layer of nodes is repeated so the top face needs no
+    clamping."""
+    g = np.pad(grid, ((0, 1), (0, 1), (0, 1)), mode="edge").tolist()
     x0, y0, z0 = (float(v) for v in lo)
+    inv = 1.0 / h
+    floor = math.floor
 
     def f(x: float, y: float, z: float) -> float:
-        u, v, w = (x - x0) / h, (y - y0) / h, (z - z0) / h
-        i = min(max(int(math.floor(u)), 0), nx - 1)
-        j = min(max(int(math.floor(v)), 0), ny - 1)
-        k = min(max(int(math.floor(w)), 0), nz - 1)
-        a, b, c = (
-            min(max(u - i, 0.0), 1.0),
-            min(max(v - j, 0.0), 1.0),
-            min(max(w - k, 0.0), 1.0),
-        )
+        u, v, w = (x - x0) * inv, (y - y0) * inv, (z - z0) * inv
+        i, j, k = floor(u), floor(v), floor(w)
+        a, b, c = u - i, v - j, w - k
         g0, g1 = g[i], g[i + 1]
-        c00 = g0[j][k] * (1 - a) + g1[j][k] * a
-        c01 = g0[j][k + 1] * (1 - a) + g1[j][k + 1] * a
-        c10 = g0[j + 1][k] * (1 - a) + g1[j + 1][k] * a
-        c11 = g0[j + 1][k + 1] * (1 - a) + g1[j + 1][k + 1] * a
-        return (c00 * (1 - b) + c10 * b) * (1 - c) + (c01 * (1 - b) + c11 * b) * c
+        r00, r01, r10, r11 = g0[j], g0[j + 1], g1[j], g1[j + 1]
+        c00 = r00[k] + (r10[k] - r00[k]) * a
+        c01 = r00[k + 1] + (r10[k + 1] - r00[k + 1]) * a
+        c10 = r01[k] + (r11[k] - r01[k]) * a
+        c11 = r01[k + 1] + (r11[k + 1] - r01[k + 1]) * a
+        c0 = c00 + (c10 - c00) * b
+        return c0 + (c01 + (c11 - c01) * b - c0) * c
 
     return f
