@@ -1,0 +1,75 @@
+"""Grasps on users' objects: low and flat ones get grasps from above, an object the
+hand cannot hold is said to be so and why, and the oracle runs on a user's mesh."""
+
+import numpy as np
+import pytest
+import trimesh
+import w2s_test_meshes as tm
+
+from w2s_drake.oracles import grasp_annotations as ga
+from w2s_drake.scenes.user_object import UserObject
+
+
+def _from_above(grasps, mesh) -> int:
+    z = float(mesh.bounds[0][2])
+    return sum(
+        ga.usable_on_support(g.pose(), g.width, z, ga.FROM_ABOVE_RISE_DEG)
+        for g in grasps
+    )
+
+
+@pytest.mark.parametrize(
+    "make", [tm.flat_object_obj, tm.multi_shell_obj], ids=["flat", "multi_shell"]
+)
+def test_low_objects_get_grasps_from_above(make, tmp_path, decomposition):
+    mesh = UserObject(path=str(make(tmp_path))).prepare(config=decomposition).mesh()
+    # The best grasps of a plain sampling touch the table or come from the side.
+    plain = ga.sample_antipodal_grasps(
+        mesh, rng=np.random.default_rng(0), config=ga.GraspSamplerConfig()
+    )
+    assert _from_above(plain, mesh) < ga.MIN_USABLE
+    grasps = ga.load_or_sample_grasps(mesh=mesh, source="user_low", cache_root=tmp_path)
+    assert _from_above(grasps, mesh) >= ga.MIN_USABLE
+    z = float(mesh.bounds[0][2])
+    assert all(ga.usable_on_support(g.pose(), g.width, z) for g in grasps)
+    assert ga.explain_no_grasp(mesh) == ""
+
+
+def test_a_box_with_enough_grasps_keeps_its_plain_sampling(tmp_path):
+    box = trimesh.creation.box([0.04, 0.05, 0.1])
+    first = ga.load_or_sample_grasps(mesh=box, source="tall_box", cache_root=tmp_path)
+    plain = ga.sample_antipodal_grasps(
+        box,
+        rng=np.random.default_rng(list(b"tall_box")),
+        config=ga.GraspSamplerConfig(),
+    )
+    assert first == plain
+
+
+def test_an_object_too_wide_for_the_hand_is_said_to_be(tmp_path, decomposition):
+    path = tm.millimetre_box_obj(tmp_path, size_mm=(150.0, 150.0, 150.0))
+    prepared = UserObject(path=str(path), units="mm").prepare(config=decomposition)
+    assert any("cannot be grasped by the Panda hand" in w for w in prepared.warnings)
+    why = ga.explain_no_grasp(prepared.mesh())
+    assert why.startswith("no pair of opposite surfaces the hand can close on")
+
+
+@pytest.mark.slow
+def test_a_very_flat_object_has_no_grasp_and_says_why(tmp_path, decomposition):
+    path = tm.flat_object_obj(tmp_path, size=(0.06, 0.05, 0.012))
+    mesh = UserObject(path=str(path)).prepare(config=decomposition).mesh()
+    why = ga.explain_no_grasp(mesh)
+    assert "fingertips into the table" in why and "1.2 cm high" in why
+
+
+@pytest.mark.slow
+def test_the_grasp_oracle_lifts_a_users_flat_object(tmp_path):
+    from w2s_drake.datasets.episode import EpisodeSpec
+    from w2s_drake.oracles.oracle_episode import run_oracle_episode
+
+    target = UserObject(path=str(tm.flat_object_obj(tmp_path, upright=True)))
+    record = run_oracle_episode(
+        EpisodeSpec(task="grasp", index=0, seed=1, target_object=target)
+    )
+    assert record.object_source.startswith("user:tilted_flat@")
+    assert record.success and not record.collision, record.failure_reason
