@@ -120,7 +120,9 @@ def flat_object_obj(folder: Path, size=(0.09, 0.05, 0.025), upright=False) -> Pa
     narrow end (``upright``), so that it tips over unless re-posed."""
     box = trimesh.creation.box(size)
     if upright:
-        box.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
+        box.apply_transform(
+            trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0])
+        )
         box.apply_transform(
             trimesh.transformations.rotation_matrix(np.deg2rad(20), [1, 0, 0])
         )

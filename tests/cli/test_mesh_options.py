@@ -56,6 +56,7 @@ def test_the_timeout_reaches_every_decomposition(monkeypatch):
         mo.apply_decomposition_timeout(_args("--decomposition-timeout", "-1"))
 
 
+@pytest.mark.slow
 def test_w2s_scene_on_a_tilted_millimetre_mesh(tmp_path, capsys, monkeypatch):
     import trimesh
 

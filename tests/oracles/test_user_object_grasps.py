@@ -7,7 +7,14 @@ import trimesh
 import w2s_test_meshes as tm
 
 from w2s_drake.oracles import grasp_annotations as ga
+from w2s_drake.scenes.decomposition import DecompositionConfig
 from w2s_drake.scenes.user_object import UserObject
+
+
+@pytest.fixture
+def decomposition(tmp_path) -> DecompositionConfig:
+    """A throw-away cache (these objects are convex: no coacd)."""
+    return DecompositionConfig(cache_dir=str(tmp_path / "cache"))
 
 
 def _from_above(grasps, mesh) -> int:
@@ -22,13 +29,17 @@ def _from_above(grasps, mesh) -> int:
     "make", [tm.flat_object_obj, tm.multi_shell_obj], ids=["flat", "multi_shell"]
 )
 def test_low_objects_get_grasps_from_above(make, tmp_path, decomposition):
-    mesh = UserObject(path=str(make(tmp_path))).prepare(config=decomposition).mesh()
-    # The best grasps of a plain sampling touch the table or come from the side.
+    prepared = UserObject(path=str(make(tmp_path))).prepare(config=decomposition)
+    mesh, source = prepared.mesh(), prepared.source
+    # The best grasps of a plain sampling (seeded as the annotations are) touch
+    # the table or come from the side.
     plain = ga.sample_antipodal_grasps(
-        mesh, rng=np.random.default_rng(0), config=ga.GraspSamplerConfig()
+        mesh,
+        rng=np.random.default_rng(list(source.encode())),
+        config=ga.GraspSamplerConfig(),
     )
     assert _from_above(plain, mesh) < ga.MIN_USABLE
-    grasps = ga.load_or_sample_grasps(mesh=mesh, source="user_low", cache_root=tmp_path)
+    grasps = ga.load_or_sample_grasps(mesh=mesh, source=source, cache_root=tmp_path)
     assert _from_above(grasps, mesh) >= ga.MIN_USABLE
     z = float(mesh.bounds[0][2])
     assert all(ga.usable_on_support(g.pose(), g.width, z) for g in grasps)

@@ -115,3 +115,14 @@ def test_a_user_object_round_trips_through_yaml_and_hashes():
     text = yaml_dump_typed(Holder(target=obj))
     assert yaml_load_typed(schema=Holder, data=text).target == obj
     assert hash(obj) == hash(dc.replace(obj)) and np.isfinite(hash(obj))
+
+
+def test_a_decomposition_fallback_is_said(cup_obj, tmp_path):
+    from w2s_drake.scenes.decomposition import DecompositionConfig
+
+    config = DecompositionConfig(cache_dir=str(tmp_path / "cache"), timeout_s=0.05)
+    prepared = UserObject(path=cup_obj).prepare(config=config)
+    assert prepared.pieces == 1 and prepared.fallback.startswith("convex hull")
+    line = next(x for x in prepared.describe() if x.startswith("collision:"))
+    assert "1 convex pieces (convex hull (the mesh fills" in line
+    assert "timed out after 0.05 s" in line

@@ -140,6 +140,8 @@ class UserObject:
             stable_poses=len(poses),
             repairs=prepared.repairs,
             warnings=prepared.warnings + tuple(size_warnings(rested, self.units)),
+            pieces=len(prepared.piece_paths),
+            fallback=prepared.fallback,
         )
 
 
@@ -162,6 +164,10 @@ class PreparedUserObject:
     # What the repair did to the file, and what the user should know.
     repairs: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
+    # Convex pieces it collides as, and what replaced coacd's decomposition if it
+    # crashed or timed out (decomposition.py), else empty.
+    pieces: int = 1
+    fallback: str = ""
 
     def mesh(self) -> trimesh.Trimesh:
         """The rested mesh in O."""
@@ -190,6 +196,10 @@ class PreparedUserObject:
         size = " x ".join(f"{v * 100:.1f}" for v in self.extents)
         lines = [f"{size} cm, {self.mass:.3f} kg, resting {self.pose}"]
         lines += [f"repair: {step}" for step in self.repairs]
+        lines.append(
+            f"collision: {self.pieces} convex pieces"
+            + (f" ({self.fallback})" if self.fallback else "")
+        )
         lines += [f"warning: {w}" for w in self.warnings]
         return lines
 
