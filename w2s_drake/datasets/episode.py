@@ -8,11 +8,12 @@ at the step where the skill closes (grasp) or opens (place) the gripper and ends
 """
 
 import dataclasses as dc
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
-from w2s_drake.scenes.user_object import UserObject
+if TYPE_CHECKING:  # not at run time: `w2s --help` and the workers stay light
+    from w2s_drake.scenes.user_object import UserObject
 
 TASKS = ("grasp", "place")
 
@@ -31,8 +32,8 @@ class EpisodeSpec:
     split: str = "train"
     # A user's own object instead of a library one: the target (grasp) or the held
     # object (place), and the container (place); None draws from the library.
-    target_object: Optional[UserObject] = None  # noqa: UP045
-    container_object: Optional[UserObject] = None  # noqa: UP045
+    target_object: "Optional[UserObject]" = None  # noqa: UP037, UP045
+    container_object: "Optional[UserObject]" = None  # noqa: UP037, UP045
 
     def __post_init__(self):
         if self.task not in TASKS:
