@@ -131,3 +131,22 @@ def test_w2s_run_runs_end_to_end_in_every_env_type(env_type, tmp_path, capsys):
     for suffix in (".scenario.yaml", ".scene.yaml", ".result.json"):
         assert video.with_suffix(suffix).is_file()
     assert video.is_file() == (result["q_start"] is not None)
+
+
+def test_w2s_run_refuses_bad_input_in_one_line(tmp_path, capsys):
+    from w2s_drake.cli.main import main
+
+    scene = tmp_path / "s.yaml"
+    scene.write_text("env_type: 1\n")
+    mesh = tmp_path / "m.obj"
+    mesh.write_text("v 0 0 0\n")
+    cases = [
+        (["--video", "x.avi"], "--video must be an .mp4"),
+        (["--method", "best"], "chooser"),
+        (["--affordance", str(tmp_path)], "no affordance checkpoint"),
+        (["--scene", str(scene), "--target-mesh", str(mesh)], "generated scene only"),
+    ]
+    for extra, message in cases:
+        assert main(["run", *extra]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and message in err, err

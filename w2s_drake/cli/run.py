@@ -16,6 +16,12 @@ import json
 import math
 from pathlib import Path
 
+from w2s_drake.cli.mesh_options import (
+    add_mesh_arguments,
+    apply_decomposition_timeout,
+    describe,
+    user_object,
+)
 from w2s_drake.fileio import atomic_write_text
 
 
@@ -38,9 +44,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--scenario", default="", help="a scenario YAML (diagrams/) instead of flags"
     )
     p.add_argument("--scene", default="", help="a scene YAML instead of generating")
-    p.add_argument(
-        "--target-mesh", default="", help="your own target mesh in a generated scene"
-    )
+    # Your own target mesh in a generated scene: --target-mesh FILE and its options.
+    add_mesh_arguments(p, roles=("target",))
     p.add_argument(
         "--method", default="affordance", help="affordance (default) or naive"
     )
@@ -71,6 +76,16 @@ def run(args: argparse.Namespace) -> int:
     video = Path(args.video) if args.video else None
     if video is not None and video.suffix != ".mp4":
         raise ValueError(f"--video must be an .mp4 path, got {args.video!r}")
+    apply_decomposition_timeout(args)
+    target_mesh = ""
+    mesh = user_object(args, "target")
+    if mesh is not None:
+        if args.scenario or args.scene:
+            raise ValueError("--target-mesh goes with a generated scene only")
+        # Repaired, scaled and rested once (scenes/user_object.py), then placed.
+        prepared = mesh.prepare(seed=args.seed, field="--target-mesh")
+        describe(prepared, "--target-mesh")
+        target_mesh = str(prepared.path)
     if args.scenario:
         scenario = load_scenario(args.scenario)
     else:
@@ -79,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
             env_type=args.env_type,
             seed=args.seed,
             split=args.split,
-            target_mesh=args.target_mesh,
+            target_mesh=target_mesh,
             episode_seed=args.seed,
             pipeline=PipelineConfig(
                 task=args.task,
