@@ -26,6 +26,7 @@ GROUPS = {
     "bc": "w2s_drake.skills.benchmarks",
     "rollouts": "w2s_drake.affordance.benchmarks",
     "pipeline": "w2s_drake.evaluation.benchmarks",
+    "evaluation": "w2s_drake.evaluation.benchmarks:run_evaluation",
 }
 
 

@@ -23,6 +23,7 @@ VERBS = {
     "rollouts": "w2s_drake.cli.rollouts",
     "train-affordance": "w2s_drake.cli.train_affordance",
     "run": "w2s_drake.cli.run",
+    "evaluate": "w2s_drake.cli.evaluate",
 }
 
 

@@ -65,3 +65,53 @@ def run(quick: bool) -> dict:
             out[f"pipeline_stage_{stage}_s"] = round(float(np.median(values)), 2)
     out["pipeline_bench_successes"] = sum(r.success for r in results)
     return out
+
+
+def run_evaluation(quick: bool) -> dict:
+    """``evaluation_episodes_per_min_2workers``: ``w2s evaluate``'s throughput with
+    two Ray workers (serial if Ray is missing), on a fresh directory: the naive
+    method, plus ours where the shipped affordance model exists, in env types 3
+    and 6 (quick: naive only, one seed) or 1-6, one episode per seed."""
+    import importlib.util
+    import tempfile
+
+    from w2s_drake.evaluation.method_evaluation import EvaluationConfig
+    from w2s_drake.executor import ExecutorConfig
+
+    shipped = (AFFORDANCE / "config.yaml").is_file()
+    methods = ["naive"] + (["affordance"] if shipped and not quick else [])
+    ray = importlib.util.find_spec("ray") is not None
+    with tempfile.TemporaryDirectory(prefix="w2s_bench_eval_") as out:
+        config = EvaluationConfig(
+            methods=methods,
+            env_types=[3, 6] if quick else list(range(1, 7)),
+            seeds=[0] if quick else [0, 1],
+            episodes=1,
+            seed=BENCH_SEED,
+            out=out,
+            pipeline=PipelineConfig(skill=str(SKILL), affordance=str(AFFORDANCE)),
+            executor=ExecutorConfig(backend="ray" if ray else "serial", workers=2),
+        )
+        return evaluation_throughput(config)
+
+
+def evaluation_throughput(config) -> dict:
+    """Runs the evaluation ``config`` (an EvaluationConfig; its directory should be
+    fresh) and returns its episodes per minute and counts."""
+    from w2s_drake.evaluation.method_evaluation import evaluate
+
+    report = evaluate(config)
+    workers = config.executor.workers if config.executor.backend == "ray" else 1
+    summary = report["summary"]
+    return {
+        f"evaluation_episodes_per_min_{workers}workers": round(
+            report["episodes_per_minute"], 2
+        ),
+        "evaluation_bench_episodes": report["ran"],
+        "evaluation_bench_methods": ",".join(config.methods),
+        "evaluation_bench_successes": sum(
+            m["overall"]["successes"] for m in summary["methods"].values()
+        ),
+        "evaluation_bench_no_scene": summary["no_scene"],
+        "evaluation_bench_errors": summary["errors"],
+    }

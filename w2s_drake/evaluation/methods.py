@@ -1,0 +1,139 @@
+"""The methods ``w2s evaluate`` compares, by name: each is a start chooser plus the
+pipeline settings it changes (w2s_drake/pipeline.py), so every method runs the same
+scenes, initial configuration, skill and judge, and differs only where the seed's
+comparison says it should (shared/paper/ §4).
+
+    method = METHODS["affordance-privileged"]
+    config = method.pipeline_config(PipelineConfig(skill=..., affordance=...))
+
+A baseline that chooses a start its own way (the CVAE of issue 17) becomes a
+``chooser`` of the pipeline and one more entry here; an ablation is the affordance
+chooser with another checkpoint (``affordance``). The methods of issue 17 that are
+not built yet are listed in ``NOT_BUILT`` with what they need, so asking for one
+says so in one line instead of "unknown method".
+"""
+
+import copy
+import dataclasses as dc
+from typing import Optional
+
+from w2s_drake.pipeline import CHOOSERS, PipelineConfig
+
+# The seed's figures (shared/paper/ §4): which methods each compares with ours.
+FIGURES = {
+    "fig2_end_to_end": "ours and end-to-end BC policies trained in clutter",
+    "fig3_baselines": "ours and the other baselines (naive, generative, BC2)",
+    "fig4_ablations": "ours with other affordance architectures",
+}
+
+
+@dc.dataclass(frozen=True)
+class Method:
+    """One evaluated method: how the start is chosen and what else it changes."""
+
+    # Registry name, as ``--methods`` spells it.
+    name: str
+    # Legend label in the plots.
+    label: str
+    # The pipeline's start chooser (pipeline.CHOOSERS).
+    chooser: str
+    # Plan against the scene's own meshes instead of the perceived geometry.
+    privileged_geometry: bool = False
+    # Another affordance checkpoint than the run's (the ablations); None: the run's.
+    affordance: Optional[str] = None
+    # Our method: drawn in every figure; else the figures it is compared in.
+    ours: bool = False
+    figures: tuple[str, ...] = ()
+    # One line for the docs and ``--methods`` help.
+    description: str = ""
+
+    def __post_init__(self):
+        if self.chooser not in CHOOSERS:
+            raise ValueError(f"Method {self.name}: chooser {self.chooser!r}")
+        unknown = set(self.figures) - set(FIGURES)
+        if unknown:
+            raise ValueError(f"Method {self.name}: unknown figures {sorted(unknown)}")
+
+    @property
+    def needs_affordance(self) -> bool:
+        """Whether the method scores starts with an affordance model."""
+        return self.chooser == "affordance"
+
+    def pipeline_config(self, base: PipelineConfig) -> PipelineConfig:
+        """``base`` (the run's settings, unchanged) with this method's changes."""
+        config = dc.replace(
+            copy.deepcopy(base),
+            chooser=self.chooser,
+            privileged_geometry=self.privileged_geometry,
+        )
+        if self.affordance is not None:
+            config.affordance = self.affordance
+        return config
+
+
+METHODS = {
+    m.name: m
+    for m in (
+        Method(
+            name="naive",
+            label="naive (sampled start)",
+            chooser="naive",
+            figures=("fig3_baselines",),
+            description="a start from the sampler (collision-free, camera on the "
+            "target) in the perceived geometry, reached by the planner, then the skill",
+        ),
+        Method(
+            name="affordance",
+            label="ours (perceived geometry)",
+            chooser="affordance",
+            ours=True,
+            description="ours: the start-configuration program maximises the "
+            "affordance score from the sampler's starts; planned in the perceived "
+            "geometry",
+        ),
+        Method(
+            name="affordance-privileged",
+            label="ours (privileged geometry)",
+            chooser="affordance",
+            privileged_geometry=True,
+            ours=True,
+            description="ours, planned against the scene's own meshes (as the "
+            "seed's simulation did)",
+        ),
+    )
+}
+
+# Methods of issue 17 not built yet: name -> what they need.
+NOT_BUILT = {
+    "cvae": "the generative baseline (a CVAE over successful starts, issue 17) "
+    "is not trained yet (w2s train-baseline)",
+    "bc2-ee": "BC2-EE (a policy reaching a start, then the skill) is not built yet",
+    "bc2-joint": "BC2-joint is not built yet",
+    "bc-ee": "end-to-end BC-EE needs cluttered demonstrations (issue 17); not built",
+    "bc-joint": "end-to-end BC-joint is not built yet",
+    "ablations": "the affordance ablations need their variants' checkpoints "
+    "(docs/affordance.md); none is trained yet",
+}
+
+
+def get_method(name: str) -> Method:
+    """The registered method ``name``.
+
+    Raises:
+        ValueError: one line: not built yet (and why), or unknown.
+    """
+    if name in METHODS:
+        return METHODS[name]
+    if name in NOT_BUILT:
+        raise ValueError(f"method {name!r}: {NOT_BUILT[name]}")
+    raise ValueError(f"unknown method {name!r}; known: {', '.join(METHODS)}")
+
+
+def parse_methods(text: str) -> list[str]:
+    """ "naive,affordance" -> checked method names, in the given order, once each."""
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise ValueError("--methods: name at least one method")
+    for name in names:
+        get_method(name)
+    return list(dict.fromkeys(names))
