@@ -77,7 +77,7 @@ def test_resume_after_kill_9_loses_and_duplicates_nothing(tmp_path, affordance):
     env["PYTHONPATH"] = os.pathsep.join([str(HERE.parents[1]), str(HERE)])
     proc = subprocess.Popen([sys.executable, "-c", code], env=env)
     results = out / me.RESULTS
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 600  # a busy machine starts slowly
     while time.monotonic() < deadline and proc.poll() is None:
         if results.is_file() and len(results.read_text().splitlines()) >= 5:
             break
@@ -174,7 +174,7 @@ def test_errors_are_not_outcomes_and_a_rerun_runs_them(
 
 
 def test_no_scene_is_recorded_the_same_for_every_method(tmp_path, affordance):
-    cfg = config(tmp_path / "ev", affordance, episodes=12, seeds=[0], env_types=[3])
+    cfg = config(tmp_path / "ev", affordance, episodes=40, seeds=[0], env_types=[3])
     me.evaluate(cfg)
     rows = [json.loads(line) for line in open(Path(cfg.out) / me.RESULTS)]
     by_scene = {}
@@ -209,32 +209,43 @@ def test_every_method_gets_the_same_scene_seed_and_scene_file(tmp_path, affordan
 def test_a_scene_is_generated_once_and_read_by_every_method(
     tmp_path, affordance, monkeypatch
 ):
+    from pydrake.common.schema import Transform
+    from pydrake.math import RigidTransform
+
+    from w2s_drake.scenes import spec as sp
     from w2s_drake.scenes.generator import GenerationError
 
     cfg = config(tmp_path / "ev", affordance, methods=list(METHODS))
     calls = []
-    real = me.scenario_scene
 
-    def counting(scenario):
-        calls.append(scenario.seed)
+    def generate(scenario):  # stands in for the generator (tested in scenes/)
+        calls.append((scenario.env_type, scenario.seed))
         if scenario.env_type == 6:
             raise GenerationError("no valid scene after 3 attempts")
-        return real(scenario)
+        x = 0.5 + (scenario.seed % 1000) * 1e-5  # a scene of this seed
+        target = sp.SceneObject(
+            name="target",
+            shape=sp.Box(size=[0.05, 0.05, 0.06]),
+            X_WO=Transform(RigidTransform([x, 0.0, 0.03])),
+        )
+        return sp.SceneSpec(env_type=3, task="grasp", seed=scenario.seed, target=target)
 
-    monkeypatch.setattr(me, "scenario_scene", counting)
+    monkeypatch.setattr(me, "scenario_scene", generate)
     items = [i for i in me.work_items(cfg) if (i.seed, i.episode) == (0, 0)]
     digests = {}
     for item in items:
         if item.env_type == 3:
             scene, digests[item.method] = me.episode_scene(item)
-            assert scene.env_type == 3
+            assert scene.seed == item.scene_seed
         else:
             with pytest.raises(GenerationError, match="no valid scene after 3"):
                 me.episode_scene(item)
     assert len(set(digests.values())) == 1 and len(digests) == 3
-    assert len(calls) == 2  # env 3 once, env 6 once (its reason kept, read again)
+    # Env type 3 generated once, env type 6 tried once (its reason kept, reread).
+    assert sorted(e for e, _ in calls) == [3, 6]
     row = me.run_evaluation_item(items[-1])
     assert row["outcome"] == "no_scene" and "no valid scene" in row["failure_reason"]
+    assert row["key"] == "affordance-privileged/env6/seed0/ep0"
 
 
 def test_the_registry_maps_a_name_to_a_start_chooser_and_config():

@@ -25,7 +25,7 @@ def run(tmp_path_factory):
         methods=["naive", "affordance"],
         env_types=[1, 3, 6],
         seeds=[0, 1],
-        episodes=4,
+        episodes=8,
         out=str(root / "ev"),
         pipeline=PipelineConfig(
             skill=SKILL, affordance=tiny_affordance_checkpoint(root / "aff")
@@ -64,7 +64,9 @@ def test_a_key_not_in_the_results_is_refused(run, tmp_path, capsys):
 
 def test_film_takes_a_success_and_a_failure_per_method_in_env_types_3_and_6(run):
     index = mv.film(run)
-    groups = {(e["key"].split("/")[0], e["key"].split("/")[1], e["kind"]) for e in index}
+    groups = {
+        (e["key"].split("/")[0], e["key"].split("/")[1], e["kind"]) for e in index
+    }
     assert groups == {
         (m, env, kind)
         for m in ("naive", "affordance")
