@@ -24,6 +24,7 @@ VERBS = {
     "train-affordance": "w2s_drake.cli.train_affordance",
     "run": "w2s_drake.cli.run",
     "eval-affordance": "w2s_drake.cli.eval_affordance",
+    "evaluate": "w2s_drake.cli.evaluate",
 }
 
 
