@@ -4,30 +4,14 @@ naive and an optimised start each run end to end (reach, then the skill)."""
 import numpy as np
 import pytest
 import torch
-from pydrake.common.schema import Transform
-from pydrake.math import RigidTransform
+from w2s_test_affordance import SMALL, obj
 from w2s_test_geometry import robot_env_distance
 
 from w2s_drake.affordance.affordance_model import AffordanceModel
-from w2s_drake.affordance.network import AffordanceNetwork, AffordanceNetworkConfig, _sa
+from w2s_drake.affordance.network import AffordanceNetwork
 from w2s_drake.optimisation.start_configuration import StartOptimiserConfig
 from w2s_drake.pipeline import PipelineConfig, run_pipeline_episode
 from w2s_drake.scenes import spec as sp
-
-SMALL = AffordanceNetworkConfig(
-    preset="custom",
-    target_sa1=_sa(32, 0.03, 8, [16, 16]),
-    target_sa2=_sa(8, 0.08, 8, [16, 32]),
-    obstacle_sa1=_sa(32, 0.05, 8, [16, 16]),
-    obstacle_sa2=_sa(8, 0.15, 8, [16, 32]),
-    hidden=16,
-)
-
-
-def obj(name, shape, p, **kw):
-    return sp.SceneObject(
-        name=name, shape=shape, X_WO=Transform(RigidTransform(list(p))), **kw
-    )
 
 
 def clutter(target_xyz=(0.55, 0.0, 0.03), structure=()):

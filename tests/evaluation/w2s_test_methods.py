@@ -50,27 +50,16 @@ def flaky_episode(item: EvaluationItem) -> dict:
 def tiny_affordance_checkpoint(path: Path) -> str:
     """A loadable affordance checkpoint of a tiny untrained network."""
     import torch
+    from w2s_test_affordance import SMALL
 
-    from w2s_drake.affordance.network import (
-        AffordanceNetwork,
-        AffordanceNetworkConfig,
-        _sa,
-    )
+    from w2s_drake.affordance.network import AffordanceNetwork
     from w2s_drake.affordance.training import AffordanceTrainConfig
     from w2s_drake.learning import checkpoint as ckpt
 
-    small = AffordanceNetworkConfig(
-        preset="custom",
-        target_sa1=_sa(32, 0.03, 8, [16, 16]),
-        target_sa2=_sa(8, 0.08, 8, [16, 32]),
-        obstacle_sa1=_sa(32, 0.05, 8, [16, 16]),
-        obstacle_sa2=_sa(8, 0.15, 8, [16, 32]),
-        hidden=16,
-    )
     torch.manual_seed(0)
-    network = AffordanceNetwork(small)
+    network = AffordanceNetwork(SMALL)
     path = Path(path)
     path.mkdir(parents=True, exist_ok=True)
-    ckpt.save_config(path, AffordanceTrainConfig(network=small))
+    ckpt.save_config(path, AffordanceTrainConfig(network=SMALL))
     ckpt.save_weights(path / ckpt.BEST_WEIGHTS, network, {})
     return str(path)

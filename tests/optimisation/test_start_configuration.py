@@ -5,12 +5,11 @@ started; a scene with no feasible start is reported as such."""
 import numpy as np
 import pytest
 import torch
-from pydrake.common.schema import Transform
-from pydrake.math import RigidTransform
+from w2s_test_affordance import SMALL, obj
 from w2s_test_geometry import robot_env_distance
 
 from w2s_drake.affordance.affordance_model import AffordanceModel
-from w2s_drake.affordance.network import AffordanceNetwork, AffordanceNetworkConfig, _sa
+from w2s_drake.affordance.network import AffordanceNetwork
 from w2s_drake.optimisation.start_configuration import (
     SolveStartConfiguration,
     StartOptimiserConfig,
@@ -19,21 +18,7 @@ from w2s_drake.scenes import spec as sp
 from w2s_drake.skills.scene_observation import observe_scene
 from w2s_drake.skills.start_sampler import StartDomain, StartSampler
 
-SMALL = AffordanceNetworkConfig(
-    preset="custom",
-    target_sa1=_sa(32, 0.03, 8, [16, 16]),
-    target_sa2=_sa(8, 0.08, 8, [16, 32]),
-    obstacle_sa1=_sa(32, 0.05, 8, [16, 16]),
-    obstacle_sa2=_sa(8, 0.15, 8, [16, 32]),
-    hidden=16,
-)
 DOMAIN = StartDomain(task="grasp", distance_m=[0.15, 0.3], view_angle_rad=0.25)
-
-
-def obj(name, shape, p, **kw):
-    return sp.SceneObject(
-        name=name, shape=shape, X_WO=Transform(RigidTransform(list(p))), **kw
-    )
 
 
 def scene(structure=()):
