@@ -48,7 +48,11 @@ def test_options_make_the_user_object(tmp_path):
 def test_the_timeout_reaches_every_decomposition(monkeypatch):
     from w2s_drake.scenes.decomposition import DecompositionConfig
 
-    monkeypatch.delenv("W2S_DECOMPOSITION_TIMEOUT", raising=False)
+    # Set first, so that monkeypatch restores the variable's absence afterwards
+    # (apply_decomposition_timeout writes os.environ itself): a 7.5 s timeout left
+    # behind would make every later decomposition in this process fall back.
+    monkeypatch.setenv("W2S_DECOMPOSITION_TIMEOUT", "120")
+    monkeypatch.delenv("W2S_DECOMPOSITION_TIMEOUT")
     assert DecompositionConfig().timeout_s == 120.0
     mo.apply_decomposition_timeout(_args("--decomposition-timeout", "7.5"))
     assert DecompositionConfig().timeout_s == 7.5

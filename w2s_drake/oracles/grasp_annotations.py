@@ -228,10 +228,10 @@ def load_or_sample_grasps(
     cache_root: Path,
     config: GraspSamplerConfig | None = None,
 ) -> list[Grasp]:
-    """The annotations from the cache; sampled (seeded by source) if missing."""
+    """The annotations from the cache; sampled (seeded by source) if missing. A
+    cache hit needs no mesh (``mesh=None``)."""
     config = config or GraspSamplerConfig()
     path = grasp_cache_path(cache_root, source)
-    support_z = float(mesh.bounds[0][2])
     if path.is_file():
         data = json.loads(path.read_text())
         if data.get("config") == dc.asdict(config):
@@ -240,11 +240,16 @@ def load_or_sample_grasps(
                 for g in data["grasps"]
             ]
             # Written before the usable-only pass existed: keep it if it did not
-            # need one.
-            if data.get("usable_pass") is not None or not _too_few_usable(
-                grasps, support_z
+            # need one (or if there is no mesh to sample again from).
+            if (
+                data.get("usable_pass") is not None
+                or mesh is None
+                or not _too_few_usable(grasps, float(mesh.bounds[0][2]))
             ):
                 return grasps
+    if mesh is None:
+        raise ValueError(f"no cached grasps of {source} and no mesh to sample them")
+    support_z = float(mesh.bounds[0][2])
     rng = np.random.default_rng(list(source.encode()))
     grasps = sample_antipodal_grasps(mesh, rng=rng, config=config)
     usable_pass = _too_few_usable(grasps, support_z)
