@@ -20,9 +20,11 @@ from w2s_drake.datasets.demo_run import (
     DemoRunConfig,
     check_resumable,
     dump_config,
+    episode_band,
     episode_seed,
     episode_specs,
     load_config,
+    parse_band_mix,
     run_demos,
 )
 from w2s_drake.executor import ExecutorConfig
@@ -275,3 +277,58 @@ def test_a_run_recorded_before_the_oracles_moved_reads_and_resumes(tmp_path):
     check_resumable(cfg, manifest)  # the same run: no error
     with pytest.raises(ValueError, match="different run"):
         check_resumable(dc.replace(cfg, episode_fn=FN), manifest)
+
+
+THIRDS = {"top": 1.0, "oblique": 1.0, "horizontal": 1.0}
+
+
+def test_a_band_mix_gives_each_band_its_share_in_every_prefix():
+    bands = [episode_band(THIRDS, i) for i in range(300)]
+    for n in (3, 30, 100, 300):
+        counts = [bands[:n].count(b) for b in THIRDS]
+        assert all(abs(c - n / 3) < 1 for c in counts), (n, counts)
+    # Unequal shares; a band left out never comes; no mix, no band.
+    mix = {"top": 1.0, "horizontal": 3.0}
+    bands = [episode_band(mix, i) for i in range(200)]
+    assert bands.count("horizontal") == 150 and "oblique" not in bands
+    assert episode_band({}, 5) == ""
+
+
+def test_band_mix_config_parsing_and_errors(tmp_path):
+    assert parse_band_mix("top=1, horizontal=2.5") == {"top": 1.0, "horizontal": 2.5}
+    assert parse_band_mix("") == {}
+    with pytest.raises(ValueError, match="'top' is not band=share"):
+        parse_band_mix("top")
+    with pytest.raises(ValueError, match=r"\['sideways'\] not among top"):
+        config(tmp_path, approach_bands={"sideways": 1.0})
+    with pytest.raises(ValueError, match="shares must be > 0"):
+        config(tmp_path, approach_bands={"top": 0.0})
+    with pytest.raises(ValueError, match="only grasp runs"):
+        config(tmp_path, task="place", approach_bands={"top": 1.0})
+    cfg = config(tmp_path, approach_bands=THIRDS)
+    (tmp_path / "c.yaml").write_text(dump_config(cfg))
+    assert load_config(tmp_path / "c.yaml") == cfg
+
+
+def test_a_banded_run_records_each_episodes_band_and_counts_per_band(tmp_path):
+    cfg = config(tmp_path, episodes=12, approach_bands=THIRDS)
+    specs = episode_specs(cfg)
+    assert [s.approach_band for s in specs] == [
+        episode_band(THIRDS, i) for i in range(12)
+    ]
+    summary = run_demos(cfg)
+    per_band = summary["per_band"]
+    assert sum(c["attempted"] for c in per_band.values()) == 12
+    assert sum(c["succeeded"] for c in per_band.values()) == summary["succeeded"]
+    for record in DemoDataset(cfg.out):
+        assert record.spec.approach_band == specs[record.spec.index].approach_band
+    failed = read_manifest(cfg.out)["failed"]
+    assert all(f["approach_band"] == specs[f["index"]].approach_band for f in failed)
+    # Another mix is another run; a run from before the bands resumes as one
+    # without them.
+    with pytest.raises(ValueError, match="approach_bands"):
+        run_demos(dc.replace(cfg, approach_bands={"top": 1.0}))
+    plain = config(tmp_path, "plain")
+    old = {k: v for k, v in dc.asdict(plain).items() if k != "approach_bands"}
+    check_resumable(plain, {"config": old, "shards": [], "failed": [{"index": 0}]})
+    assert "per_band" not in run_demos(dc.replace(plain, episodes=3))

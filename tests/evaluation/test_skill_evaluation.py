@@ -20,13 +20,8 @@ def checkpoint(tmp_path):
 
 def config(tmp_path, checkpoint, **kw):
     kw.setdefault("episodes", 12)
-    return ev.SkillEvalConfig(
-        task="grasp",
-        checkpoint=checkpoint,
-        out=str(tmp_path / "eval"),
-        episode_fn=FN,
-        **kw,
-    )
+    kw.setdefault("out", str(tmp_path / "eval"))
+    return ev.SkillEvalConfig(task="grasp", checkpoint=checkpoint, episode_fn=FN, **kw)
 
 
 def expected(n, modulus):
@@ -169,3 +164,49 @@ def test_a_non_finite_gripper_offset_is_a_clear_error(tmp_path, checkpoint, caps
     args += ["--out", str(tmp_path / "e"), "--gripper-logit-offset", "nan"]
     assert main(args) == 2
     assert "finite" in capsys.readouterr().err
+
+
+def test_approach_bands_are_given_to_the_episodes_and_reported(tmp_path, checkpoint):
+    summary = ev.evaluate_skill(
+        config(tmp_path, checkpoint, episodes=30, approach_band="all")
+    )
+    rows = [json.loads(line) for line in (tmp_path / "eval" / ev.RESULTS).open()]
+    bands = {r["index"]: r["approach_band"] for r in rows}
+    want = ev.approach_bands(
+        config(tmp_path, checkpoint, episodes=30, approach_band="all")
+    )
+    assert bands == dict(enumerate(want))
+    for name in ("learnt", "oracle"):
+        per_band = summary[name]["per_band"]
+        assert list(per_band) == ["top", "oblique", "horizontal"]
+        # Equal shares: 10 each, to within one episode.
+        assert all(abs(n - 10) <= 1 for _, n in per_band.values())
+        assert sum(n for _, n in per_band.values()) == 30
+        assert sum(ok for ok, _ in per_band.values()) == summary[name]["succeeded"]
+    # One band alone: every episode in it; another band is another evaluation.
+    only = ev.evaluate_skill(
+        config(
+            tmp_path,
+            checkpoint,
+            episodes=6,
+            approach_band="horizontal",
+            out=str(tmp_path / "h"),
+        )
+    )
+    assert only["learnt"]["per_band"] == {
+        "horizontal": [only["learnt"]["succeeded"], 6]
+    }
+    with pytest.raises(ValueError, match="approach_band='horizontal'"):
+        ev.evaluate_skill(
+            config(tmp_path, checkpoint, approach_band="top", out=str(tmp_path / "h"))
+        )
+    # Without a band nothing is reported per band.
+    plain = ev.evaluate_skill(config(tmp_path, checkpoint, out=str(tmp_path / "p")))
+    assert "per_band" not in plain["learnt"]
+
+
+def test_an_unknown_or_place_approach_band_is_a_clear_error(tmp_path, checkpoint):
+    with pytest.raises(ValueError, match="approach_band 'sideways' is not one of"):
+        config(tmp_path, checkpoint, approach_band="sideways")
+    with pytest.raises(ValueError, match="only grasp episodes"):
+        ev.SkillEvalConfig(task="place", checkpoint=checkpoint, approach_band="top")

@@ -24,6 +24,7 @@ def synthetic_eval(item: EvalItem) -> dict:
         "collision": False,
         "failure_reason": "" if ok else "timeout",
         "object_source": ("mug", "bolt")[item.spec.index % 2] + "/8/0",
+        "approach_band": item.spec.approach_band,
         "num_steps": int(rng.integers(10, 20)),
         "wall_s": 0.0,
     }

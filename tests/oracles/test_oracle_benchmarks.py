@@ -36,8 +36,8 @@ def test_figures_count_accepted_seeds_and_attempts(tmp_path):
     assert (
         figures["scene_oracle_s_per_scene"] == figures["scene_oracle_s_per_scene_env1"]
     )
-    assert lines[0].startswith("env 1 seed 0: ok after 2 attempts")
-    assert lines[1].startswith("env 1 seed 1: FAILED after 3 attempts")
+    assert lines[0].startswith("grasp env 1 seed 0: ok after 2 attempts")
+    assert lines[1].startswith("grasp env 1 seed 1: FAILED after 3 attempts")
     assert "no grasp at all (3x)" in lines[1]
     none = scene_oracle_figures(
         [1], [1], config=dc.replace(config, max_attempts=1), oracle=every_other

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 import trimesh
+from w2s_test_meshes import write_tray_obj
 
 from w2s_drake.scenes.decomposition import DecompositionConfig
 
@@ -40,12 +41,7 @@ CONVEX_CATEGORIES = ["box", "cube", "cylinder", "sphere", "cone", "frustum", "py
 @pytest.fixture(scope="session")
 def tray_obj(tmp_path_factory) -> str:
     """A user's open-top container (0.2 x 0.16 x 0.05 m) as an OBJ file."""
-    outer = trimesh.creation.box([0.2, 0.16, 0.05])
-    inner = trimesh.creation.box([0.186, 0.146, 0.05])
-    inner.apply_translation([0.0, 0.0, 0.008])
-    path = tmp_path_factory.mktemp("meshes") / "tray.obj"
-    outer.difference(inner).export(path)
-    return str(path)
+    return write_tray_obj(tmp_path_factory.mktemp("meshes") / "tray.obj")
 
 
 @pytest.fixture(scope="session")

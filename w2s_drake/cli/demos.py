@@ -39,6 +39,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_executor_arguments(p)
     p.add_argument("--shard-size", type=int, default=50, help="demos per shard file")
     p.add_argument(
+        "--approach-bands",
+        default="",
+        help="grasp approach band mix, e.g. top=1,oblique=1,horizontal=1 (default: "
+        "none, the open episodes' grasps from above; docs/oracles.md)",
+    )
+    p.add_argument(
         "--episode-fn",
         default=None,
         help="module:function to run (default: the oracle episode)",
@@ -54,7 +60,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from w2s_drake.datasets.demo_run import DEFAULT_EPISODE_FN, DemoRunConfig, run_demos
+    from w2s_drake.datasets.demo_run import (
+        DEFAULT_EPISODE_FN,
+        DemoRunConfig,
+        parse_band_mix,
+        run_demos,
+    )
 
     config = DemoRunConfig(
         task=args.task,
@@ -65,6 +76,7 @@ def run(args: argparse.Namespace) -> int:
         shard_size=args.shard_size,
         executor=ExecutorConfig.from_arguments(args),
         episode_fn=args.episode_fn or DEFAULT_EPISODE_FN,
+        approach_bands=parse_band_mix(args.approach_bands),
     )
     summary = run_demos(
         config, progress=not args.no_progress, rebuild=args.rebuild_manifest
@@ -76,6 +88,8 @@ def run(args: argparse.Namespace) -> int:
             f"its episodes {d['indices']} again",
             file=sys.stderr,
         )
+    for band, c in summary.get("per_band", {}).items():
+        print(f"{band}: {c['succeeded']}/{c['attempted']} episodes succeeded")
     reasons = ", ".join(f"{k} {v}" for k, v in summary["failure_reasons"].items())
     print(
         f"{config.task}: {summary['succeeded']}/{summary['attempted']} episodes "

@@ -43,6 +43,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="lower the learnt skill's gripper logit by this (default: the "
         "checkpoint's gripper.json, else 0)",
     )
+    p.add_argument(
+        "--approach-band",
+        default="",
+        help="grasp: choose every episode's grasp in this band (top, oblique, "
+        "horizontal; all: the three in equal shares) and report per band",
+    )
     add_executor_arguments(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="JSON summary on the last line")
@@ -63,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
         gripper_logit_offset=args.gripper_logit_offset,
         out=args.out,
         executor=ExecutorConfig.from_arguments(args),
+        approach_band=args.approach_band,
     )
     summary = evaluate_skill(config, progress=not args.no_progress)
     errors = 0
@@ -78,6 +85,8 @@ def run(args: argparse.Namespace) -> int:
                 f"({100 * s['success_rate']:.1f}%) on {config.split} objects"
                 + (f"; failures: {reasons}" if reasons else "")
             )
+            for band, (ok, n) in s.get("per_band", {}).items():
+                print(f"{config.task} {name} {band}: {ok}/{n}")
         if s["errors"]:
             print(
                 f"{config.task} {name}: {s['errors']} episodes ended in an error, "

@@ -58,7 +58,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--oracle",
         action="store_true",
-        help="keep a grasp scene only if the grasp oracle completes it, no collision",
+        help="keep a scene only if the task's oracle completes it, no collision",
     )
     p.add_argument("--cache-dir", default="", help="decomposition cache directory")
     p.add_argument(
@@ -111,11 +111,9 @@ def run(args: argparse.Namespace) -> int:
         )
         oracle = None
         if args.oracle:
-            if args.task != "grasp":
-                raise ValueError("--oracle: only grasp scenes have an oracle check yet")
-            from w2s_drake.oracles.grasp_episode import grasp_oracle_completes
+            from w2s_drake.oracles.oracle_episode import scene_oracle
 
-            oracle = grasp_oracle_completes
+            oracle = scene_oracle(args.task)
         scene = generate_scene(
             env_type=args.env_type,
             seed=args.seed,

@@ -7,9 +7,9 @@ The layout (docs/datasets.md has the full description)::
       manifest.json        completed shards, failed attempts, counts, the config
       shard_00000.hdf5     attrs: format, format_version, task
         data/                attrs: total (steps in the shard), num_demos
-          demo_<index>/      attrs: index, seed, task, split, object_source,
-                               scene_yaml, success, collision, failure_reason,
-                               num_steps, timings (JSON)
+          demo_<index>/      attrs: index, seed, task, split, approach_band,
+                               object_source, scene_yaml, success, collision,
+                               failure_reason, num_steps, timings (JSON)
             obs/target_cloud_E   (T, N, 3) float32  noisy target cloud in E_t
             obs/target_raw_count (T,)      int32    target pixels seen
             obs/X_WE             (T, 4, 4) float64  end-effector pose
@@ -187,6 +187,7 @@ def _write_shard(path: Path, task: str, records: list[EpisodeRecord]) -> None:
             demo.attrs["seed"] = r.spec.seed
             demo.attrs["task"] = r.spec.task
             demo.attrs["split"] = r.spec.split
+            demo.attrs["approach_band"] = r.spec.approach_band
             demo.attrs["object_source"] = r.object_source
             demo.attrs["scene_yaml"] = r.scene_yaml
             demo.attrs["success"] = bool(r.success)
@@ -302,6 +303,7 @@ class DemoWriter(DirectoryWriter):
             {
                 "index": spec.index,
                 "seed": spec.seed,
+                "approach_band": spec.approach_band,
                 "reason": reason,
                 "collision": bool(collision),
             }
@@ -461,6 +463,7 @@ class DemoDataset:
                     index=int(a["index"]),
                     seed=int(a["seed"]),
                     split=str(a["split"]),
+                    approach_band=str(a.get("approach_band", "")),
                 ),
                 scene_yaml=str(a["scene_yaml"]),
                 object_source=str(a["object_source"]),

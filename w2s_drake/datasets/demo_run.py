@@ -9,6 +9,13 @@ Episode ``i`` gets the seed ``episode_seed(run_seed, i)``, so the episode sample
 on the run seed only, not on the backend, the worker count or the order episodes
 finish in; and a run with more episodes extends one with fewer.
 
+With ``approach_bands`` (a grasp run's band mix, e.g. ``{top: 1, oblique: 1,
+horizontal: 1}``), episode i is given the band ``episode_band(mix, i)`` in its
+EpisodeSpec: the bands take the mix's shares of the run, interleaved so that every
+prefix of the run holds each band's share to within one episode; the grasp episode
+then chooses its grasp in that band (oracles/approach_bands.py). Empty: the open
+episodes' own choice, as every run before the bands.
+
 Running the same config into the same directory again resumes it: episodes the
 manifest records (as demos or as failed attempts) are not run again; those of a shard
 that fails its check on resume (demo_dataset.py) are. A run that recorded nothing
@@ -34,7 +41,12 @@ from w2s_drake.datasets.demo_dataset import (
     read_manifest,
     shard_number,
 )
-from w2s_drake.datasets.episode import TASKS, EpisodeRecord, EpisodeSpec
+from w2s_drake.datasets.episode import (
+    APPROACH_BANDS,
+    TASKS,
+    EpisodeRecord,
+    EpisodeSpec,
+)
 from w2s_drake.executor import ExecutorConfig, map_unordered, resolve
 from w2s_drake.fileio import (
     atomic_write_json,
@@ -51,7 +63,7 @@ MOVED_EPISODE_FNS = {
 }
 RUN_CONFIG = "run_config.yaml"
 # Fields that must agree for a directory to be resumed (the rest say how to run).
-IDENTITY = ("task", "seed", "split", "episode_fn")
+IDENTITY = ("task", "seed", "split", "episode_fn", "approach_bands")
 
 
 @dc.dataclass
@@ -74,6 +86,10 @@ class DemoRunConfig:
     executor: ExecutorConfig = dc.field(default_factory=ExecutorConfig)
     # "module:function" taking an EpisodeSpec and returning an EpisodeRecord.
     episode_fn: str = DEFAULT_EPISODE_FN
+    # Grasp approach band mix: band name (datasets.episode.APPROACH_BANDS) ->
+    # share of the run (any positive weights); empty: no bands (the open
+    # episodes' own grasp choice).
+    approach_bands: dict[str, float] = dc.field(default_factory=dict)
 
     def __post_init__(self):
         if self.task not in TASKS:
@@ -94,6 +110,21 @@ class DemoRunConfig:
             )
         if not self.out:
             raise ValueError("DemoRunConfig.out: must name a directory")
+        unknown = sorted(set(self.approach_bands) - set(APPROACH_BANDS))
+        if unknown:
+            raise ValueError(
+                f"DemoRunConfig.approach_bands: {unknown} not among "
+                f"{', '.join(APPROACH_BANDS)}"
+            )
+        if any(not w > 0 for w in self.approach_bands.values()):
+            raise ValueError(
+                "DemoRunConfig.approach_bands: shares must be > 0, got "
+                f"{self.approach_bands}"
+            )
+        if self.approach_bands and self.task != "grasp":
+            raise ValueError(
+                "DemoRunConfig.approach_bands: only grasp runs have approach bands"
+            )
         if self.episode_fn.count(":") != 1:
             raise ValueError(
                 f"DemoRunConfig.episode_fn: {self.episode_fn!r} is not "
@@ -121,17 +152,75 @@ def episode_seed(run_seed: int, index: int) -> int:
     return int(state.generate_state(1, dtype=np.uint32)[0])
 
 
+def parse_band_mix(text: str) -> dict[str, float]:
+    """``"top=1,oblique=1,horizontal=2"`` as a band mix; "" is none. Raises
+    ValueError naming a malformed entry (DemoRunConfig checks the names)."""
+    mix = {}
+    for entry in filter(None, (e.strip() for e in text.split(","))):
+        name, _, share = entry.partition("=")
+        try:
+            mix[name.strip()] = float(share)
+        except ValueError:
+            raise ValueError(
+                f"approach bands: {entry!r} is not band=share (e.g. top=1)"
+            ) from None
+    return mix
+
+
+def band_sequence(mix: dict[str, float], count: int) -> list[str]:
+    """The approach bands of episodes 0..count-1 under band ``mix`` (name ->
+    share; all "" when empty): each episode goes to the band furthest behind its
+    share so far (ties in APPROACH_BANDS order), so every prefix of a run holds
+    each band's share to within one episode."""
+    if not mix:
+        return [""] * count
+    names = [b for b in APPROACH_BANDS if b in mix]
+    total = sum(mix[b] for b in names)
+    given = dict.fromkeys(names, 0)
+    out = []
+    for i in range(count):
+        band = max(names, key=lambda b: mix[b] / total * (i + 1) - given[b])
+        given[band] += 1
+        out.append(band)
+    return out
+
+
+def episode_band(mix: dict[str, float], index: int) -> str:
+    """Episode ``index``'s approach band under band ``mix`` (band_sequence)."""
+    return band_sequence(mix, index + 1)[index]
+
+
 def episode_specs(config: DemoRunConfig) -> list[EpisodeSpec]:
     """The run's N episode specs, in index order."""
+    bands = band_sequence(config.approach_bands, config.episodes)
     return [
         EpisodeSpec(
             task=config.task,
             index=i,
             seed=episode_seed(config.seed, i),
             split=config.split,
+            approach_band=bands[i],
         )
         for i in range(config.episodes)
     ]
+
+
+def band_counts(config: DemoRunConfig, manifest: dict) -> dict:
+    """Per approach band of the run: attempted, succeeded, success_rate (empty
+    without bands)."""
+    if not config.approach_bands:
+        return {}
+    done = {i: True for s in manifest["shards"] for i in s["indices"]}
+    done.update({f["index"]: False for f in manifest["failed"]})
+    bands = band_sequence(config.approach_bands, max(done, default=-1) + 1)
+    out = {}
+    for index, ok in sorted(done.items()):
+        band = out.setdefault(bands[index], {"attempted": 0, "succeeded": 0})
+        band["attempted"] += 1
+        band["succeeded"] += ok
+    for band in out.values():
+        band["success_rate"] = band["succeeded"] / band["attempted"]
+    return out
 
 
 def check_resumable(config: DemoRunConfig, manifest: dict) -> None:
@@ -232,7 +321,8 @@ def run_demos(
 
     Returns:
         ``attempted``, ``succeeded``, ``failed``, ``success_rate``,
-        ``failure_reasons`` (category -> count) over the whole run; ``ran`` (episodes
+        ``failure_reasons`` (category -> count) over the whole run; ``per_band``
+        (band_counts, with a band mix only); ``ran`` (episodes
         run by this call), ``wall_s`` and ``episodes_per_minute`` (of this call);
         ``dropped_shards`` (shards that failed their check and whose episodes this
         call recorded again: file, indices, problem, moved_to).
@@ -291,9 +381,11 @@ def run_demos(
             writer.flush(complete=done == config.episodes)
         counts = writer.counts()
         dropped = (rebuilt["dropped"] if rebuild else []) + writer.dropped
+    per_band = band_counts(config, read_manifest(out))
     wall_s = time.perf_counter() - t0
     return {
         **counts,
+        **({"per_band": per_band} if per_band else {}),
         "dropped_shards": dropped,
         "ran": ran,
         "wall_s": wall_s,
@@ -307,6 +399,8 @@ def _check_identity(config: DemoRunConfig, old: dict) -> None:
     """Raises ValueError unless ``old`` (a config as a dict) is of the same run."""
     old = dict(old)
     old["episode_fn"] = current_episode_fn(old.get("episode_fn", ""))
+    # Runs from before the bands had none.
+    old.setdefault("approach_bands", {})
     new = dc.asdict(config)
     diffs = [
         f"{key} {old.get(key)!r} -> {new[key]!r}"

@@ -12,6 +12,14 @@ import dataclasses as dc
 import numpy as np
 
 TASKS = ("grasp", "place")
+# Approach bands of grasp demonstrations: the chosen grasp's approach (the hand's
+# +z at the grasp) from straight down, [lo, hi) degrees (up to 10 degrees above
+# horizontal: scene_grasps.MAX_APPROACH_RISE). oracles/approach_bands.py.
+APPROACH_BANDS = {
+    "top": (0.0, 30.0),
+    "oblique": (30.0, 60.0),
+    "horizontal": (60.0, 100.0),
+}
 
 
 @dc.dataclass(frozen=True)
@@ -26,6 +34,9 @@ class EpisodeSpec:
     seed: int
     # Object split the episode's objects come from: "train", "val" or "test".
     split: str = "train"
+    # Grasp approach band (APPROACH_BANDS); "" for the open episodes' own choice
+    # (grasps from above, ranked from a nominal pose above the object).
+    approach_band: str = ""
 
     def __post_init__(self):
         if self.task not in TASKS:
@@ -34,6 +45,11 @@ class EpisodeSpec:
             raise ValueError(f"split {self.split!r} is not train, val or test")
         if self.index < 0:
             raise ValueError(f"index must be >= 0, got {self.index}")
+        if self.approach_band and self.approach_band not in APPROACH_BANDS:
+            raise ValueError(
+                f"approach_band {self.approach_band!r} is not one of "
+                f"{', '.join(APPROACH_BANDS)} (or empty)"
+            )
 
 
 @dc.dataclass

@@ -4,7 +4,10 @@
 ``w2s demos`` seeds them, objects from ``split``, by default the test objects no
 skill saw in training) with the learnt policy, and, unless ``oracle`` is off, the
 scripted oracle on exactly the same episodes: same scene, start and sensor noise.
-Outcomes follow DESIGN §5 (evaluation/outcome.py).
+Outcomes follow DESIGN §5 (evaluation/outcome.py). With ``approach_band`` (grasp)
+every episode chooses its grasp in that band (oracles/approach_bands.py), or with
+"all" in the three bands in equal shares as ``w2s demos --approach-bands`` assigns
+them; the summary then reports each policy's rates per band.
 
 Before any episode runs (and before ``out`` is touched), the learnt policy is loaded
 and checked in this process (skills.bc_policy.check_policy: its task, config,
@@ -31,8 +34,8 @@ from typing import Optional
 
 from pydrake.common.yaml import yaml_dump_typed
 
-from w2s_drake.datasets.demo_run import episode_seed
-from w2s_drake.datasets.episode import TASKS, EpisodeSpec
+from w2s_drake.datasets.demo_run import band_sequence, episode_seed
+from w2s_drake.datasets.episode import APPROACH_BANDS, TASKS, EpisodeSpec
 from w2s_drake.executor import ExecutorConfig, map_unordered
 from w2s_drake.fileio import (
     atomic_write,
@@ -56,6 +59,7 @@ IDENTITY = (
     "seed",
     "split",
     "episode_fn",
+    "approach_band",
 )
 
 
@@ -83,6 +87,9 @@ class SkillEvalConfig:
     executor: ExecutorConfig = dc.field(default_factory=ExecutorConfig)
     # "module:function" taking an EvalItem and returning a result row.
     episode_fn: str = EPISODE_FN
+    # Grasp approach band of every episode (datasets.episode.APPROACH_BANDS), "all"
+    # for the three in equal shares, "" for the open episodes' own grasp choice.
+    approach_band: str = ""
 
     def __post_init__(self):
         if self.task not in TASKS:
@@ -93,6 +100,14 @@ class SkillEvalConfig:
             raise ValueError(f"episodes must be >= 1, got {self.episodes!r}")
         if self.split not in ("train", "val", "test"):
             raise ValueError(f"split {self.split!r} is not train, val or test")
+        bands = ("", "all", *APPROACH_BANDS)
+        if self.approach_band not in bands:
+            raise ValueError(
+                f"approach_band {self.approach_band!r} is not one of "
+                f"{', '.join(bands[1:])} (or empty)"
+            )
+        if self.approach_band and self.task != "grasp":
+            raise ValueError("approach_band: only grasp episodes have approach bands")
         offset = self.gripper_logit_offset
         if offset is not None and not math.isfinite(offset):
             raise ValueError(f"gripper_logit_offset must be finite, got {offset!r}")
@@ -146,19 +161,30 @@ def run_eval_item(item: EvalItem) -> dict:
         "collision": record.collision,
         "failure_reason": record.failure_reason,
         "object_source": record.object_source,
+        "approach_band": item.spec.approach_band,
         "num_steps": record.num_steps,
         "wall_s": time.perf_counter() - t0,
     }
 
 
+def approach_bands(config: SkillEvalConfig) -> list[str]:
+    """The approach band of each episode ("" without bands)."""
+    if config.approach_band == "all":
+        thirds = dict.fromkeys(APPROACH_BANDS, 1.0)
+        return band_sequence(thirds, config.episodes)
+    return [config.approach_band] * config.episodes
+
+
 def _items(config: SkillEvalConfig) -> list[EvalItem]:
     items = []
+    bands = approach_bands(config)
     for i in range(config.episodes):
         spec = EpisodeSpec(
             task=config.task,
             index=i,
             seed=episode_seed(config.seed, i),
             split=config.split,
+            approach_band=bands[i],
         )
         items.append(
             EvalItem(
@@ -300,6 +326,7 @@ def evaluate_skill(config: SkillEvalConfig, *, progress: bool = False) -> dict:
                     "collision": False,
                     "failure_reason": f"error: {outcome.error}",
                     "object_source": "",
+                    "approach_band": item.spec.approach_band,
                     "num_steps": 0,
                     "wall_s": outcome.seconds,
                     "error": True,
@@ -345,9 +372,13 @@ def summarise(rows: list[dict], config: SkillEvalConfig, digest: str) -> dict:
             r["failure_reason"].split(":")[0] for r in mine if not r["success"]
         )
         per_category = defaultdict(lambda: [0, 0])
+        per_band = defaultdict(lambda: [0, 0])
         for r in mine:
             per_category[_category(r["object_source"])][0] += int(r["success"])
             per_category[_category(r["object_source"])][1] += 1
+            if r.get("approach_band"):
+                per_band[r["approach_band"]][0] += int(r["success"])
+                per_band[r["approach_band"]][1] += 1
         summary[name] = {
             "episodes": len(mine),
             "errors": errors,
@@ -357,6 +388,11 @@ def summarise(rows: list[dict], config: SkillEvalConfig, digest: str) -> dict:
             "failure_reasons": dict(reasons.most_common()),
             "per_category": {k: v for k, v in sorted(per_category.items())},
         }
+        if per_band:
+            # [succeeded, episodes] per approach band, in APPROACH_BANDS order.
+            summary[name]["per_band"] = {
+                b: per_band[b] for b in APPROACH_BANDS if b in per_band
+            }
     if all("succeeded" in summary.get(name, {}) for name in ("learnt", "oracle")):
         both = [
             (latest[(i, "learnt")]["success"], latest[(i, "oracle")]["success"])

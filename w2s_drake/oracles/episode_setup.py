@@ -149,6 +149,18 @@ class RolloutConfig:
     max_grasp_validations: int = 4
 
 
+def home_tcp_rotation(robot, model) -> RotationMatrix:
+    """R_WE of the TCP with the arm at panda.Q_HOME (the grasp ranking's nominal
+    orientation)."""
+    plant = robot.plant()
+    context = plant.CreateDefaultContext()
+    q = plant.GetPositions(context)
+    q[panda.arm_joint_indices(plant, model.instance)] = panda.Q_HOME
+    plant.SetPositions(context, q)
+    tcp = plant.GetFrameByName(model.tcp_frame, model.instance)
+    return tcp.CalcPoseInWorld(context).rotation()
+
+
 def oracle_diff_ik() -> TcpDiffIk:
     """The arm alone with the skill execution's diff IK, for oracle dry runs."""
     robot, model = MakeRobotDiagram(scene=None)

@@ -10,13 +10,15 @@ import hashlib
 import time
 
 import numpy as np
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 
 from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
+from w2s_drake.oracles.approach_bands import banded_grasp_setup
 from w2s_drake.oracles.episode_setup import (
     UNUSABLE_OBJECT,
     EpisodeSetupError,
     RolloutConfig,
+    home_tcp_rotation,
     open_grasp_scene,
     oracle_diff_ik,
     oracle_reaches,
@@ -48,7 +50,6 @@ from w2s_drake.oracles.waypoint_oracle import (
     grasp_waypoints,
     order_grasps,
 )
-from w2s_drake.robot import panda
 from w2s_drake.scenes import library as lib
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.decomposition import DecompositionConfig
@@ -105,7 +106,7 @@ def _grasp_and_start(rng, scene, candidates, grasps, mesh, validity, config):
     # The grasp is chosen before the start, as from a nominal start: the hand in its
     # home orientation 30 cm above the centre of mass.
     X_WNominal = RigidTransform(
-        _home_tcp_rotation(robot, model), p_WCom + [0.0, 0.0, 0.3]
+        home_tcp_rotation(robot, model), p_WCom + [0.0, 0.0, 0.3]
     )
     candidates = order_grasps(candidates, p_WCom=p_WCom, X_WE0=X_WNominal)
     diff_ik = oracle_diff_ik()
@@ -127,16 +128,6 @@ def _oracle_reaches(diff_ik, X_WG, q0, config) -> bool:
     leaves no room to correct for tracking error, hence the 0.1 rad margin."""
     policy = WaypointOracle(grasp_waypoints(X_WG, PREGRASP), config.oracle)
     return oracle_reaches(diff_ik, policy, q0, limit_margin=0.1)
-
-
-def _home_tcp_rotation(robot, model) -> RotationMatrix:
-    plant = robot.plant()
-    context = plant.CreateDefaultContext()
-    q = plant.GetPositions(context)
-    q[panda.arm_joint_indices(plant, model.instance)] = panda.Q_HOME
-    plant.SetPositions(context, q)
-    tcp = plant.GetFrameByName(model.tcp_frame, model.instance)
-    return tcp.CalcPoseInWorld(context).rotation()
 
 
 def _approach_start(rng, robot, model, X_WG, p_WT, diff_ik, config):
@@ -209,7 +200,7 @@ def grasp_oracle_completes(
     robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
     p_WCom = X_WO @ mesh.center_mass
     X_WNominal = RigidTransform(
-        _home_tcp_rotation(robot, model), p_WCom + [0.0, 0.0, 0.3]
+        home_tcp_rotation(robot, model), p_WCom + [0.0, 0.0, 0.3]
     )
     ordered = order_scene_grasps(candidates, p_WCom=p_WCom, X_WNominal=X_WNominal)
     # Validated on the target and its support alone, cached under their own key.
@@ -292,12 +283,16 @@ def run_grasp_oracle_episode(
     policy=None,
 ) -> EpisodeRecord:
     """One grasp episode (see run_oracle_episode): an open scene, a validated grasp,
-    a start behind its pre-grasp, the oracle (or ``policy``) from there."""
+    a start behind its pre-grasp, the oracle (or ``policy``) from there. With
+    ``spec.approach_band`` the grasp comes from that band (approach_bands.py)."""
     timings: dict[str, float] = {}
     start = time.perf_counter()
     rng = np.random.default_rng([spec.seed, 0xD3])
     decomposition = DecompositionConfig()
-    setup = _grasp_setup(rng, spec, config, decomposition)
+    if spec.approach_band:
+        setup = banded_grasp_setup(rng, spec, config, decomposition)
+    else:
+        setup = _grasp_setup(rng, spec, config, decomposition)
     timings["setup_s"] = time.perf_counter() - start
     scene, instance, X_WG, q0 = setup
     record = execute_skill_episode(

@@ -1,12 +1,17 @@
 """``run_oracle_episode``: one scripted-expert episode of either task from a picklable
 EpisodeSpec, the default episode function of ``w2s demos``. Workers call it; it builds
-its own Drake diagrams, so nothing unpicklable crosses processes.
+its own Drake diagrams, so nothing unpicklable crosses processes. ``scene_oracle``:
+the scene generator's oracle check for either task.
 """
 
 from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
 from w2s_drake.oracles.episode_setup import RolloutConfig
-from w2s_drake.oracles.grasp_episode import run_grasp_oracle_episode
+from w2s_drake.oracles.grasp_episode import (
+    grasp_oracle_completes,
+    run_grasp_oracle_episode,
+)
 from w2s_drake.oracles.place_episode import run_place_oracle_episode
+from w2s_drake.oracles.place_scene_check import place_oracle_completes
 
 
 def run_oracle_episode(
@@ -23,3 +28,13 @@ def run_oracle_episode(
     config = config or RolloutConfig()
     run = run_grasp_oracle_episode if spec.task == "grasp" else run_place_oracle_episode
     return run(spec, config, video_path=video_path, policy=policy)
+
+
+def scene_oracle(task: str):
+    """The generator's oracle check of a ``task`` scene (``generate_scene(...,
+    oracle=scene_oracle(task))``): grasp_oracle_completes or
+    place_oracle_completes."""
+    checks = {"grasp": grasp_oracle_completes, "place": place_oracle_completes}
+    if task not in checks:
+        raise ValueError(f"task {task!r} is not one of {sorted(checks)}")
+    return checks[task]

@@ -48,6 +48,11 @@ RIM_CLEARANCE = 0.04
 FINGER_RIM_CLEARANCE = 0.015
 
 
+# The held object's grasps come from within this angle of straight down (it then
+# hangs below the hand), rad.
+RELEASE_HOLD_TILT = np.deg2rad(30)
+
+
 # Spacing of the downward ray grid that finds a container's cavity, m.
 CAVITY_GRID = 0.01
 
@@ -102,7 +107,7 @@ def container_geometry(mesh: trimesh.Trimesh) -> ContainerGeometry:
     )
 
 
-def _clear_width(points_O: np.ndarray, X_GO: RigidTransform, width: float) -> float:
+def clear_width(points_O: np.ndarray, X_GO: RigidTransform, width: float) -> float:
     """The smallest opening at which the finger pads clear the object's points
     (the mesh is wider than the antipodal pair elsewhere on the pads), plus 1 mm."""
     p_G = points_O @ X_GO.rotation().matrix().T + X_GO.translation()
@@ -132,7 +137,7 @@ def _held_grasp(rng, split, decomposition, config):
         vertical = (
             c
             for c in world_grasps(grasps, X_WO)
-            if c[1].rotation().col(2)[2] <= -np.cos(np.deg2rad(30))
+            if c[1].rotation().col(2)[2] <= -np.cos(RELEASE_HOLD_TILT)
         )
         for index, X_WG in iter_valid_grasps(
             vertical,
@@ -179,7 +184,7 @@ def _place_start(rng, spec, config, decomposition, held):
     geometry = container_geometry(box.mesh())
     held_points = collision_points(held_obj.shape, decomposition)
     X_GO = X_OG.inverse()
-    width = _clear_width(held_points, X_GO, width)
+    width = clear_width(held_points, X_GO, width)
     diff_ik = oracle_diff_ik()
     for _ in range(config.max_start_tries):
         X_WE0 = start_pose(rng, X_WK.translation())
@@ -217,7 +222,7 @@ def _place_start(rng, spec, config, decomposition, held):
         # The oracle must get to its release from here without running into a
         # joint limit (a start near one can leave the straight path unreachable).
         policy = WaypointOracle(
-            _waypoints(X_WE0, X_WK, X_GO, held_points, geometry, width),
+            place_oracle_waypoints(X_WE0, X_WK, X_GO, held_points, geometry, width),
             config.oracle,
         )
         if not oracle_reaches(diff_ik, policy, q0):
@@ -228,7 +233,7 @@ def _place_start(rng, spec, config, decomposition, held):
     )
 
 
-def _waypoints(X_WE0, X_WK, X_GO, held_points, geometry, width) -> list:
+def place_oracle_waypoints(X_WE0, X_WK, X_GO, held_points, geometry, width) -> list:
     """The place oracle's waypoints from start X_WE0 over container K (at X_WK)."""
     X_WO0 = X_WE0 @ X_GO
     p_W = held_points @ X_WO0.rotation().matrix().T + X_WO0.translation()
@@ -272,7 +277,25 @@ def run_place_oracle_episode(
     )
     timings["setup_s"] = time.perf_counter() - start
     X_WK = scene.container.X_WO.GetDeterministicValue()
-    waypoints = _waypoints(X_WE0, X_WK, X_GO, held_points, geometry, width)
+    waypoints = place_oracle_waypoints(X_WE0, X_WK, X_GO, held_points, geometry, width)
+
+    return execute_place_episode(
+        spec=spec,
+        scene=scene,
+        q0=q0,
+        policy=policy or WaypointOracle(waypoints, config.oracle),
+        object_source=f"{held.source}->{box.source}",
+        timings=timings,
+        width=width,
+        geometry=geometry,
+        held_points=held_points,
+        video_path=video_path,
+    )
+
+
+def place_judge(X_WK: RigidTransform, held_points, geometry: ContainerGeometry):
+    """The place episode's judge (SkillEpisodeRunner): the held object (points
+    ``held_points`` in its frame) at rest in container K at X_WK (station/outcome)."""
 
     def judge(station, plant_context, speed):
         body = station.plant.get_body(station.scene_bodies.target)
@@ -285,17 +308,36 @@ def run_place_oracle_episode(
             speed=speed,
         )
 
+    return judge
+
+
+def execute_place_episode(
+    *,
+    spec,
+    scene,
+    q0,
+    policy,
+    object_source,
+    timings,
+    width,
+    geometry,
+    held_points,
+    video_path=None,
+) -> EpisodeRecord:
+    """One place episode from q0, the scene's target (the held object) in the hand
+    closed to ``width``, judged by place_judge."""
+    X_WK = scene.container.X_WO.GetDeterministicValue()
     return execute_skill_episode(
         spec=spec,
         scene=scene,
         q0=q0,
-        policy=policy or WaypointOracle(waypoints, config.oracle),
-        object_source=f"{held.source}->{box.source}",
+        policy=policy,
+        object_source=object_source,
         timings=timings,
         # Open just enough for the pads to clear the object (the closed command
         # grips it at the start).
         initial_width=width,
         execution=ExecutionConfig(task="place", settle_s=0.3),
-        judge=judge,
+        judge=place_judge(X_WK, held_points, geometry),
         video_path=video_path,
     )

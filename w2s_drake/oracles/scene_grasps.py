@@ -136,9 +136,11 @@ def scene_surface_points(
     decomposition: DecompositionConfig | None = None,
     spacing: float = SURFACE_SPACING,
 ) -> "ScenePoints":
-    """Points on everything near the target that the hand must not touch: the
-    structure, the obstacles, the container, the table top."""
-    p_WT = scene.target.X_WO.GetDeterministicValue().translation()
+    """Points on everything near the payload (the target, or a place scene's
+    container) that the hand must not touch: the structure, the obstacles, the
+    container, the table top (the held object of a place scene is left out)."""
+    payload = scene.container if scene.task == "place" else scene.target
+    p_WT = payload.X_WO.GetDeterministicValue().translation()
     others = [*scene.structure, *scene.obstacles]
     if scene.container is not None:
         others.append(scene.container)

@@ -1,0 +1,431 @@
+"""The scene generator's oracle check for a place scene of any env type:
+``place_oracle_completes``, the place counterpart of grasp_oracle_completes.
+
+A generated place scene has the container in the structure and the held object
+waiting on the table beside the robot (generator._staging_region). The check puts
+the held object into the hand at one of its physics-validated grasps from above (as
+the open place episodes hold it) and looks for a way to carry it in through the
+structure's open side, in this order; its OracleVerdict names the step that failed:
+
+1. **held grasps**: the held object's annotated grasps within 30 degrees of straight
+   down in its upright resting pose (the open episodes' choice, so the object hangs
+   below the hand). None: ``no grasp of the held object from above``.
+2. **release poses through the open side**: hand orientations as the open place
+   start draws them (the wrist camera looking at the container from an elevation,
+   an azimuth about the robot's side and a roll: RELEASE_ELEVATIONS,
+   RELEASE_AZIMUTHS, RELEASE_ROLLS), down to nearly horizontal for shelves and
+   cubbies; for each held grasp and orientation, the place oracle's waypoints
+   (above the container's cavity centre, down to the release: place_episode) and
+   the retreat, with the hand (closed on the object, then open) and the held object
+   clear of every surface but its own (structure, obstacles, container, table) at
+   the release, above the container, on the way down, swept back from above by
+   the least start distance, and on the retreat. None: ``no release pose through
+   the open side``.
+3. **order**: the open episodes' orientations first (elevations 35-80 degrees),
+   then by the elevation's shortfall below them, the azimuth's offset and the roll.
+4. **start**: up to ``start_draws`` poses from start_pose.approach_start_pose
+   behind the pose above the container (tilted up to 25 degrees, 4-20 cm back,
+   twisted up to 20 degrees), with the oracle's waypoints recomputed from the start's
+   own orientation (the oracle keeps it), the container's cavity centre in the wrist
+   image, the hand and the held object clear at the start, on the straight path to
+   above the container and at every waypoint; for at most ``max_start_iks`` of them,
+   IK, the arm 1 cm clear of the scene, a kinematic dry run to the release and of
+   the retreat 0.1 rad inside the joint limits with the arm clear at every third
+   step. None: ``no reachable start behind any release pose (mostly: <why>)``.
+5. **physics validation** of the held grasp (reach, close, lift, shake and the
+   closed-loop grasp oracle, on the held object alone on the table: the open
+   episodes' validation and cache). None valid: ``none of N held grasps with a start
+   survived physics validation``.
+6. **the run**: the oracle from that start, the object in the hand, in the whole
+   scene, judged as a place episode (DESIGN §5); ``max_oracle_runs`` at most, then
+   ``the oracle run failed (Nx): <why>``.
+
+Budgets are the grasp check's SceneCheckConfig (``max_grasps`` counts release
+candidates searched for a start); the check is deterministic in the scene.
+"""
+
+import collections
+import copy
+import dataclasses as dc
+import itertools
+
+import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.common.schema import Transform
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+
+from w2s_drake.datasets.episode import EpisodeSpec
+from w2s_drake.oracles.episode_setup import (
+    RolloutConfig,
+    oracle_diff_ik,
+    oracle_reaches,
+    start_ik,
+    target_mesh,
+    world_grasps,
+)
+from w2s_drake.oracles.grasp_annotations import load_or_sample_grasps
+from w2s_drake.oracles.grasp_validation import (
+    GraspValidityCache,
+    validate_grasp_in_station,
+)
+from w2s_drake.oracles.place_episode import (
+    RELEASE_HOLD_TILT,
+    clear_width,
+    container_geometry,
+    execute_place_episode,
+    place_oracle_waypoints,
+)
+from w2s_drake.oracles.scene_grasps import (
+    PATH_SAMPLES,
+    SURFACE_SPACING,
+    ArmClearance,
+    SceneCheckConfig,
+    ScenePoints,
+    hand_clear,
+    object_surface_points,
+    scene_surface_points,
+)
+from w2s_drake.oracles.waypoint_oracle import WaypointOracle
+from w2s_drake.scenes import spec as sp
+from w2s_drake.scenes.decomposition import DecompositionConfig
+from w2s_drake.scenes.generator import OracleVerdict
+from w2s_drake.scenes.mesh import mesh_hash
+from w2s_drake.scenes.scene_models import find_interpenetrations
+from w2s_drake.skills.start_pose import (
+    APPROACH_BACKOFF,
+    START_ELEVATION,
+    X_TcpCamera,
+    approach_start_pose,
+    camera_sees,
+)
+from w2s_drake.station.station import MakeRobotDiagram, SetPandaPositions
+
+# Release orientations tried (step 2): the wrist camera's elevation above the
+# container (deg; the open starts draw 35-80, START_ELEVATION), its azimuth about
+# the robot's side of the container (rad off the bearing), its roll (rad).
+RELEASE_ELEVATIONS = (80.0, 65.0, 50.0, 35.0, 22.0, 10.0)
+RELEASE_AZIMUTHS = (0.0, -0.45, 0.45, -0.9, 0.9)
+RELEASE_ROLLS = (0.0, -0.5, 0.5)
+# Clearance of the held object from every surface but its own, m: the surface
+# points are SURFACE_SPACING apart, so a point-to-point distance under this one
+# may be a touch.
+HELD_MARGIN = 0.75 * SURFACE_SPACING
+# The place skill's post phase retreats the open hand 10 cm up (skill_execution).
+RETREAT = 0.10
+# Interpolated poses checked on the way down into the container.
+DOWN_SAMPLES = 5
+
+
+def _clear_of(points: ScenePoints, p_W: np.ndarray, margin: float) -> bool:
+    """True if no scene point is within ``margin`` of any of the points p_W."""
+    if not len(points.points):
+        return True
+    distance, _ = points._tree.query(p_W, distance_upper_bound=margin)
+    return bool(np.all(np.isinf(distance)))
+
+
+@dc.dataclass(frozen=True)
+class HeldObject:
+    """The held object in the hand: its grasp key, X_GO, the hand's width closed on
+    it (m), its surface points in O."""
+
+    key: int
+    X_GO: RigidTransform
+    width: float
+    points_O: np.ndarray
+
+
+def carry_clear(points: ScenePoints, X_WE: RigidTransform, held: HeldObject) -> bool:
+    """The hand closed on the held object, and the object, clear of the scene's
+    points with the TCP at X_WE."""
+    if not hand_clear(points, X_WE, width=held.width):
+        return False
+    X_WO = X_WE @ held.X_GO
+    return _clear_of(points, (X_WO @ held.points_O.T).T, HELD_MARGIN)
+
+
+def _interpolate(X0: RigidTransform, X1: RigidTransform, n: int):
+    R0 = X0.rotation()
+    delta = (R0.inverse() @ X1.rotation()).ToAngleAxis()
+    for s in np.linspace(0.0, 1.0, n):
+        R = R0 @ RotationMatrix(AngleAxis(s * delta.angle(), delta.axis()))
+        yield RigidTransform(R, (1 - s) * X0.translation() + s * X1.translation())
+
+
+def release_rotation(p_WK: np.ndarray, elevation, azimuth, roll) -> RotationMatrix:
+    """R_WE of a TCP whose wrist camera looks at p_WK from ``elevation`` (deg),
+    ``azimuth`` off the robot's side (rad) and rolled by ``roll`` (rad), as
+    start_pose.start_pose orients its starts."""
+    e = np.deg2rad(elevation)
+    a = np.arctan2(p_WK[1], p_WK[0]) + np.pi + azimuth
+    direction = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+    z = -direction
+    x = np.cross(z, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    R_WC = RotationMatrix(np.column_stack([x, np.cross(z, x), z]))
+    R_WC = R_WC @ RotationMatrix(RollPitchYaw(0.0, 0.0, roll))
+    return R_WC @ X_TcpCamera.rotation().inverse()
+
+
+@dc.dataclass
+class _Place:
+    """What a place in the scene needs: the container at X_WK, its geometry."""
+
+    X_WK: RigidTransform
+    geometry: object
+
+    def waypoints(self, R_WE: RotationMatrix, held: HeldObject) -> list:
+        """[above, release] for a hand held at R_WE (the oracle keeps it)."""
+        X_WE0 = RigidTransform(R_WE, [0.0, 0.0, 0.0])
+        return place_oracle_waypoints(
+            X_WE0,
+            self.X_WK,
+            held.X_GO,
+            held.points_O,
+            self.geometry,
+            held.width,
+        )
+
+
+def route_clear(points: ScenePoints, waypoints, held: HeldObject) -> bool:
+    """The place route clear of the scene: above the container, down to the release
+    (the hand closed on the object), then the open hand there and retreated."""
+    above, down = waypoints
+    for X in _interpolate(above, down, DOWN_SAMPLES):
+        if not carry_clear(points, X, held):
+            return False
+    return all(
+        hand_clear(points, RigidTransform([0.0, 0.0, dz]) @ down)
+        for dz in (0.0, RETREAT / 2, RETREAT)
+    )
+
+
+def release_candidates(
+    points: ScenePoints, place: _Place, held_objects: list[HeldObject]
+) -> list[tuple[float, HeldObject, RotationMatrix]]:
+    """(cost, held, R_WE) of the release orientations whose route clears the scene
+    and whose hand, swept back from above the container by the least start
+    distance, does too (step 2, ordered as step 3)."""
+    p_WK = place.X_WK.translation()
+    lo = np.rad2deg(START_ELEVATION[0])
+    out = []
+    for held, e, a, r in itertools.product(
+        held_objects, RELEASE_ELEVATIONS, RELEASE_AZIMUTHS, RELEASE_ROLLS
+    ):
+        R_WE = release_rotation(p_WK, e, a, r)
+        waypoints = place.waypoints(R_WE, held)
+        if not route_clear(points, waypoints, held):
+            continue
+        back = RigidTransform([0.0, 0.0, -APPROACH_BACKOFF[0]])
+        if not carry_clear(points, waypoints[0] @ back, held):
+            continue
+        if not hand_clear(points, waypoints[0], width=held.width, sweep=0.04):
+            continue
+        cost = np.deg2rad(max(0.0, lo - e)) + abs(a) / 2 + abs(r) / 4
+        out.append((cost, held, R_WE))
+    out.sort(key=lambda c: c[0])
+    return out
+
+
+def held_objects(scene: sp.SceneSpec, decomposition) -> tuple[list, str, object]:
+    """The held object's grasps from above in its upright resting pose (step 1), as
+    HeldObjects; its library source (or a mesh hash); its mesh."""
+    obj = scene.target
+    mesh = target_mesh(obj)
+    source = obj.source or f"mesh_{mesh_hash(mesh)[:16]}"
+    grasps = load_or_sample_grasps(
+        mesh=mesh, source=source, cache_root=decomposition.cache_root()
+    )
+    X_WO = obj.X_WO.GetDeterministicValue()
+    at_origin = dc.replace(obj, X_WO=Transform())
+    points_O = object_surface_points(at_origin, decomposition)
+    out = []
+    for index, X_WG in world_grasps(grasps, X_WO):
+        if X_WG.rotation().col(2)[2] > -np.cos(RELEASE_HOLD_TILT):
+            continue
+        X_GO = X_WG.inverse() @ X_WO
+        width = clear_width(points_O, X_GO, grasps[index].width)
+        out.append(HeldObject(index, X_GO, width, points_O))
+    return out, source, [g.width for g in grasps]
+
+
+def _in_hand(scene: sp.SceneSpec, X_WE: RigidTransform, held: HeldObject):
+    scene = copy.deepcopy(scene)
+    scene.target.X_WO = Transform(X_WE @ held.X_GO)
+    return scene
+
+
+def _away(scene: sp.SceneSpec) -> sp.SceneSpec:
+    """The scene with the held object far behind the robot (for IK and the arm)."""
+    scene = copy.deepcopy(scene)
+    scene.target.X_WO = Transform(RigidTransform([-3.0, 0.0, 0.5]))
+    return scene
+
+
+def _start(rng, points, place, held, R_WE, env, check, config, failures):
+    """(q0, X_WE0, waypoints) of a start behind the pose above the container for
+    release orientation R_WE (step 4); None if no draw gives one."""
+    robot, model, clearance, diff_ik = env
+    X_WAbove = place.waypoints(R_WE, held)[0]
+    p_WC = place.X_WK @ np.array([*place.geometry.centre_xy, place.geometry.floor_z])
+    poses = []
+    for _ in range(check.start_draws):
+        X_WE0 = approach_start_pose(rng, X_WAbove, 0.0)
+        if not camera_sees(X_WE0, p_WC):
+            continue
+        waypoints = place.waypoints(X_WE0.rotation(), held)
+        if not all(
+            carry_clear(points, X, held)
+            for X in _interpolate(X_WE0, waypoints[0], PATH_SAMPLES)
+        ) or not route_clear(points, waypoints, held):
+            continue
+        poses.append((X_WE0, waypoints))
+        if len(poses) >= check.max_start_iks:
+            break
+    if not poses:
+        failures["no start pose sees the container on a clear path"] += 1
+        return None, False
+    for X_WE0, waypoints in poses:
+        q = start_ik(robot, model, X_WE0, gripper_width=held.width)
+        if q is None:
+            failures["no IK solution at the start"] += 1
+            continue
+        if not clearance.clear(q, margin=0.01):
+            failures["the arm at the start is in collision"] += 1
+            continue
+        path: list[np.ndarray] = []
+        policy = WaypointOracle(waypoints, config.oracle)
+        if not oracle_reaches(diff_ik, policy, q, limit_margin=0.1, path=path):
+            failures["the carry runs into a joint limit"] += 1
+            continue
+        retreat = WaypointOracle(
+            [RigidTransform([0, 0, RETREAT]) @ waypoints[1]], config.oracle
+        )
+        if not oracle_reaches(diff_ik, retreat, path[-1], path=path):
+            failures["the retreat runs into a joint limit"] += 1
+            continue
+        if not all(clearance.clear(p) for p in path[:: check.path_stride]):
+            failures["the arm collides on the way in or out"] += 1
+            continue
+        return (q, X_WE0, waypoints), True
+    return None, True
+
+
+def _arm_folds_onto_object(scene, q0, held) -> bool:
+    robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+    context = robot.CreateDefaultContext()
+    plant_context = robot.plant().GetMyMutableContextFromRoot(context)
+    SetPandaPositions(
+        plant=robot.plant(),
+        plant_context=plant_context,
+        model=model,
+        q=q0,
+        gripper_width=held.width,
+    )
+    return bool(find_interpenetrations(robot.plant(), plant_context, tolerance=2e-3))
+
+
+def place_oracle_completes(
+    scene: sp.SceneSpec,
+    config: RolloutConfig | None = None,
+    check: SceneCheckConfig | None = None,
+) -> OracleVerdict:
+    """Whether the place oracle, holding the scene's held object, puts it into the
+    container without any collision; the scene generator's oracle hook for place
+    scenes (``generate_scene(task="place", oracle=place_oracle_completes)``). The
+    steps, and the reasons a verdict gives, are the module docstring's."""
+    if scene.task != "place" or scene.container is None:
+        raise ValueError(
+            f"place_oracle_completes needs a place scene with a container, got "
+            f"task {scene.task!r}"
+        )
+    scene.require_target("the place oracle's held object")
+    config = config or RolloutConfig()
+    check = check or SceneCheckConfig()
+    rng = np.random.default_rng([scene.seed, 0x9AC1E])
+    decomposition = DecompositionConfig()
+    held, source, widths = held_objects(scene, decomposition)
+    if not held:
+        return OracleVerdict(False, "no grasp of the held object from above")
+    try:
+        geometry = container_geometry(target_mesh(scene.container))
+    except sp.SceneSpecError as e:
+        return OracleVerdict(False, f"the container has no usable cavity ({e})")
+    place = _Place(scene.container.X_WO.GetDeterministicValue(), geometry)
+    points = scene_surface_points(scene, decomposition)
+    candidates = release_candidates(points, place, held)
+    if not candidates:
+        return OracleVerdict(
+            False,
+            "no release pose through the open side (no hand orientation leaves the "
+            f"hand and the held object clear of the scene, {len(held)} held grasps)",
+        )
+    away = _away(scene)
+    robot, model = MakeRobotDiagram(scene=away, static_objects=True)
+    env = (robot, model, ArmClearance(robot, model, "target"), oracle_diff_ik())
+    # The held grasp is validated as the open episodes validate it: the object
+    # alone on the table (where it waits, upright), same cache.
+    held_scene = sp.SceneSpec(
+        env_type=0, seed=scene.seed, task="grasp", target=scene.target
+    )
+    validity = GraspValidityCache(decomposition.cache_root(), source)
+    start_failures: collections.Counter[str] = collections.Counter()
+    failures: collections.Counter[str] = collections.Counter()
+    searched = with_start = validations = 0
+    for _, grip, R_WE in candidates:
+        if searched >= check.max_grasps:
+            break
+        known = validity.get(grip.key)
+        if known is not None and not known[0]:
+            continue  # an invalid held grasp: no start search for it
+        found, tried = _start(
+            rng, points, place, grip, R_WE, env, check, config, start_failures
+        )
+        searched += tried
+        if found is None:
+            continue
+        with_start += 1
+        if known is None:
+            if validations >= check.max_validations:
+                break
+            validations += 1
+            X_WG = scene.target.X_WO.GetDeterministicValue() @ grip.X_GO.inverse()
+            known = validate_grasp_in_station(held_scene, X_WG, width=widths[grip.key])
+            validity.put(grip.key, *known)
+        if not known[0]:
+            continue
+        q0, X_WE0, waypoints = found
+        run_scene = _in_hand(scene, X_WE0, grip)
+        if _arm_folds_onto_object(run_scene, q0, grip):
+            start_failures["the arm at the start touches the held object"] += 1
+            continue
+        record = execute_place_episode(
+            spec=EpisodeSpec(task="place", index=0, seed=scene.seed),
+            scene=run_scene,
+            q0=q0,
+            policy=WaypointOracle(waypoints, config.oracle),
+            object_source=source,
+            timings={},
+            width=grip.width,
+            geometry=geometry,
+            held_points=grip.points_O,
+        )
+        if record.success and not record.collision:
+            return OracleVerdict(True)
+        failures[record.failure_reason] += 1
+        if sum(failures.values()) >= check.max_oracle_runs:
+            break
+    if failures:
+        runs = sum(failures.values())
+        why = failures.most_common(1)[0][0]
+        return OracleVerdict(False, f"the oracle run failed ({runs}x): {why}")
+    if with_start:
+        return OracleVerdict(
+            False,
+            f"none of {with_start} held grasps with a start survived physics"
+            " validation",
+        )
+    why = start_failures.most_common(1)[0][0] if start_failures else "none tried"
+    return OracleVerdict(
+        False, f"no reachable start behind any release pose (mostly: {why})"
+    )
