@@ -303,8 +303,6 @@ def test_band_mix_config_parsing_and_errors(tmp_path):
         config(tmp_path, approach_bands={"sideways": 1.0})
     with pytest.raises(ValueError, match="shares must be > 0"):
         config(tmp_path, approach_bands={"top": 0.0})
-    with pytest.raises(ValueError, match="only grasp runs"):
-        config(tmp_path, task="place", approach_bands={"top": 1.0})
     cfg = config(tmp_path, approach_bands=THIRDS)
     (tmp_path / "c.yaml").write_text(dump_config(cfg))
     assert load_config(tmp_path / "c.yaml") == cfg

@@ -205,8 +205,6 @@ def test_approach_bands_are_given_to_the_episodes_and_reported(tmp_path, checkpo
     assert "per_band" not in plain["learnt"]
 
 
-def test_an_unknown_or_place_approach_band_is_a_clear_error(tmp_path, checkpoint):
+def test_an_unknown_approach_band_is_a_clear_error(tmp_path, checkpoint):
     with pytest.raises(ValueError, match="approach_band 'sideways' is not one of"):
         config(tmp_path, checkpoint, approach_band="sideways")
-    with pytest.raises(ValueError, match="only grasp episodes"):
-        ev.SkillEvalConfig(task="place", checkpoint=checkpoint, approach_band="top")

@@ -41,8 +41,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--approach-bands",
         default="",
-        help="grasp approach band mix, e.g. top=1,oblique=1,horizontal=1 (default: "
-        "none, the open episodes' grasps from above; docs/oracles.md)",
+        help="approach band mix, e.g. top=1,oblique=1,horizontal=1 (default: none, "
+        "the open episodes' grasps from above and place starts; docs/oracles.md)",
     )
     p.add_argument(
         "--episode-fn",

@@ -46,8 +46,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--approach-band",
         default="",
-        help="grasp: choose every episode's grasp in this band (top, oblique, "
-        "horizontal; all: the three in equal shares) and report per band",
+        help="choose every episode's grasp (place: start) in this approach band "
+        "(top, oblique, horizontal; all: the three in equal shares), report per band",
     )
     add_executor_arguments(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -9,11 +9,12 @@ Episode ``i`` gets the seed ``episode_seed(run_seed, i)``, so the episode sample
 on the run seed only, not on the backend, the worker count or the order episodes
 finish in; and a run with more episodes extends one with fewer.
 
-With ``approach_bands`` (a grasp run's band mix, e.g. ``{top: 1, oblique: 1,
-horizontal: 1}``), episode i is given the band ``episode_band(mix, i)`` in its
-EpisodeSpec: the bands take the mix's shares of the run, interleaved so that every
-prefix of the run holds each band's share to within one episode; the grasp episode
-then chooses its grasp in that band (oracles/approach_bands.py). Empty: the open
+With ``approach_bands`` (a band mix, e.g. ``{top: 1, oblique: 1, horizontal: 1}``),
+episode i is given the band ``episode_band(mix, i)`` in its EpisodeSpec: the bands
+take the mix's shares of the run, interleaved so that every prefix of the run holds
+each band's share to within one episode; a grasp episode then chooses its grasp in
+that band, a place episode its start (and so its carry and release orientation)
+(oracles/approach_bands.py, place_episode.py). Empty: the open
 episodes' own choice, as every run before the bands.
 
 Running the same config into the same directory again resumes it: episodes the
@@ -86,9 +87,9 @@ class DemoRunConfig:
     executor: ExecutorConfig = dc.field(default_factory=ExecutorConfig)
     # "module:function" taking an EpisodeSpec and returning an EpisodeRecord.
     episode_fn: str = DEFAULT_EPISODE_FN
-    # Grasp approach band mix: band name (datasets.episode.APPROACH_BANDS) ->
-    # share of the run (any positive weights); empty: no bands (the open
-    # episodes' own grasp choice).
+    # Approach band mix: band name (datasets.episode.APPROACH_BANDS) -> share of
+    # the run (any positive weights); empty: no bands (the open episodes' own
+    # grasp choice and place starts).
     approach_bands: dict[str, float] = dc.field(default_factory=dict)
 
     def __post_init__(self):
@@ -120,10 +121,6 @@ class DemoRunConfig:
             raise ValueError(
                 "DemoRunConfig.approach_bands: shares must be > 0, got "
                 f"{self.approach_bands}"
-            )
-        if self.approach_bands and self.task != "grasp":
-            raise ValueError(
-                "DemoRunConfig.approach_bands: only grasp runs have approach bands"
             )
         if self.episode_fn.count(":") != 1:
             raise ValueError(

@@ -12,9 +12,10 @@ import dataclasses as dc
 import numpy as np
 
 TASKS = ("grasp", "place")
-# Approach bands of grasp demonstrations: the chosen grasp's approach (the hand's
-# +z at the grasp) from straight down, [lo, hi) degrees (up to 10 degrees above
-# horizontal: scene_grasps.MAX_APPROACH_RISE). oracles/approach_bands.py.
+# Approach bands of demonstrations: the hand's approach (its +z at the grasp, or
+# held from the place start to the release) from straight down, [lo, hi) degrees
+# (up to 10 degrees above horizontal: scene_grasps.MAX_APPROACH_RISE).
+# oracles/approach_bands.py, oracles/place_episode.py.
 APPROACH_BANDS = {
     "top": (0.0, 30.0),
     "oblique": (30.0, 60.0),
@@ -34,8 +35,9 @@ class EpisodeSpec:
     seed: int
     # Object split the episode's objects come from: "train", "val" or "test".
     split: str = "train"
-    # Grasp approach band (APPROACH_BANDS); "" for the open episodes' own choice
-    # (grasps from above, ranked from a nominal pose above the object).
+    # Approach band (APPROACH_BANDS); "" for the open episodes' own choice
+    # (grasps from above ranked from a nominal pose above the object; place
+    # starts from START_ELEVATION).
     approach_band: str = ""
 
     def __post_init__(self):

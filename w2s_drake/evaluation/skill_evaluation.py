@@ -4,10 +4,11 @@
 ``w2s demos`` seeds them, objects from ``split``, by default the test objects no
 skill saw in training) with the learnt policy, and, unless ``oracle`` is off, the
 scripted oracle on exactly the same episodes: same scene, start and sensor noise.
-Outcomes follow DESIGN §5 (evaluation/outcome.py). With ``approach_band`` (grasp)
-every episode chooses its grasp in that band (oracles/approach_bands.py), or with
-"all" in the three bands in equal shares as ``w2s demos --approach-bands`` assigns
-them; the summary then reports each policy's rates per band.
+Outcomes follow DESIGN §5 (evaluation/outcome.py). With ``approach_band`` every
+episode chooses its grasp (place: its start) in that band
+(oracles/approach_bands.py), or with "all" in the three bands in equal shares as
+``w2s demos --approach-bands`` assigns them; the summary then reports each
+policy's rates per band.
 
 Before any episode runs (and before ``out`` is touched), the learnt policy is loaded
 and checked in this process (skills.bc_policy.check_policy: its task, config,
@@ -87,8 +88,8 @@ class SkillEvalConfig:
     executor: ExecutorConfig = dc.field(default_factory=ExecutorConfig)
     # "module:function" taking an EvalItem and returning a result row.
     episode_fn: str = EPISODE_FN
-    # Grasp approach band of every episode (datasets.episode.APPROACH_BANDS), "all"
-    # for the three in equal shares, "" for the open episodes' own grasp choice.
+    # Approach band of every episode (datasets.episode.APPROACH_BANDS), "all" for
+    # the three in equal shares, "" for the open episodes' own choice.
     approach_band: str = ""
 
     def __post_init__(self):
@@ -106,8 +107,6 @@ class SkillEvalConfig:
                 f"approach_band {self.approach_band!r} is not one of "
                 f"{', '.join(bands[1:])} (or empty)"
             )
-        if self.approach_band and self.task != "grasp":
-            raise ValueError("approach_band: only grasp episodes have approach bands")
         offset = self.gripper_logit_offset
         if offset is not None and not math.isfinite(offset):
             raise ValueError(f"gripper_logit_offset must be finite, got {offset!r}")

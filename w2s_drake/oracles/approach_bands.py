@@ -107,12 +107,16 @@ def no_grasp_in_band(source: str, band: str, candidates: list[SceneGrasp]) -> st
 
 
 def raise_on_board(
-    rng: np.random.Generator, scene: sp.SceneSpec, decomposition: DecompositionConfig
+    rng: np.random.Generator,
+    scene: sp.SceneSpec,
+    decomposition: DecompositionConfig,
+    obj: sp.SceneObject | None = None,
 ) -> sp.SceneObject:
-    """Lifts the scene's target onto a new board (a fixed box BOARD_HEIGHT high, its
-    top the target's footprint grown by BOARD_MARGIN), in place; returns the
-    board. The target rests on the board as it rested on the table."""
-    target = scene.require_target("a raised target")
+    """Lifts ``obj`` (default: the scene's target) onto a new board (a fixed box
+    BOARD_HEIGHT high, its top the object's footprint grown by BOARD_MARGIN), in
+    place; returns the board. The object rests on the board as it rested on the
+    table."""
+    target = obj or scene.require_target("a raised target")
     X_WO = target.X_WO.GetDeterministicValue()
     points_W = (X_WO @ collision_points(target.shape, decomposition).T).T
     lo, hi = points_W[:, :2].min(axis=0), points_W[:, :2].max(axis=0)

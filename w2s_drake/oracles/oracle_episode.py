@@ -10,6 +10,7 @@ from w2s_drake.oracles.grasp_episode import (
     grasp_oracle_completes,
     run_grasp_oracle_episode,
 )
+from w2s_drake.oracles.place_bands import run_banded_place_episode
 from w2s_drake.oracles.place_episode import run_place_oracle_episode
 from w2s_drake.oracles.place_scene_check import place_oracle_completes
 
@@ -24,9 +25,15 @@ def run_oracle_episode(
     """Runs one scripted-expert episode of ``spec.task``. With ``video_path`` (.mp4)
     the episode is also filmed by the scene camera. With a ``policy`` (a SkillPolicy,
     e.g. a learnt skill) that policy runs instead of the oracle in the very same
-    episode: scene, start and sensor noise."""
+    episode: scene, start and sensor noise. With ``spec.approach_band`` the grasp
+    (approach_bands.py) or the place start (place_bands.py) comes from that band."""
     config = config or RolloutConfig()
-    run = run_grasp_oracle_episode if spec.task == "grasp" else run_place_oracle_episode
+    if spec.task == "grasp":
+        run = run_grasp_oracle_episode
+    elif spec.approach_band:
+        run = run_banded_place_episode
+    else:
+        run = run_place_oracle_episode
     return run(spec, config, video_path=video_path, policy=policy)
 
 

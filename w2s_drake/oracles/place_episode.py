@@ -116,9 +116,11 @@ def clear_width(points_O: np.ndarray, X_GO: RigidTransform, width: float) -> flo
     return float(min(max(needed, width) + 0.002, 2 * panda.FINGER_MAX))
 
 
-def _held_grasp(rng, split, decomposition, config):
-    """A library object and one of its validated top grasps (validated in an open
-    grasp scene, as for the grasp oracle)."""
+def held_grasp(rng, split, decomposition, config):
+    """(instance, object, X_OG, width): a library object on the open table and one
+    of its validated grasps within RELEASE_HOLD_TILT of straight down (validated in
+    an open grasp scene, as for the grasp oracle); None if no object of
+    ``config.max_object_tries`` has one."""
 
     for _ in range(config.max_object_tries):
         try:
@@ -154,7 +156,7 @@ def _place_scene(rng, spec, config, decomposition):
 
     reasons = []
     for _ in range(config.max_object_tries):
-        held = _held_grasp(rng, spec.split, decomposition, config)
+        held = held_grasp(rng, spec.split, decomposition, config)
         if held is None:
             raise EpisodeSetupError("no held object with a validated grasp")
         try:

@@ -25,13 +25,14 @@ structure's open side, in this order; its OracleVerdict names the step that fail
    then by the elevation's shortfall below them, the azimuth's offset and the roll.
 4. **start**: up to ``start_draws`` poses from start_pose.approach_start_pose
    behind the pose above the container (tilted up to 25 degrees, 4-20 cm back,
-   twisted up to 20 degrees), with the oracle's waypoints recomputed from the start's
-   own orientation (the oracle keeps it), the container's cavity centre in the wrist
-   image, the hand and the held object clear at the start, on the straight path to
-   above the container and at every waypoint; for at most ``max_start_iks`` of them,
-   IK, the arm 1 cm clear of the scene, a kinematic dry run to the release and of
-   the retreat 0.1 rad inside the joint limits with the arm clear at every third
-   step. None: ``no reachable start behind any release pose (mostly: <why>)``.
+   twisted up to 20 degrees), with the oracle's waypoints recomputed from the
+   start's own orientation (the oracle keeps it), the container's cavity centre at
+   the rim in the wrist image, the hand and the held object clear at the start, on
+   the straight path to above the container and at every waypoint; for at most
+   ``max_start_iks`` of them, IK, the arm 1 cm clear of the scene, a kinematic dry
+   run to the release and of the retreat 0.1 rad inside the joint limits with the
+   arm clear at every third step. None: ``no reachable start behind any release
+   pose (mostly: <why>)``.
 5. **physics validation** of the held grasp (reach, close, lift, shake and the
    closed-loop grasp oracle, on the held object alone on the table: the open
    episodes' validation and cache). None valid: ``none of N held grasps with a start
@@ -168,7 +169,7 @@ def release_rotation(p_WK: np.ndarray, elevation, azimuth, roll) -> RotationMatr
 
 
 @dc.dataclass
-class _Place:
+class Place:
     """What a place in the scene needs: the container at X_WK, its geometry."""
 
     X_WK: RigidTransform
@@ -200,8 +201,19 @@ def route_clear(points: ScenePoints, waypoints, held: HeldObject) -> bool:
     )
 
 
+def release_clear(points: ScenePoints, waypoints, held: HeldObject) -> bool:
+    """The place route clear (route_clear), and the hand and the held object swept
+    back from above the container by the least start distance."""
+    if not route_clear(points, waypoints, held):
+        return False
+    back = APPROACH_BACKOFF[0]
+    if not carry_clear(points, waypoints[0] @ RigidTransform([0, 0, -back]), held):
+        return False
+    return hand_clear(points, waypoints[0], width=held.width, sweep=back)
+
+
 def release_candidates(
-    points: ScenePoints, place: _Place, held_objects: list[HeldObject]
+    points: ScenePoints, place: Place, held_objects: list[HeldObject]
 ) -> list[tuple[float, HeldObject, RotationMatrix]]:
     """(cost, held, R_WE) of the release orientations whose route clears the scene
     and whose hand, swept back from above the container by the least start
@@ -213,13 +225,7 @@ def release_candidates(
         held_objects, RELEASE_ELEVATIONS, RELEASE_AZIMUTHS, RELEASE_ROLLS
     ):
         R_WE = release_rotation(p_WK, e, a, r)
-        waypoints = place.waypoints(R_WE, held)
-        if not route_clear(points, waypoints, held):
-            continue
-        back = RigidTransform([0.0, 0.0, -APPROACH_BACKOFF[0]])
-        if not carry_clear(points, waypoints[0] @ back, held):
-            continue
-        if not hand_clear(points, waypoints[0], width=held.width, sweep=0.04):
+        if not release_clear(points, place.waypoints(R_WE, held), held):
             continue
         cost = np.deg2rad(max(0.0, lo - e)) + abs(a) / 2 + abs(r) / 4
         out.append((cost, held, R_WE))
@@ -249,28 +255,38 @@ def held_objects(scene: sp.SceneSpec, decomposition) -> tuple[list, str, object]
     return out, source, [g.width for g in grasps]
 
 
-def _in_hand(scene: sp.SceneSpec, X_WE: RigidTransform, held: HeldObject):
+def in_hand(scene: sp.SceneSpec, X_WE: RigidTransform, held: HeldObject):
+    """A copy of the scene with the held object in the hand, the TCP at X_WE."""
     scene = copy.deepcopy(scene)
     scene.target.X_WO = Transform(X_WE @ held.X_GO)
     return scene
 
 
-def _away(scene: sp.SceneSpec) -> sp.SceneSpec:
+def held_away(scene: sp.SceneSpec) -> sp.SceneSpec:
     """The scene with the held object far behind the robot (for IK and the arm)."""
     scene = copy.deepcopy(scene)
     scene.target.X_WO = Transform(RigidTransform([-3.0, 0.0, 0.5]))
     return scene
 
 
-def _start(rng, points, place, held, R_WE, env, check, config, failures):
-    """(q0, X_WE0, waypoints) of a start behind the pose above the container for
-    release orientation R_WE (step 4); None if no draw gives one."""
+def place_start(
+    rng, points, place, held, R_WE, env, check, config, failures, keep=None
+):
+    """((q0, X_WE0, waypoints), searched) of a start behind the pose above the
+    container for release orientation R_WE (step 4; ``env``: robot, model,
+    ArmClearance, diff IK); None if no draw gives one. With ``keep``, only start
+    poses X_WE0 for which keep(X_WE0) is true are drawn. ``searched`` is False when
+    no drawn pose passed the cheap checks."""
     robot, model, clearance, diff_ik = env
     X_WAbove = place.waypoints(R_WE, held)[0]
-    p_WC = place.X_WK @ np.array([*place.geometry.centre_xy, place.geometry.floor_z])
+    # The camera must see the cavity's centre at the rim (its floor may be hidden
+    # behind the rim from a low start).
+    p_WC = place.X_WK @ np.array([*place.geometry.centre_xy, place.geometry.rim_z])
     poses = []
     for _ in range(check.start_draws):
         X_WE0 = approach_start_pose(rng, X_WAbove, 0.0)
+        if keep is not None and not keep(X_WE0):
+            continue
         if not camera_sees(X_WE0, p_WC):
             continue
         waypoints = place.waypoints(X_WE0.rotation(), held)
@@ -311,7 +327,9 @@ def _start(rng, points, place, held, R_WE, env, check, config, failures):
     return None, True
 
 
-def _arm_folds_onto_object(scene, q0, held) -> bool:
+def arm_touches_held(scene, q0, held) -> bool:
+    """Whether the Panda at q0, closed to the held object's width, interpenetrates
+    anything in ``scene`` (the arm folded onto the held object, say)."""
     robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
     context = robot.CreateDefaultContext()
     plant_context = robot.plant().GetMyMutableContextFromRoot(context)
@@ -351,7 +369,7 @@ def place_oracle_completes(
         geometry = container_geometry(target_mesh(scene.container))
     except sp.SceneSpecError as e:
         return OracleVerdict(False, f"the container has no usable cavity ({e})")
-    place = _Place(scene.container.X_WO.GetDeterministicValue(), geometry)
+    place = Place(scene.container.X_WO.GetDeterministicValue(), geometry)
     points = scene_surface_points(scene, decomposition)
     candidates = release_candidates(points, place, held)
     if not candidates:
@@ -360,7 +378,7 @@ def place_oracle_completes(
             "no release pose through the open side (no hand orientation leaves the "
             f"hand and the held object clear of the scene, {len(held)} held grasps)",
         )
-    away = _away(scene)
+    away = held_away(scene)
     robot, model = MakeRobotDiagram(scene=away, static_objects=True)
     env = (robot, model, ArmClearance(robot, model, "target"), oracle_diff_ik())
     # The held grasp is validated as the open episodes validate it: the object
@@ -378,7 +396,7 @@ def place_oracle_completes(
         known = validity.get(grip.key)
         if known is not None and not known[0]:
             continue  # an invalid held grasp: no start search for it
-        found, tried = _start(
+        found, tried = place_start(
             rng, points, place, grip, R_WE, env, check, config, start_failures
         )
         searched += tried
@@ -395,8 +413,8 @@ def place_oracle_completes(
         if not known[0]:
             continue
         q0, X_WE0, waypoints = found
-        run_scene = _in_hand(scene, X_WE0, grip)
-        if _arm_folds_onto_object(run_scene, q0, grip):
+        run_scene = in_hand(scene, X_WE0, grip)
+        if arm_touches_held(run_scene, q0, grip):
             start_failures["the arm at the start touches the held object"] += 1
             continue
         record = execute_place_episode(
