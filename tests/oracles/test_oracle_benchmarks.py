@@ -44,3 +44,29 @@ def test_figures_count_accepted_seeds_and_attempts(tmp_path):
     )
     assert none["scene_oracle_accept_rate_env1"] == 0.0
     assert none["scene_oracle_s_per_scene_env1"] == float("inf")
+
+
+def test_place_figures_are_named_for_the_place_task(monkeypatch):
+    from w2s_drake.oracles import benchmarks
+    from w2s_drake.scenes.generator import GenerationError
+
+    asked = []
+
+    def fake_generate(*, env_type, seed, task, config, oracle, rejections):
+        # Seed 0 gets a scene at the second attempt, seed 1 none.
+        asked.append((env_type, seed, task, oracle.__name__))
+        rejections["no release pose through the open side"] += 1
+        if seed == 1:
+            raise GenerationError("no valid scene")
+
+    monkeypatch.setattr(benchmarks, "generate_scene", fake_generate)
+    figures = benchmarks.scene_oracle_figures([5], [0, 1], task="place")
+    assert asked == [
+        (5, 0, "place", "place_oracle_completes"),
+        (5, 1, "place", "place_oracle_completes"),
+    ]
+    assert figures["scene_oracle_place_seeds"] == 2
+    assert figures["scene_oracle_place_accept_rate_env5"] == 0.5
+    assert figures["scene_oracle_place_attempts_env5"] == 1.5
+    assert "scene_oracle_place_s_per_scene" in figures
+    assert not any(k.startswith("scene_oracle_accept") for k in figures)
