@@ -50,7 +50,7 @@ FINGER_RIM_CLEARANCE = 0.015
 
 # The held object's grasps come from within this angle of straight down (it then
 # hangs below the hand), rad.
-RELEASE_HOLD_TILT = np.deg2rad(30)
+HELD_GRASP_TILT = np.deg2rad(30)
 
 
 # Spacing of the downward ray grid that finds a container's cavity, m.
@@ -118,7 +118,7 @@ def clear_width(points_O: np.ndarray, X_GO: RigidTransform, width: float) -> flo
 
 def held_grasp(rng, split, decomposition, config):
     """(instance, object, X_OG, width): a library object on the open table and one
-    of its validated grasps within RELEASE_HOLD_TILT of straight down (validated in
+    of its validated grasps within HELD_GRASP_TILT of straight down (validated in
     an open grasp scene, as for the grasp oracle); None if no object of
     ``config.max_object_tries`` has one."""
 
@@ -139,7 +139,7 @@ def held_grasp(rng, split, decomposition, config):
         vertical = (
             c
             for c in world_grasps(grasps, X_WO)
-            if c[1].rotation().col(2)[2] <= -np.cos(RELEASE_HOLD_TILT)
+            if c[1].rotation().col(2)[2] <= -np.cos(HELD_GRASP_TILT)
         )
         for index, X_WG in iter_valid_grasps(
             vertical,

@@ -70,7 +70,7 @@ from w2s_drake.oracles.grasp_validation import (
     validate_grasp_in_station,
 )
 from w2s_drake.oracles.place_episode import (
-    RELEASE_HOLD_TILT,
+    HELD_GRASP_TILT,
     clear_width,
     container_geometry,
     execute_place_episode,
@@ -247,7 +247,7 @@ def held_objects(scene: sp.SceneSpec, decomposition) -> tuple[list, str, object]
     points_O = object_surface_points(at_origin, decomposition)
     out = []
     for index, X_WG in world_grasps(grasps, X_WO):
-        if X_WG.rotation().col(2)[2] > -np.cos(RELEASE_HOLD_TILT):
+        if X_WG.rotation().col(2)[2] > -np.cos(HELD_GRASP_TILT):
             continue
         X_GO = X_WG.inverse() @ X_WO
         width = clear_width(points_O, X_GO, grasps[index].width)
