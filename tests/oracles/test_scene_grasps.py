@@ -153,3 +153,10 @@ def test_support_scene_keeps_what_the_target_stands_on(box_grasps):
     has_bottom = any(p.name == "cubby_bottom" for p in scene.structure)
     assert names == (["cubby_bottom"] if has_bottom else [])
     assert support.target == scene.target and not support.obstacles
+
+
+def test_scene_points_clear_of_is_a_distance_test():
+    points = sg.ScenePoints(np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]]))
+    assert points.clear_of(np.array([[0.05, 0.0, 0.0]]), margin=0.04)
+    assert not points.clear_of(np.array([[0.05, 0.0, 0.0], [0.1, 0.0, 0.03]]), 0.04)
+    assert sg.ScenePoints(np.zeros((0, 3))).clear_of(np.zeros((2, 3)), 1.0)

@@ -117,14 +117,6 @@ RETREAT = 0.10
 DOWN_SAMPLES = 5
 
 
-def _clear_of(points: ScenePoints, p_W: np.ndarray, margin: float) -> bool:
-    """True if no scene point is within ``margin`` of any of the points p_W."""
-    if not len(points.points):
-        return True
-    distance, _ = points._tree.query(p_W, distance_upper_bound=margin)
-    return bool(np.all(np.isinf(distance)))
-
-
 @dc.dataclass(frozen=True)
 class HeldObject:
     """The held object in the hand: its grasp key, X_GO, the hand's width closed on
@@ -142,7 +134,7 @@ def carry_clear(points: ScenePoints, X_WE: RigidTransform, held: HeldObject) -> 
     if not hand_clear(points, X_WE, width=held.width):
         return False
     X_WO = X_WE @ held.X_GO
-    return _clear_of(points, (X_WO @ held.points_O.T).T, HELD_MARGIN)
+    return points.clear_of((X_WO @ held.points_O.T).T, HELD_MARGIN)
 
 
 def _interpolate(X0: RigidTransform, X1: RigidTransform, n: int):

@@ -183,6 +183,13 @@ class ScenePoints:
             return self.points
         return self.points[self._tree.query_ball_point(p_W, radius)]
 
+    def clear_of(self, p_W: np.ndarray, margin: float) -> bool:
+        """True if none of these points is within ``margin`` of any of p_W (N x 3)."""
+        if self._tree is None:
+            return True
+        distance, _ = self._tree.query(p_W, distance_upper_bound=margin)
+        return bool(np.all(np.isinf(distance)))
+
 
 def hand_clear(
     points_W: "np.ndarray | ScenePoints",
