@@ -129,3 +129,13 @@ def flat_object_obj(folder: Path, size=(0.09, 0.05, 0.025), upright=False) -> Pa
     path = Path(folder) / ("tilted_flat.obj" if upright else "flat.obj")
     box.export(path)
     return path
+
+
+def write_tray_obj(path: Path) -> str:
+    """A user's open-top container (0.2 x 0.16 x 0.05 m, walls 7 mm, floor 8 mm) as
+    an OBJ file at ``path``; returns the path."""
+    outer = trimesh.creation.box([0.2, 0.16, 0.05])
+    inner = trimesh.creation.box([0.186, 0.146, 0.05])
+    inner.apply_translation([0.0, 0.0, 0.008])
+    outer.difference(inner).export(path)
+    return str(path)

@@ -16,6 +16,15 @@ if TYPE_CHECKING:  # not at run time: `w2s --help` and the workers stay light
     from w2s_drake.scenes.user_object import UserObject
 
 TASKS = ("grasp", "place")
+# Approach bands of demonstrations: the hand's approach (its +z at the grasp, or
+# held from the place start to the release) from straight down, [lo, hi) degrees
+# (up to 10 degrees above horizontal: scene_grasps.MAX_APPROACH_RISE).
+# oracles/approach_bands.py, oracles/place_episode.py.
+APPROACH_BANDS = {
+    "top": (0.0, 30.0),
+    "oblique": (30.0, 60.0),
+    "horizontal": (60.0, 100.0),
+}
 
 
 @dc.dataclass(frozen=True)
@@ -34,6 +43,10 @@ class EpisodeSpec:
     # object (place), and the container (place); None draws from the library.
     target_object: "Optional[UserObject]" = None  # noqa: UP037, UP045
     container_object: "Optional[UserObject]" = None  # noqa: UP037, UP045
+    # Approach band (APPROACH_BANDS); "" for the open episodes' own choice
+    # (grasps from above ranked from a nominal pose above the object; place
+    # starts from START_ELEVATION).
+    approach_band: str = ""
 
     def __post_init__(self):
         if self.task not in TASKS:
@@ -44,6 +57,11 @@ class EpisodeSpec:
             raise ValueError(f"index must be >= 0, got {self.index}")
         if self.container_object is not None and self.task != "place":
             raise ValueError("container_object: only the place task has a container")
+        if self.approach_band and self.approach_band not in APPROACH_BANDS:
+            raise ValueError(
+                f"approach_band {self.approach_band!r} is not one of "
+                f"{', '.join(APPROACH_BANDS)} (or empty)"
+            )
 
 
 @dc.dataclass

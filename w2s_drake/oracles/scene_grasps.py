@@ -134,9 +134,11 @@ def scene_surface_points(
     decomposition: DecompositionConfig | None = None,
     spacing: float = SURFACE_SPACING,
 ) -> "ScenePoints":
-    """Points on everything near the target that the hand must not touch: the
-    structure, the obstacles, the container, the table top."""
-    p_WT = scene.target.X_WO.GetDeterministicValue().translation()
+    """Points on everything near the payload (the target, or a place scene's
+    container) that the hand must not touch: the structure, the obstacles, the
+    container, the table top (the held object of a place scene is left out)."""
+    payload = scene.container if scene.task == "place" else scene.target
+    p_WT = payload.X_WO.GetDeterministicValue().translation()
     others = [*scene.structure, *scene.obstacles]
     if scene.container is not None:
         others.append(scene.container)
@@ -178,6 +180,13 @@ class ScenePoints:
         if self._tree is None:
             return self.points
         return self.points[self._tree.query_ball_point(p_W, radius)]
+
+    def clear_of(self, p_W: np.ndarray, margin: float) -> bool:
+        """True if none of these points is within ``margin`` of any of p_W (N x 3)."""
+        if self._tree is None:
+            return True
+        distance, _ = self._tree.query(p_W, distance_upper_bound=margin)
+        return bool(np.all(np.isinf(distance)))
 
 
 def hand_clear(
