@@ -53,6 +53,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "checkpoint's gripper.json, else 0)",
     )
     add_mesh_arguments(p)
+    p.add_argument(
+        "--approach-band",
+        default="",
+        help="choose every episode's grasp (place: start) in this approach band "
+        "(top, oblique, horizontal; all: the three in equal shares), report per band",
+    )
     add_executor_arguments(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="JSON summary on the last line")
@@ -82,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
         executor=ExecutorConfig.from_arguments(args),
         target_object=target,
         container_object=container,
+        approach_band=args.approach_band,
     )
     objects = f"{config.split} objects"
     if target is not None or container is not None:
@@ -100,6 +107,8 @@ def run(args: argparse.Namespace) -> int:
                 f"({100 * s['success_rate']:.1f}%) on {objects}"
                 + (f"; failures: {reasons}" if reasons else "")
             )
+            for band, (ok, n) in s.get("per_band", {}).items():
+                print(f"{config.task} {name} {band}: {ok}/{n}")
         if s["errors"]:
             print(
                 f"{config.task} {name}: {s['errors']} episodes ended in an error, "
