@@ -134,3 +134,21 @@ def test_w2s_run_refuses_bad_input_in_one_line(tmp_path, capsys):
         assert main(["run", *extra]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and message in err, err
+
+
+def test_perceived_boxes_inside_the_arm_at_its_initial_configuration_are_dropped():
+    from w2s_drake.pipeline import _clear_of_robot
+    from w2s_drake.planning.planner import MakePandaCollisionChecker
+    from w2s_drake.planning.planner_config import PlannerConfig
+    from w2s_drake.robot import panda
+
+    checker = MakePandaCollisionChecker(scene=None, config=PlannerConfig())
+    X_WTcp, _ = checker.tcp_pose_and_jacobian(panda.Q_HOME)
+    # 8 cm behind the TCP, back along the approach: inside the hand.
+    p_WHand = X_WTcp @ np.array([0.0, 0.0, -0.08])
+    at_hand = obj("voxels_1", sp.Box(size=[0.04] * 3), p_WHand, fixed=True)
+    far = obj("voxels_2", sp.Box(size=[0.03] * 3), [0.6, 0.3, 0.1], fixed=True)
+    scene = clutter(structure=[at_hand, far])
+    cleared = _clear_of_robot(scene, panda.Q_HOME, PlannerConfig())
+    assert [o.name for o in cleared.structure] == ["voxels_2"]
+    assert cleared.obstacles == scene.obstacles and cleared.target == scene.target

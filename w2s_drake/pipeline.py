@@ -30,6 +30,7 @@ feasible optimised start, no reachable start, a collision, a dropped object.
 # No ``from __future__ import annotations``: Drake's YAML reader needs real types.
 import dataclasses as dc
 import functools
+import re
 import time
 from pathlib import Path
 
@@ -224,6 +225,28 @@ def _candidates(config, view, sampler_starts, observation, model, result):
     return [(s["q"], s["logit"]) for s in feasible]
 
 
+def _clear_of_robot(
+    known: sp.SceneSpec, q_initial: np.ndarray, planner: PlannerConfig
+) -> sp.SceneSpec:
+    """The perceived scene without the voxel boxes that the arm at its initial
+    configuration already occupies: a cell is up to one voxel larger than what was
+    seen, so near the hand it can reach into the robot, which is certainly free
+    space there (and the station refuses a scene that starts interpenetrating)."""
+    checker = MakePandaCollisionChecker(
+        scene=known, config=dc.replace(planner, clearance=1e-3)
+    )
+    hit = {
+        name
+        for pair in checker.colliding_pairs(q_initial)
+        for name in re.findall(r"\bvoxels_\d+\b", f"{pair[0]} {pair[1]}")
+    }
+    if not hit:
+        return known
+    return dc.replace(
+        known, structure=[o for o in known.structure if o.name not in hit]
+    )
+
+
 class _StageError(Exception):
     def __init__(self, stage: str, reason: str):
         super().__init__(reason)
@@ -293,6 +316,7 @@ def run_pipeline_episode(
                 obstacles_W=observation.obstacles_W,
                 config=config.perceived,
             )
+            known = _clear_of_robot(known, q_initial, config.planner)
             result.perceived_boxes = len(known.structure)
         sampler = StartSampler(scene=known, domain=domain, config=config.sampler)
         wall["know"] = time.perf_counter() - t
