@@ -11,6 +11,8 @@ maintained library gives batched, differentiable Panda FK in torch from our mode
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import torch
 from pydrake.multibody.plant import MultibodyPlant
@@ -19,27 +21,31 @@ from torch import nn
 from w2s_drake.robot import panda
 
 
-def _dh_transforms(q: torch.Tensor) -> list[torch.Tensor]:
-    """X_0i (B, 4, 4) of DH frames 1..7 and the flange for joint angles (B, 7)."""
-    B = q.shape[0]
-    X = torch.eye(4, dtype=q.dtype).expand(B, 4, 4)
-    frames = []
-    zeros, ones = torch.zeros(B, dtype=q.dtype), torch.ones(B, dtype=q.dtype)
+@functools.lru_cache(maxsize=4)
+def _dh_constants(dtype) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """The modified-DH transform of every frame as C0 + cos(theta) Cc + sin(theta) Cs,
+    (8, 4, 4) each: the joint angle enters only through its cosine and sine."""
+    C0, Cc, Cs = (np.zeros((8, 4, 4)) for _ in range(3))
     for i, (a, d, alpha) in enumerate(panda.DH_PARAMETERS):
-        theta = q[:, i] if i < 7 else zeros
-        ct, st = torch.cos(theta), torch.sin(theta)
-        ca, sa = float(np.cos(alpha)), float(np.sin(alpha))
-        T = torch.stack(
-            [
-                torch.stack([ct, -st, zeros, a * ones], -1),
-                torch.stack([st * ca, ct * ca, -sa * ones, -d * sa * ones], -1),
-                torch.stack([st * sa, ct * sa, ca * ones, d * ca * ones], -1),
-                torch.stack([zeros, zeros, zeros, ones], -1),
-            ],
-            -2,
-        )
-        X = X @ T
-        frames.append(X)
+        ca, sa = np.cos(alpha), np.sin(alpha)
+        C0[i] = [[0, 0, 0, a], [0, 0, -sa, -d * sa], [0, 0, ca, d * ca], [0, 0, 0, 1]]
+        Cc[i, 0, 0], Cc[i, 1, 1], Cc[i, 2, 1] = 1, ca, sa
+        Cs[i, 0, 1], Cs[i, 1, 0], Cs[i, 2, 0] = -1, ca, sa
+    return tuple(torch.as_tensor(C, dtype=dtype) for C in (C0, Cc, Cs))
+
+
+def _dh_transforms(q: torch.Tensor) -> list[torch.Tensor]:
+    """X_0i (B, 4, 4) of DH frames 1..7 and the flange for joint angles (B, 7).
+
+    All eight link transforms are built in one batched expression and chained by
+    matrix products: the cost of scoring a few configurations is the number of torch
+    operations, not their size."""
+    C0, Cc, Cs = _dh_constants(q.dtype)
+    theta = torch.cat([q, q.new_zeros(q.shape[0], 1)], 1)[..., None, None]
+    T = C0 + torch.cos(theta) * Cc + torch.sin(theta) * Cs  # (B, 8, 4, 4)
+    frames = [T[:, 0]]
+    for i in range(1, 8):
+        frames.append(frames[-1] @ T[:, i])
     return frames
 
 
