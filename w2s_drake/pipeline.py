@@ -50,6 +50,7 @@ from w2s_drake.skills.kinematic_view import KinematicView, without_held_object
 from w2s_drake.skills.perceived_scene import PerceivedScene, PerceivedSceneConfig
 from w2s_drake.skills.scene_observation import (
     ObservationConfig,
+    SceneObservation,
     TargetNotVisibleError,
     observe_scene,
 )
@@ -247,6 +248,23 @@ def _clear_of_robot(
     )
 
 
+def known_scene(
+    scene: sp.SceneSpec, observation: SceneObservation, config: PipelineConfig
+) -> sp.SceneSpec:
+    """What the robot plans against: the scene's own meshes with
+    ``config.privileged_geometry``, else the perceived scene (the observation's
+    clouds as voxel boxes, those the arm occupies at ``config.q_initial`` dropped)."""
+    if config.privileged_geometry:
+        return scene
+    known = PerceivedScene(
+        scene=scene,
+        target_W=observation.target_W,
+        obstacles_W=observation.obstacles_W,
+        config=config.perceived,
+    )
+    return _clear_of_robot(known, np.asarray(config.q_initial, float), config.planner)
+
+
 class _StageError(Exception):
     def __init__(self, stage: str, reason: str):
         super().__init__(reason)
@@ -261,6 +279,7 @@ def run_pipeline_episode(
     video_path: str | None = None,
     model=None,
     policy=None,
+    meshcat=None,
 ) -> PipelineResult:
     """Runs one deployed episode in ``scene`` (see the module docstring).
 
@@ -270,6 +289,8 @@ def run_pipeline_episode(
         seed: seeds the observation's noise, the sampler, the planner and the
             episode's sensor noise.
         video_path: film the episode (reach and skill) to this MP4.
+        meshcat: a pydrake Meshcat to draw the episode (reach and skill) in; the
+            recording is published there for replay when it ends.
         model, policy: an AffordanceModel and skill policy to use instead of the
             checkpoints the config names (tests, evaluation workers).
     """
@@ -307,16 +328,8 @@ def run_pipeline_episode(
 
         # 2. The geometry the robot plans against.
         stage, t = "know", time.perf_counter()
-        if config.privileged_geometry:
-            known = scene
-        else:
-            known = PerceivedScene(
-                scene=scene,
-                target_W=observation.target_W,
-                obstacles_W=observation.obstacles_W,
-                config=config.perceived,
-            )
-            known = _clear_of_robot(known, q_initial, config.planner)
+        known = known_scene(scene, observation, config)
+        if not config.privileged_geometry:
             result.perceived_boxes = len(known.structure)
         sampler = StartSampler(scene=known, domain=domain, config=config.sampler)
         wall["know"] = time.perf_counter() - t
@@ -374,6 +387,7 @@ def run_pipeline_episode(
             # The model in the diagram scores the configuration the arm reached.
             scorer=None if model is None else AffordanceScorer(model),
             video_side="robot",
+            meshcat=meshcat,
         )
         wall["build"] = time.perf_counter() - t
         t = time.perf_counter()

@@ -63,11 +63,16 @@ def test_a_place_runner_needs_a_judge(box_grasp):
 
 
 def test_a_reach_runs_before_the_skill_and_must_end_at_its_start(box_grasp):
+    from pydrake.geometry import Meshcat
     from pydrake.trajectories import PiecewisePolynomial
 
     scene, policy, (q_a, q_b) = box_grasp
     spec = EpisodeSpec(task="grasp", index=0, seed=5)
-    runner = SkillEpisodeRunner(scene=scene, policy=policy, task="grasp", reach=True)
+    meshcat = Meshcat()
+    runner = SkillEpisodeRunner(
+        scene=scene, policy=policy, task="grasp", reach=True, meshcat=meshcat
+    )
+    assert not meshcat.HasPath("/drake/visualizer")
     reach = PiecewisePolynomial.CubicShapePreserving(
         [0.0, 1.5], np.column_stack([q_b, q_a]), zero_end_point_derivatives=True
     )
@@ -76,6 +81,9 @@ def test_a_reach_runs_before_the_skill_and_must_end_at_its_start(box_grasp):
     # The skill's first step comes after the hand-over, from (about) its start.
     assert runner.executor.log[0].t >= 1.5 - 1e-9
     np.testing.assert_allclose(record.q[0], q_a, atol=5e-3)
+    # The episode (the station's bodies, the Panda's too) was drawn in Meshcat.
+    assert meshcat.HasPath("/drake/visualizer")
+    assert any(meshcat.HasPath(f"/drake/visualizer/{p}") for p in ("panda", "station"))
     with pytest.raises(ValueError, match="not at the skill's start"):
         runner.run(spec=spec, q0=q_b, object_source="box", reach=reach)
     plain = SkillEpisodeRunner(scene=scene, policy=policy, task="grasp")

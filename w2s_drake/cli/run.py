@@ -4,6 +4,7 @@ start, reach it, run the unchanged skill) in a cluttered scene.
     w2s run                        # grasp, env type 3, seed 0, the shipped models
     w2s run --env-type 6 --seed 2 --video out/run.mp4 --json
     w2s run --scene my_scene.yaml --method naive --privileged-geometry
+    w2s run --meshcat               # watch (and replay) the episode in Meshcat
 
 Exit status: 0 the episode succeeded, 1 it failed (the reason is printed), 2 bad
 input, 130 interrupted.
@@ -14,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from pathlib import Path
 
 from w2s_drake.cli.mesh_options import (
@@ -57,6 +59,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="plan against the scene's meshes, not the perceived geometry",
     )
     p.add_argument("--video", default="", help="film the episode to this .mp4")
+    p.add_argument(
+        "--meshcat",
+        action="store_true",
+        help="draw the episode in Meshcat (its URL is printed) and publish it "
+        "there for replay; waits for Enter at the end when run in a terminal",
+    )
     p.add_argument("--json", action="store_true", help="JSON result on the last line")
     p.set_defaults(func=run)
 
@@ -128,11 +136,18 @@ def run(args: argparse.Namespace) -> int:
         from w2s_drake.scenes.spec import save_scene
 
         save_scene(scene, video.with_suffix(".scene.yaml"))
+    meshcat = None
+    if args.meshcat:
+        from pydrake.geometry import StartMeshcat
+
+        meshcat = StartMeshcat()
+        print(f"meshcat: {meshcat.web_url()}", flush=True)
     result = run_pipeline_episode(
         scene=scene,
         config=config,
         seed=scenario.episode_seed,
         video_path=str(video) if video else None,
+        meshcat=meshcat,
     )
     verdict = (
         "succeeded"
@@ -155,4 +170,6 @@ def run(args: argparse.Namespace) -> int:
             print(f"video: {video}")
     if args.json:
         print(json.dumps(result.to_json(), sort_keys=True))
+    if meshcat is not None and sys.stdin.isatty():
+        input(f"the episode is in Meshcat ({meshcat.web_url()}): press Enter to quit")
     return 0 if result.success else 1

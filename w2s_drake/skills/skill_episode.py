@@ -63,6 +63,8 @@ class SkillEpisodeRunner:
             score of the configuration reached (``start_score``).
         video_side: where the video camera films from (station.action_video_camera:
             "front", or "robot" for scenes whose structure hides the front).
+        meshcat: a pydrake Meshcat: every episode ``run`` is drawn there and, when
+            it ends, published as a recording the viewer can replay.
     """
 
     def __init__(
@@ -79,6 +81,7 @@ class SkillEpisodeRunner:
         reach: bool = False,
         scorer=None,
         video_side: str = "front",
+        meshcat=None,
     ):
         t0 = time.perf_counter()
         if task == "place" and judge is None:
@@ -124,6 +127,10 @@ class SkillEpisodeRunner:
             supervisor=self.supervisor,
             scorer=scorer,
             video_camera_name="video" if video else None,
+            meshcat=meshcat,
+        )
+        self._meshcat = (
+            self.diagram.GetSubsystemByName("meshcat_visualizer") if meshcat else None
         )
         self._body = self.station.plant.get_body(bodies.target)
         self._scene_yaml = sp.scene_to_yaml(scene)
@@ -204,6 +211,9 @@ class SkillEpisodeRunner:
 
         t1 = time.perf_counter()
         simulator = Simulator(self.diagram, context)
+        if self._meshcat is not None:
+            self._meshcat.DeleteRecording()
+            self._meshcat.StartRecording()
         limit = handover + execution.settle_s
         limit += (execution.max_steps + 2) / execution.rate_hz
         limit += execution.duration_after_skill() + 0.5
@@ -230,6 +240,9 @@ class SkillEpisodeRunner:
                     break
         timings["rollout_s"] = time.perf_counter() - t1
         timings["sim_s"] = context.get_time()
+        if self._meshcat is not None:
+            self._meshcat.StopRecording()
+            self._meshcat.PublishRecording()
         if self._scorer is not None:
             timings["start_score"] = self.supervisor.start_score(
                 self.supervisor.GetMyContextFromRoot(context)

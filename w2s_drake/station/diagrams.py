@@ -7,6 +7,7 @@ start; the diagram is wired here).
 
 from __future__ import annotations
 
+from pydrake.geometry import MeshcatVisualizer
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
     Demultiplexer,
@@ -55,6 +56,11 @@ def MakeTrajectoryFollowingDiagram(
         width_source.get_output_port(),
         plant_station.GetInputPort("gripper_width_desired"),
     )
+    if meshcat is not None:
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder, plant_station.GetOutputPort("query_object"), meshcat
+        )
+        visualizer.set_name("meshcat_visualizer")
     recorder = _add_recorder(builder, station, plant_station, video_camera_name)
     return builder.Build(), recorder
 
@@ -67,9 +73,14 @@ def MakeSkillDiagram(
     supervisor=None,
     scorer=None,
     video_camera_name: str | None = None,
+    meshcat=None,
 ) -> tuple[Diagram, VideoRecorder | None]:
     """The station driven by a SkillExecutor (skills/skill_execution.py), with an
     optional ContactMonitor (station/outcome.py) and video recorder.
+
+    With a ``meshcat`` (pydrake.geometry.Meshcat) the station's illustration
+    geometry is drawn there by a MeshcatVisualizer named "meshcat_visualizer"
+    (its recording is what the runner publishes for replay).
 
     With a PipelineSupervisor (skills/pipeline_supervisor.py) the executor's
     commands go through it: it drives the station along the reach to the start,
@@ -124,6 +135,11 @@ def MakeSkillDiagram(
             plant_station.GetOutputPort("contact_results"),
             monitor.GetInputPort("contact_results"),
         )
+    if meshcat is not None:
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder, plant_station.GetOutputPort("query_object"), meshcat
+        )
+        visualizer.set_name("meshcat_visualizer")
     recorder = _add_recorder(builder, station, plant_station, video_camera_name)
     return builder.Build(), recorder
 
