@@ -56,11 +56,6 @@ def MakeTrajectoryFollowingDiagram(
         width_source.get_output_port(),
         plant_station.GetInputPort("gripper_width_desired"),
     )
-    if meshcat is not None:
-        visualizer = MeshcatVisualizer.AddToBuilder(
-            builder, plant_station.GetOutputPort("query_object"), meshcat
-        )
-        visualizer.set_name("meshcat_visualizer")
     recorder = _add_recorder(builder, station, plant_station, video_camera_name)
     return builder.Build(), recorder
 
