@@ -23,7 +23,7 @@ pipeline:
   optimiser:
     margin_m: 0.02
     gaze_cone_rad: 0.35
-    max_iterations: 60
+    max_iterations: 15
   planner:
     clearance: 0.01
     time_limit: 1.0

@@ -98,3 +98,30 @@ def test_a_scene_without_a_feasible_start_is_reported(model):
     assert not result.success and result.q is None
     assert "no start satisfies the constraints" in result.reason
     assert not any(x["feasible"] for x in result.starts)
+
+
+def test_a_copy_that_ends_infeasible_keeps_its_feasible_initial_start(model):
+    s = scene()
+    sampler = StartSampler(scene=s, domain=DOMAIN)
+    observation = observe_scene(sampler.view, seed=0)
+    encoding = model.encode(observation.target_W, observation.obstacles_W)
+    starts, _ = sampler.sample(np.random.default_rng(3), 3)
+    # One major iteration: SNOPT stops long before the copies are feasible again.
+    result = SolveStartConfiguration(
+        view=sampler.view,
+        model=model,
+        encoding=encoding,
+        initial=[x.q for x in starts],
+        config=StartOptimiserConfig(max_iterations=1),
+    )
+    kept = [c for c in result.starts if c["kept"] == "q0"]
+    for c in kept:
+        np.testing.assert_array_equal(c["q"], c["q0"])
+    # The sampler's starts are feasible here, so every copy ends with a usable
+    # start (its solution or its initial start) no lower than where it began.
+    assert result.success and all(c["feasible"] for c in result.starts)
+    assert {c["kept"] for c in result.starts} <= {"solution", "q0"}
+    q0_logits = model.logits(encoding, np.array([x.q for x in starts]))
+    for c, q0_logit in zip(result.starts, q0_logits, strict=True):
+        assert c["logit"] >= q0_logit - 1e-5
+    assert result.logit >= max(q0_logits) - 1e-5

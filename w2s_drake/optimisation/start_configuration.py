@@ -8,8 +8,11 @@ cost on Drake's AutoDiffXd: the gradient in q is autograd's, chained into Drake'
 derivatives). Constraints, Drake's own: ``MinimumDistanceLowerBoundConstraint``
 (every robot-environment pair at least ``margin_m`` apart), ``GazeTargetConstraint``
 (the target's centre within ``gaze_cone_rad`` of the wrist camera's optical axis),
-joint limits. SNOPT solves it; where SNOPT does not succeed, IPOPT from the same
-initial guess. Each copy starts at one of the sampler's starts (in distribution for
+joint limits. SNOPT solves it, within ``max_iterations`` major iterations (chosen on
+validation scenes: docs/pipeline.md); a copy that does not end feasible, or ends
+lower than it began, keeps its initial start where that satisfies the constraints
+(so the result is never worse than the sampler's starts), and only where no copy
+is then feasible does IPOPT run from the same initial guess. Each copy starts at one of the sampler's starts (in distribution for
 the model, as the seed does); the result keeps the best copy by score among those
 that satisfy the constraints at the solution and whose camera sees the target in
 the rendered label image (occlusion included).
@@ -53,7 +56,7 @@ class StartOptimiserConfig:
     # Joint-limit margin, rad.
     limit_margin_rad: float = 0.1
     # Major iterations allowed (SNOPT) / iterations (IPOPT).
-    max_iterations: int = 60
+    max_iterations: int = 15
     # Feasibility tolerance of the constraints at the solution.
     tolerance: float = 1e-3
 
@@ -73,7 +76,8 @@ class StartResult:
     q: np.ndarray | None
     score: float
     logit: float
-    # Per copy: q0, q, logit, score, feasible, target_pixels.
+    # Per copy: q0, q, logit, score, feasible, target_pixels, view_angle_rad, kept
+    # ("solution", or "q0": the solution was infeasible and the initial start kept).
     starts: list[dict]
     # Solver(s) used and their status, cost evaluations (torch calls), wall time.
     solver: str
@@ -182,6 +186,7 @@ class StartProblem:
         solver_name = "snopt"
         result = snopt.Solve(self.prog, guess, options)
         starts = self._copies(initial, result)
+        starts = [self._better_of(s) for s in starts]
         if not any(s["feasible"] for s in starts):
             # SNOPT ended without a usable start: IPOPT from the same guess.
             solver_name = f"snopt ({result.get_solution_result().name}), then ipopt"
@@ -190,9 +195,20 @@ class StartProblem:
         status = result.get_solution_result().name
         return self._choose(starts, solver_name, status, time.perf_counter() - t0)
 
+    def _better_of(self, copy: dict) -> dict:
+        """The copy's solution, or its initial start where the solution is not
+        feasible (e.g. at the iteration limit) or scores lower and the start is
+        feasible: the optimisation never does worse than the sampler's starts."""
+        if copy["feasible"]:
+            q0_logit = float(self.model.logits(self.encoding, copy["q0"][None])[0])
+            if copy["logit"] >= q0_logit:
+                return copy
+        initial = {**self._judge(copy["q0"], copy["q0"]), "kept": "q0"}
+        return initial if initial["feasible"] else copy
+
     def _copies(self, initial, result) -> list[dict]:
         return [
-            self._judge(q0, result.GetSolution(full)[arm])
+            {**self._judge(q0, result.GetSolution(full)[arm]), "kept": "solution"}
             for (full, arm), q0 in zip(self.q_vars, initial, strict=True)
         ]
 
