@@ -209,7 +209,11 @@ def test_tcp_jacobian_matches_finite_differences(wall_checker):
     np.testing.assert_allclose(v, J[3:, 1], atol=1e-4)
 
 
-def test_configurations_checked_are_counted(wall_checker, q_left):
+def test_configurations_checked_are_counted(wall_scene, q_left):
+    # Drake's counts, without the sphere cover (which spares most of them: below).
+    wall_checker = MakePandaCollisionChecker(
+        scene=wall_scene(), config=PlannerConfig(sphere_bound=False)
+    )
     q_goal = q_left + np.array([0.4, -0.2, 0.0, 0.3, 0.0, 0.0, 0.5])  # A free edge.
     n = int(
         np.ceil(
@@ -230,3 +234,21 @@ def test_configurations_checked_are_counted(wall_checker, q_left):
     assert wall_checker.measure_edge(q_left, q_goal) == 1.0
     assert n - 1 <= wall_checker.configurations_checked - 2 <= n + 1
     assert (wall_checker.config_checks, wall_checker.edge_checks) == (0, 1)
+
+
+def test_sphere_cover_spares_drake_in_the_open(wall_checker, q_left):
+    q_goal = q_left + np.array([0.4, -0.2, 0.0, 0.3, 0.0, 0.0, 0.5])  # A free edge.
+    steps = wall_checker.displacement_bound(q_goal - q_left) / (
+        wall_checker.max_displacement
+    )
+    wall_checker.reset_counters()
+    assert wall_checker.measure_edge(q_left, q_goal) == 1.0
+    assert wall_checker.sphere_checks >= steps
+    assert wall_checker.configurations_checked < wall_checker.sphere_checks / 2
+    # Batches of configurations: the bound first, Drake for what it cannot clear.
+    wall_checker.reset_counters()
+    Q = q_left + np.random.default_rng(0).normal(0.0, 0.05, (32, 7))
+    free = wall_checker.check_configs(Q)
+    assert wall_checker.sphere_checks == 32
+    assert wall_checker.configurations_checked < 32
+    assert free.all()

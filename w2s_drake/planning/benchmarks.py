@@ -49,18 +49,22 @@ def _stats(prefix: str, times_s: list[float]) -> dict:
     }
 
 
-def run(quick: bool = False, scenes: str = SCENES) -> dict:
+def run(
+    quick: bool = False, scenes: str = SCENES, config: PlannerConfig | None = None
+) -> dict:
     """Plans the benchmark queries with both planners; figures keyed with units.
 
     Args:
         quick: 3 scenes per env type instead of 10 (2 goals each).
         scenes: "generator" (the project's scene generator, library meshes and
             primitives) or "primitives" (reaching_queries.MakeBenchmarkScene).
+        config: The planner's settings (default: PlannerConfig(), 1 s limit), for
+            comparing settings on the same queries.
     """
     if scenes not in SCENE_SOURCES:
         raise ValueError(f"scenes: {scenes!r} is not one of {sorted(SCENE_SOURCES)}")
     _require_ompl()
-    config = PlannerConfig(time_limit=TIME_LIMIT)
+    config = _config(config)
     sets = MakeReachingQueries(
         scenes_per_type=3 if quick else 10,
         goals_per_scene=2,
@@ -75,15 +79,15 @@ def run(quick: bool = False, scenes: str = SCENES) -> dict:
     return figures
 
 
-def run_hard(quick: bool = False) -> dict:
+def run_hard(quick: bool = False, config: PlannerConfig | None = None) -> dict:
     """The hard query set (hard_queries.py: deep shelves, boxes, cages, under-table).
 
     ``w2s bench --only planning_hard``: 15 scenes per family (4 with ``quick``), two
     goals each, the TCP 3-6 cm from the target's centre; default clearance (1 cm).
-    Keys as ``run``'s, prefixed ``hard_``.
+    Keys as ``run``'s, prefixed ``hard_``; ``config`` as ``run``'s.
     """
     _require_ompl()
-    config = PlannerConfig(time_limit=TIME_LIMIT)
+    config = _config(config)
     sets = MakeHardQueries(
         scenes_per_family=4 if quick else 15,
         goals_per_scene=2,
@@ -93,6 +97,18 @@ def run_hard(quick: bool = False) -> dict:
         ),
     )
     return _run_sets(sets, config, ours="hard_plan", theirs="hard_ompl")
+
+
+def _config(config: PlannerConfig | None) -> PlannerConfig:
+    """The benchmark's planner settings: ``config`` or the defaults, 1 s limit."""
+    if config is None:
+        return PlannerConfig(time_limit=TIME_LIMIT)
+    if config.time_limit != TIME_LIMIT:
+        raise ValueError(
+            f"config.time_limit: the benchmark counts solved within {TIME_LIMIT} s, "
+            f"got {config.time_limit}"
+        )
+    return config
 
 
 def _require_ompl() -> None:
@@ -174,6 +190,7 @@ def _run_sets(sets, config: PlannerConfig, *, ours: str, theirs: str) -> dict:
         f"{ours}_path_length_median_rad": _median(lengths, 3),
         f"{ours}_collision_checks_median": int(_median(checks, 0)),
         f"{ours}_distance_queries_median": int(np.median(distance_queries)),
+        f"{ours}_sphere_bound": bool(config.sphere_bound),
         f"{ours}_timing_median_ms": _median(timing, 2, 1e3),
         f"{ours}_trajectory_duration_median_s": _median(durations, 3),
         f"{ours}_cpu_median_ms": round(float(np.median(ours_cpu)) * 1e3, 2),

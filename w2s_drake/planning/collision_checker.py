@@ -52,6 +52,7 @@ from w2s_drake.planning.edge_certificate import (
     certify,
 )
 from w2s_drake.planning.planner_config import PlannerConfig
+from w2s_drake.planning.sphere_model import SphereBound
 from w2s_drake.robot.panda import (
     ARM_JOINTS,
     FINGER_JOINTS,
@@ -62,6 +63,10 @@ from w2s_drake.robot.panda import (
 )
 from w2s_drake.scenes.spec import SceneSpec
 from w2s_drake.station.station import MakeRobotDiagram
+
+# Batches smaller than this skip the sphere cover (its numpy overhead, ~0.3-0.5 ms
+# a call on the shared 2-core machine, exceeds a few Drake checks).
+SPHERE_MIN_BATCH = 16
 
 
 @dc.dataclass(frozen=True)
@@ -114,6 +119,8 @@ class PandaCollisionChecker:
         self.screen_margin = config.screen_margin
         self.margin_horizon = config.margin_horizon
         self.max_displacement = 2 * config.screen_margin
+        # Sphere bounds at least this replace a distance query in check_edge, m.
+        self.distance_accept = config.margin_horizon
         self.edge_step = self.max_displacement / self.bounds.reach_norm
         # The template q: fingers at finger_width, any free bodies at default poses.
         q = plant.GetPositions(plant.CreateDefaultContext())
@@ -150,6 +157,19 @@ class PandaCollisionChecker:
         self.q_upper = Q_UPPER.copy()
         # Exact margins of recent configurations (path waypoints recur), by bytes.
         self._margin_cache: dict[bytes, float] = {}
+        # The sphere cover's lower bounds (sphere_model.py), where it covers the
+        # scene's shapes (else every margin comes from Drake).
+        self.sphere_bound = None
+        if config.sphere_bound:
+            try:
+                self.sphere_bound = SphereBound(
+                    checker=self.checker,
+                    instance=panda.instance,
+                    q_template=self._q_template,
+                    offset=config.screen_margin,
+                )
+            except ValueError:
+                self.sphere_bound = None
         self.reset_counters()
 
     # --- adapter -----------------------------------------------------------------
@@ -173,29 +193,54 @@ class PandaCollisionChecker:
         self.edge_checks = 0
         self.configurations_checked = 0
         self.distance_queries = 0
+        self.sphere_checks = 0
 
     # --- margins -----------------------------------------------------------------
+    def _sphere_margins(self, Q: np.ndarray, need: float) -> np.ndarray:
+        """Sphere-cover lower bounds of Q's margins where >= need, else -inf."""
+        m = np.full(len(Q), -np.inf)
+        # numpy's per-call cost (~20 array operations) pays only over a batch.
+        if self.sphere_bound is not None and len(Q) >= SPHERE_MIN_BATCH:
+            self.sphere_checks += len(Q)
+            bound = self.sphere_bound.margins(Q, cap=need)
+            ok = bound >= need
+            m[ok] = np.minimum(bound[ok], self.margin_horizon)
+        return m
+
     def margins(self, Q: np.ndarray) -> np.ndarray:
         """Lower bounds of the margins of Q (N, 7), m (module docstring).
 
-        The screen's boolean check first (one batched call): delta where it
-        passes; Drake's signed distances for the others (exact up to 3 delta).
+        The sphere cover's bound first (where it proves at least delta); the
+        screen's boolean check (one batched call) for the others: delta where it
+        passes; Drake's signed distances for the rest (exact up to the horizon).
         """
         Q = np.atleast_2d(Q)
-        self.configurations_checked += len(Q)
+        m = self._sphere_margins(Q, self.screen_margin)
+        todo = np.flatnonzero(m < self.screen_margin)
+        if len(todo) == 0:
+            return m
+        self.configurations_checked += len(todo)
         screened = self.checker.CheckConfigsCollisionFree(
-            list(self.full_q(Q)), parallelize=self._parallelism
+            list(self.full_q(Q[todo])), parallelize=self._parallelism
         )
-        m = np.full(len(Q), self.screen_margin)
-        for k in np.flatnonzero(np.logical_not(screened)):
+        m[todo] = self.screen_margin
+        for k in todo[np.logical_not(screened)]:
             m[k] = self.exact_margin(Q[k])
         return m
 
     def distance_margins(self, Q: np.ndarray) -> np.ndarray:
-        """The margins of Q (N, 7) from Drake's signed distances alone, m."""
+        """The margins of Q (N, 7) from Drake's signed distances, m.
+
+        Where the sphere cover proves ``distance_accept`` (or more), its bound is
+        used instead (a lower bound: the interval rule stays sound).
+        """
         Q = np.atleast_2d(Q)
-        self.configurations_checked += len(Q)
-        return np.array([self.exact_margin(q) for q in Q])
+        m = self._sphere_margins(Q, self.distance_accept)
+        todo = np.flatnonzero(m < self.distance_accept)
+        self.configurations_checked += len(todo)
+        for k in todo:
+            m[k] = self.exact_margin(Q[k])
+        return m
 
     def exact_margin(self, q: np.ndarray) -> float:
         """The margin of q from Drake's signed distances, m (at most the horizon)."""
@@ -289,6 +334,9 @@ class PandaCollisionChecker:
         else:
             return s
         q_s = q1 + s * (q2 - q1)
+        steps = self.displacement_bound(q2 - q_s) / self.max_displacement
+        if self.sphere_bound is not None and steps >= SPHERE_MIN_BATCH:
+            return s + (1.0 - s) * self._walk(q_s, q2)
         self._set_edge_step(q2 - q_s)
         measure = self.checker.MeasureEdgeCollisionFree(
             self.full_q(q_s), self.full_q(q2)
@@ -304,6 +352,32 @@ class PandaCollisionChecker:
             return 1.0
         self.configurations_checked += 2 + int(round(alpha * steps))
         return s + alpha * (1.0 - s)
+
+    def _walk(self, q1: np.ndarray, q2: np.ndarray) -> float:
+        """The certified fraction of q1 -> q2 walked on the screen, q1 screened.
+
+        As Drake's MeasureEdgeCollisionFree on samples max_displacement of travel
+        apart (each gap between two screened samples is certified), but the
+        samples are screened by the sphere cover in batches (8, 16, ...) and only
+        those it cannot clear by delta go to Drake's boolean check, in order.
+        """
+        length = float(self.displacement_bound(q2 - q1))
+        n = max(1, int(np.ceil(length / self.max_displacement - 1e-9)))
+        t = np.arange(1, n + 1) / n
+        Q = q1 + t[:, None] * (q2 - q1)
+        bound = self._sphere_margins(Q, self.screen_margin)
+        todo = np.flatnonzero(bound < self.screen_margin)
+        # Drake's boolean check for the rest, in order, in batches of 8.
+        for start in range(0, len(todo), 8):
+            batch = todo[start : start + 8]
+            screened = self.checker.CheckConfigsCollisionFree(
+                list(self.full_q(Q[batch])), parallelize=self._parallelism
+            )
+            self.configurations_checked += len(batch)
+            if not all(screened):
+                k = int(batch[int(np.argmin(screened))])
+                return 0.0 if k == 0 else float(t[k - 1])
+        return 1.0
 
     def _set_edge_step(self, dq: np.ndarray) -> None:
         """Sets Drake's Euclidean step so that each step's travel D <= 2 delta."""

@@ -54,6 +54,10 @@ class PlannerConfig:
     # Threads for batched collision checks (1 = serial; the two-core machines
     # here are shared, see docs/planning.md for the measurement).
     num_threads: int = 1
+    # Bound margins first from a sphere cover of the robot in numpy
+    # (sphere_model.py), asking Drake only where the bound is below what a check
+    # needs; False: every margin from Drake.
+    sphere_bound: bool = True
 
     def __post_init__(self):
         positive = {
