@@ -118,9 +118,11 @@ def _dense_min_margin(checker, q1, q2, travel=0.0005) -> float:
     return min(checker.exact_margin(q1 + t * (q2 - q1)) for t in s)
 
 
-def test_grazing_edge_is_not_certified():
+@pytest.mark.parametrize("spheres", [False, True])
+def test_grazing_edge_is_not_certified(spheres):
     checker = MakePandaCollisionChecker(
-        scene=_pin_scene(GRAZE_PIN), config=PlannerConfig(clearance=0.0)
+        scene=_pin_scene(GRAZE_PIN),
+        config=PlannerConfig(clearance=0.0, sphere_bound=spheres),
     )
     # The former check: samples <= 2.8 cm of travel apart, each free.
     n = int(np.ceil(checker.displacement_bound(GRAZE_Q2 - GRAZE_Q1) / 0.028))
@@ -137,11 +139,12 @@ def test_grazing_edge_is_not_certified():
     )
 
 
-def test_thin_board_is_not_stepped_over(wall_scene, q_left, q_right):
+@pytest.mark.parametrize("spheres", [False, True])
+def test_thin_board_is_not_stepped_over(wall_scene, q_left, q_right, spheres):
     # A 2 mm board between two free configurations, no clearance.
     checker = MakePandaCollisionChecker(
         scene=wall_scene(thickness=0.002, height=0.3),
-        config=PlannerConfig(clearance=0.0),
+        config=PlannerConfig(clearance=0.0, sphere_bound=spheres),
     )
     assert checker.check_config(q_left) and checker.check_config(q_right)
     assert not checker.check_edge(q_left, q_right)
@@ -150,11 +153,12 @@ def test_thin_board_is_not_stepped_over(wall_scene, q_left, q_right):
     assert not checker.check_edges(q_left[None], q_right[None])[0]
 
 
-def test_edges_close_to_an_obstacle_are_certified_exactly(wall_scene, q_left):
+@pytest.mark.parametrize("spheres", [False, True])
+def test_edges_close_to_an_obstacle_are_certified_exactly(wall_scene, q_left, spheres):
     # The hand slides past the wall's end 3-8 mm inside the screen's margin: the
     # boolean screen fails there, Drake's distances prove the edge (or not).
     checker = MakePandaCollisionChecker(
-        scene=wall_scene(), config=PlannerConfig(clearance=0.005)
+        scene=wall_scene(), config=PlannerConfig(clearance=0.005, sphere_bound=spheres)
     )
     rng = np.random.default_rng(0)
     accepted = 0
@@ -173,10 +177,11 @@ def test_edges_close_to_an_obstacle_are_certified_exactly(wall_scene, q_left):
     assert checker.distance_queries > 0
 
 
-def test_goal_close_to_an_obstacle_can_be_left(wall_scene, q_left):
+@pytest.mark.parametrize("spheres", [False, True])
+def test_goal_close_to_an_obstacle_can_be_left(wall_scene, q_left, spheres):
     # A goal 2 mm from the wall (inside the screen): the tree grows out of it.
     checker = MakePandaCollisionChecker(
-        scene=wall_scene(), config=PlannerConfig(clearance=0.0)
+        scene=wall_scene(), config=PlannerConfig(clearance=0.0, sphere_bound=spheres)
     )
     q = q_left.copy()
     lo, hi = 0.0, 0.5  # Bisect joint 1 for a margin of ~2 mm.
@@ -211,9 +216,7 @@ def test_tcp_jacobian_matches_finite_differences(wall_checker):
 
 def test_configurations_checked_are_counted(wall_scene, q_left):
     # Drake's counts, without the sphere cover (which spares most of them: below).
-    wall_checker = MakePandaCollisionChecker(
-        scene=wall_scene(), config=PlannerConfig(sphere_bound=False)
-    )
+    wall_checker = MakePandaCollisionChecker(scene=wall_scene(), config=PlannerConfig())
     q_goal = q_left + np.array([0.4, -0.2, 0.0, 0.3, 0.0, 0.0, 0.5])  # A free edge.
     n = int(
         np.ceil(
@@ -236,14 +239,17 @@ def test_configurations_checked_are_counted(wall_scene, q_left):
     assert (wall_checker.config_checks, wall_checker.edge_checks) == (0, 1)
 
 
-def test_sphere_cover_spares_drake_in_the_open(wall_checker, q_left):
+def test_sphere_cover_spares_drake_in_the_open(wall_scene, q_left):
+    wall_checker = MakePandaCollisionChecker(
+        scene=wall_scene(), config=PlannerConfig(sphere_bound=True)
+    )
     q_goal = q_left + np.array([0.4, -0.2, 0.0, 0.3, 0.0, 0.0, 0.5])  # A free edge.
     steps = wall_checker.displacement_bound(q_goal - q_left) / (
         wall_checker.max_displacement
     )
     wall_checker.reset_counters()
     assert wall_checker.measure_edge(q_left, q_goal) == 1.0
-    assert wall_checker.sphere_checks >= steps
+    assert wall_checker.sphere_checks >= steps / 2  # Short tail chunks: Drake.
     assert wall_checker.configurations_checked < wall_checker.sphere_checks / 2
     # Batches of configurations: the bound first, Drake for what it cannot clear.
     wall_checker.reset_counters()

@@ -17,7 +17,9 @@ from w2s_drake.robot.panda import Q_HOME, Q_LOWER, Q_UPPER
 @pytest.fixture(scope="module")
 def cage_checker():
     scene, _ = MakeHardScene("cage", np.random.default_rng(3))
-    return MakePandaCollisionChecker(scene=scene, config=PlannerConfig())
+    return MakePandaCollisionChecker(
+        scene=scene, config=PlannerConfig(sphere_bound=True)
+    )
 
 
 def _random_configs(rng, n):

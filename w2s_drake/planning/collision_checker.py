@@ -28,6 +28,10 @@ samples can be 2 x horizon apart where the edge stays that clear. ``edge_step =
 max_displacement / |R|_2`` is the worst-case joint step. For the Panda model |R|_2 ~
 2.1 m/rad, so the default delta = 1 cm gives max_displacement = 2 cm and edge_step
 ~0.0096 rad.
+
+Before Drake, batches of 16 or more configurations get a lower bound of their margins
+from a sphere cover of the robot in numpy (sphere_model.py, ``sphere_bound``): where
+it proves what the check needs, Drake is not asked.
 """
 
 from __future__ import annotations
@@ -358,25 +362,30 @@ class PandaCollisionChecker:
 
         As Drake's MeasureEdgeCollisionFree on samples max_displacement of travel
         apart (each gap between two screened samples is certified), but the
-        samples are screened by the sphere cover in batches (8, 16, ...) and only
-        those it cannot clear by delta go to Drake's boolean check, in order.
+        samples are all bounded by the sphere cover in one batch and only those it
+        cannot clear by delta go to Drake's boolean check, in order, 8 at a time.
         """
         length = float(self.displacement_bound(q2 - q1))
         n = max(1, int(np.ceil(length / self.max_displacement - 1e-9)))
         t = np.arange(1, n + 1) / n
-        Q = q1 + t[:, None] * (q2 - q1)
-        bound = self._sphere_margins(Q, self.screen_margin)
-        todo = np.flatnonzero(bound < self.screen_margin)
-        # Drake's boolean check for the rest, in order, in batches of 8.
-        for start in range(0, len(todo), 8):
-            batch = todo[start : start + 8]
-            screened = self.checker.CheckConfigsCollisionFree(
-                list(self.full_q(Q[batch])), parallelize=self._parallelism
-            )
-            self.configurations_checked += len(batch)
-            if not all(screened):
-                k = int(batch[int(np.argmin(screened))])
-                return 0.0 if k == 0 else float(t[k - 1])
+        # Chunks that double (16, 32, ...): an extension blocked early costs little.
+        start, size = 0, SPHERE_MIN_BATCH
+        while start < n:
+            chunk = np.arange(start, min(start + size, n))
+            Q = q1 + t[chunk, None] * (q2 - q1)
+            bound = self._sphere_margins(Q, self.screen_margin)
+            todo = np.flatnonzero(bound < self.screen_margin)
+            # Drake's boolean check for the rest, in order, in batches of 8.
+            for first in range(0, len(todo), 8):
+                batch = todo[first : first + 8]
+                screened = self.checker.CheckConfigsCollisionFree(
+                    list(self.full_q(Q[batch])), parallelize=self._parallelism
+                )
+                self.configurations_checked += len(batch)
+                if not all(screened):
+                    k = int(chunk[batch[int(np.argmin(screened))]])
+                    return 0.0 if k == 0 else float(t[k - 1])
+            start, size = start + size, 2 * size
         return 1.0
 
     def _set_edge_step(self, dq: np.ndarray) -> None:

@@ -56,8 +56,9 @@ class PlannerConfig:
     num_threads: int = 1
     # Bound margins first from a sphere cover of the robot in numpy
     # (sphere_model.py), asking Drake only where the bound is below what a check
-    # needs; False: every margin from Drake.
-    sphere_bound: bool = True
+    # needs. Off by default: measured 1.4x less CPU on the hard set but 2.3x more
+    # on a wall query and no gain on the env 1-6 set (docs/planning.md).
+    sphere_bound: bool = False
 
     def __post_init__(self):
         positive = {
