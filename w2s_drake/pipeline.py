@@ -14,7 +14,9 @@ step per stage:
    the method (``chooser="affordance"``), the start-configuration program
    (optimisation/start_configuration.py) maximises the affordance model's score from
    them; the naive baseline (``chooser="naive"``) takes the sampler's starts as they
-   are;
+   are; the generative baseline (``chooser="cvae"``) samples starts from its CVAE for
+   the observation and keeps those that pass the sampler's checks
+   (baselines/cvae_chooser.py);
 4. **reach**: the planner (planning/planner.py) from the initial configuration to
    the best start; where it cannot, the next best start is tried;
 5. **skill**: one Drake diagram (station/diagrams.MakeSkillDiagram with a
@@ -37,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from w2s_drake.affordance.scorer import AffordanceScorer
+from w2s_drake.baselines.cvae_chooser import CVAEChooserConfig, choose_cvae_starts
 from w2s_drake.datasets.episode import EpisodeSpec
 from w2s_drake.optimisation.start_configuration import (
     SolveStartConfiguration,
@@ -61,7 +64,7 @@ from w2s_drake.skills.start_sampler import (
     StartSamplerConfig,
 )
 
-CHOOSERS = ("affordance", "naive")
+CHOOSERS = ("affordance", "naive", "cvae")
 # The stages a result names, in order.
 STAGES = ("observe", "know", "choose", "reach", "skill")
 
@@ -75,7 +78,10 @@ class PipelineConfig:
     skill: str = "models/skills/grasp_cpu"
     # The affordance model's checkpoint directory (chooser "affordance").
     affordance: str = "models/affordance/grasp_cpu"
-    # "affordance" (the method) or "naive" (the sampler's start, the baseline).
+    # The generative baseline's CVAE checkpoint directory (chooser "cvae").
+    cvae: str = "models/baselines/cvae_grasp_cpu"
+    # "affordance" (the method), "naive" (the sampler's start) or "cvae" (the
+    # generative baseline's samples).
     chooser: str = "affordance"
     # Starts drawn by the sampler: the optimiser's initial guesses.
     starts: int = 3
@@ -89,6 +95,7 @@ class PipelineConfig:
     perceived: PerceivedSceneConfig = dc.field(default_factory=PerceivedSceneConfig)
     sampler: StartSamplerConfig = dc.field(default_factory=StartSamplerConfig)
     optimiser: StartOptimiserConfig = dc.field(default_factory=StartOptimiserConfig)
+    cvae_chooser: CVAEChooserConfig = dc.field(default_factory=CVAEChooserConfig)
     planner: PlannerConfig = dc.field(default_factory=PlannerConfig)
 
     def __post_init__(self):
@@ -162,10 +169,13 @@ class PipelineResult:
     failure_reason: str
     stage: str
     # The start reached (7, rad), its score and logit from the affordance model
-    # (NaN for the naive chooser), and which candidate it was (0: the best).
+    # (NaN for the naive and cvae choosers), its negative ELBO under the CVAE
+    # (chooser "cvae", nats; NaN otherwise), and which candidate it was (0: the
+    # best).
     q_start: list[float] | None = None
     score: float = float("nan")
     logit: float = float("nan")
+    nelbo: float = float("nan")
     candidate: int = -1
     # The model's score of the configuration the arm reached, read in the diagram
     # at the hand-over (AffordanceScorer; NaN without a model).
@@ -202,6 +212,13 @@ def _affordance(checkpoint: str):
     from w2s_drake.affordance.affordance_model import AffordanceModel
 
     return AffordanceModel(Path(checkpoint))
+
+
+@functools.lru_cache(maxsize=2)
+def _cvae(checkpoint: str):
+    from w2s_drake.baselines.cvae_model import CVAEModel
+
+    return CVAEModel(Path(checkpoint))
 
 
 def _candidates(config, view, sampler_starts, observation, model, result):
@@ -261,6 +278,7 @@ def run_pipeline_episode(
     video_path: str | None = None,
     model=None,
     policy=None,
+    cvae=None,
 ) -> PipelineResult:
     """Runs one deployed episode in ``scene`` (see the module docstring).
 
@@ -270,8 +288,9 @@ def run_pipeline_episode(
         seed: seeds the observation's noise, the sampler, the planner and the
             episode's sensor noise.
         video_path: film the episode (reach and skill) to this MP4.
-        model, policy: an AffordanceModel and skill policy to use instead of the
-            checkpoints the config names (tests, evaluation workers).
+        model, policy, cvae: an AffordanceModel, skill policy and CVAEModel to use
+            instead of the checkpoints the config names (tests, evaluation
+            workers).
     """
     config = config or PipelineConfig()
     if config.task != "grasp":
@@ -291,6 +310,8 @@ def run_pipeline_episode(
         raise ValueError(f"{config.skill} is a {policy.task} skill, not {config.task}")
     if config.chooser == "affordance" and model is None:
         model = _affordance(config.affordance)
+    if config.chooser == "cvae" and cvae is None:
+        cvae = _cvae(config.cvae)
     domain = StartDomain.load(Path(config.skill))
     q_initial = np.asarray(config.q_initial, float)
     stage = "observe"
@@ -323,14 +344,30 @@ def run_pipeline_episode(
 
         # 3. Choose the start.
         stage, t = "choose", time.perf_counter()
+        nelbos = []
         try:
-            starts, report = sampler.sample(rng, config.starts)
+            if config.chooser == "cvae":
+                choice = choose_cvae_starts(
+                    model=cvae,
+                    sampler=sampler,
+                    target_W=observation.target_W,
+                    obstacles_W=observation.obstacles_W,
+                    keep=config.starts,
+                    rng=rng,
+                    config=config.cvae_chooser,
+                )
+                result.sampling = choice.summary()
+                candidates = [(q, float("nan")) for q, _ in choice.starts]
+                nelbos = [nelbo for _, nelbo in choice.starts]
+            else:
+                starts, report = sampler.sample(rng, config.starts)
+                result.sampling = report.summary()
         except NoStartError as e:
             raise _StageError("choose", str(e)) from None
-        result.sampling = report.summary()
-        candidates = _candidates(
-            config, sampler.view, starts, observation, model, result
-        )
+        if config.chooser != "cvae":
+            candidates = _candidates(
+                config, sampler.view, starts, observation, model, result
+            )
         wall["choose"] = time.perf_counter() - t
 
         # 4. Reach the best start the planner can, in the known geometry.
@@ -356,6 +393,8 @@ def run_pipeline_episode(
                 "reach", "the planner reached none of the starts: " + "; ".join(reasons)
             )
         result.q_start, result.logit, result.candidate = list(map(float, q)), logit, i
+        if nelbos:
+            result.nelbo = nelbos[i]
         result.score = float(1 / (1 + np.exp(-logit))) if np.isfinite(logit) else logit
         summary = planned.to_json()
         summary.pop("path")

@@ -256,12 +256,17 @@ def test_the_registry_maps_a_name_to_a_start_chooser_and_config():
     assert not base.privileged_geometry and config.planner is not base.planner
     assert get_method("naive").pipeline_config(base).chooser == "naive"
     assert evaluate_cli.METHOD_NAMES == tuple(METHODS)
-    with pytest.raises(ValueError, match="'cvae': the generative baseline"):
-        parse_methods("naive,cvae")
+    cvae = get_method("cvae")
+    assert cvae.needs_cvae and not cvae.needs_affordance
+    assert cvae.pipeline_config(base).chooser == "cvae"
+    assert parse_methods("naive,cvae") == ["naive", "cvae"]
+    with pytest.raises(ValueError, match="'bc2-ee': BC2-EE"):
+        parse_methods("naive,bc2-ee")
     with pytest.raises(ValueError, match="unknown method 'best'"):
         get_method("best")
     assert parse_methods("naive, naive,affordance") == ["naive", "affordance"]
-    assert set(NOT_BUILT) >= {"cvae", "bc2-ee", "bc2-joint", "bc-ee", "bc-joint"}
+    assert set(NOT_BUILT) >= {"bc2-ee", "bc2-joint", "bc-ee", "bc-joint"}
+    assert "cvae" not in NOT_BUILT
 
 
 @pytest.mark.parametrize(

@@ -26,7 +26,9 @@ from w2s_drake.executor import ExecutorConfig, add_executor_arguments
 
 # evaluation/methods.METHODS' names (a copy: the parser imports no Drake; a test
 # keeps them equal).
-METHOD_NAMES = ("naive", "affordance", "affordance-privileged")
+METHOD_NAMES = ("naive", "cvae", "affordance", "affordance-privileged")
+# What --methods runs by default.
+DEFAULT_METHODS = ("naive", "affordance", "affordance-privileged")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -45,8 +47,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--task", default="grasp", help="grasp (place: not yet)")
     p.add_argument(
         "--methods",
-        default=",".join(METHOD_NAMES),
-        help="comma-separated registry names (evaluation/methods.py)",
+        default=",".join(DEFAULT_METHODS),
+        help="comma-separated registry names (evaluation/methods.py; default "
+        + ",".join(DEFAULT_METHODS)
+        + ")",
     )
     p.add_argument("--env-types", default="1-6", help="e.g. 1-6 or 3,6")
     p.add_argument("--seeds", default="0-5", help="e.g. 0-5 (means and stds over them)")
@@ -57,6 +61,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--split", default="test", help="object split (default test)")
     p.add_argument("--skill", default="", help="skill checkpoint directory")
     p.add_argument("--affordance", default="", help="affordance checkpoint directory")
+    p.add_argument("--cvae", default="", help="CVAE checkpoint directory (cvae)")
     p.add_argument("--out", default="", help="results directory")
     add_executor_arguments(p)
     p.add_argument(
@@ -110,6 +115,8 @@ def _evaluate(args: argparse.Namespace) -> int:
         pipeline.skill = args.skill
     if args.affordance:
         pipeline.affordance = args.affordance
+    if args.cvae:
+        pipeline.cvae = args.cvae
     config = EvaluationConfig(
         task=args.task,
         methods=parse_methods(args.methods),

@@ -22,6 +22,7 @@ VERBS = {
     "eval-skill": "w2s_drake.cli.eval_skill",
     "rollouts": "w2s_drake.cli.rollouts",
     "train-affordance": "w2s_drake.cli.train_affordance",
+    "train-baseline": "w2s_drake.cli.train_baseline",
     "run": "w2s_drake.cli.run",
     "eval-affordance": "w2s_drake.cli.eval_affordance",
     "evaluate": "w2s_drake.cli.evaluate",

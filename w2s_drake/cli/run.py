@@ -4,6 +4,7 @@ start, reach it, run the unchanged skill) in a cluttered scene.
     w2s run                        # grasp, env type 3, seed 0, the shipped models
     w2s run --env-type 6 --seed 2 --video out/run.mp4 --json
     w2s run --scene my_scene.yaml --method naive --privileged-geometry
+    w2s run --method cvae          # the generative baseline's start
 
 Exit status: 0 the episode succeeded, 1 it failed (the reason is printed), 2 bad
 input, 130 interrupted.
@@ -31,7 +32,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="one full pipeline episode in a cluttered scene (where to start + skill)",
         description=(
             "Observes the scene, chooses the start with the affordance model and the "
-            "start-configuration program (or --method naive: the sampler's start), "
+            "start-configuration program (or --method naive: the sampler's start; "
+            "--method cvae: the generative baseline's), "
             "plans the reach, runs the skill, and judges the episode "
             "(w2s_drake/pipeline.py)."
         ),
@@ -47,10 +49,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     # Your own target mesh in a generated scene: --target-mesh FILE and its options.
     add_mesh_arguments(p, roles=("target",))
     p.add_argument(
-        "--method", default="affordance", help="affordance (default) or naive"
+        "--method", default="affordance", help="affordance (default), naive or cvae"
     )
     p.add_argument("--skill", default="", help="skill checkpoint directory")
     p.add_argument("--affordance", default="", help="affordance checkpoint directory")
+    p.add_argument(
+        "--cvae", default="", help="CVAE checkpoint directory (--method cvae)"
+    )
     p.add_argument(
         "--privileged-geometry",
         action="store_true",
@@ -107,12 +112,19 @@ def run(args: argparse.Namespace) -> int:
         config.skill = args.skill
     if args.affordance:
         config.affordance = args.affordance
-    for what, path in (("skill", config.skill), ("affordance", config.affordance)):
-        if what == "affordance" and config.chooser != "affordance":
+    if args.cvae:
+        config.cvae = args.cvae
+    needed = {
+        "skill": (config.skill, "w2s train-skill"),
+        "affordance": (config.affordance, "w2s train-affordance"),
+        "cvae": (config.cvae, "w2s train-baseline --method cvae"),
+    }
+    for what, (path, train) in needed.items():
+        if what in ("affordance", "cvae") and config.chooser != what:
             continue
         if not (Path(path).expanduser() / "config.yaml").is_file():
             raise ValueError(
-                f"no {what} checkpoint at {path} (train one: w2s train-{what}; "
+                f"no {what} checkpoint at {path} (train one: {train}; "
                 "or --method naive)"
             )
     try:

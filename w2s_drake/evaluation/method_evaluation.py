@@ -62,7 +62,7 @@ RESULTS = "results.jsonl"
 SCENES = "scenes"
 DEFAULT_METHODS = ("naive", "affordance", "affordance-privileged")
 # Pipeline fields each method sets itself (methods.Method.pipeline_config).
-PER_METHOD = ("chooser", "privileged_geometry", "skill", "affordance")
+PER_METHOD = ("chooser", "privileged_geometry", "skill", "affordance", "cvae")
 KEY = re.compile(
     r"^(?P<method>[\w.-]+)/env(?P<env>\d+)/seed(?P<seed>\d+)/ep(?P<ep>\d+)$"
 )
@@ -92,6 +92,8 @@ class EvaluationConfig:
     # Set by the run: SHA-256 of the weights evaluated ("" for no affordance method).
     skill_weights_sha256: str = ""
     affordance_weights_sha256: str = ""
+    # ... and of the CVAE's ("" for no cvae method).
+    cvae_weights_sha256: str = ""
     # "module:function" taking an EvaluationItem and returning a result row (tests
     # substitute synthetic episodes).
     worker_fn: str = WORKER_FN
@@ -216,6 +218,7 @@ def method_item(
     pipeline = get_method(method).pipeline_config(config.pipeline)
     pipeline.skill = _absolute(pipeline.skill)
     pipeline.affordance = _absolute(pipeline.affordance)
+    pipeline.cvae = _absolute(pipeline.cvae)
     return EvaluationItem(
         method=method,
         env_type=env_type,
@@ -395,11 +398,26 @@ def check_models(config: EvaluationConfig) -> EvaluationConfig:
         if model.task not in (None, config.task):
             raise ValueError(f"{path}: is a {model.task} model, not {config.task}")
         affordance_sha = _sha256(path / ckpt.BEST_WEIGHTS)
+    cvae_sha = ""
+    if any(get_method(m).needs_cvae for m in config.methods):
+        from w2s_drake.baselines.cvae_model import CVAEModel
+
+        path = Path(pipeline.cvae).expanduser()
+        if not (path / ckpt.CONFIG).is_file():
+            raise ValueError(
+                f"no CVAE at {pipeline.cvae} for cvae (train one: w2s train-baseline "
+                "--method cvae)"
+            )
+        model = CVAEModel(path)
+        if model.task not in (None, config.task):
+            raise ValueError(f"{path}: is a {model.task} CVAE, not {config.task}")
+        cvae_sha = _sha256(path / ckpt.BEST_WEIGHTS)
     return dc.replace(
         config,
         pipeline=pipeline,
         skill_weights_sha256=_sha256(skill / ckpt.BEST_WEIGHTS),
         affordance_weights_sha256=affordance_sha,
+        cvae_weights_sha256=cvae_sha,
     )
 
 
@@ -414,16 +432,17 @@ def check_resumable(
     config: EvaluationConfig, old: EvaluationConfig
 ) -> EvaluationConfig:
     """Refuses a config whose results would not be comparable with those in the
-    directory; returns ``config`` keeping the old affordance digest where this run
-    needs none (so a later run with other weights is still refused)."""
+    directory; returns ``config`` keeping the old affordance and CVAE digests where
+    this run needs none (so a later run with other weights is still refused)."""
     diffs = [
         f"{name} {getattr(old, name)!r} -> {getattr(config, name)!r}"
         for name in ("task", "seed", "split", "skill_weights_sha256", "worker_fn")
         if getattr(old, name) != getattr(config, name)
     ]
-    new_aff, old_aff = config.affordance_weights_sha256, old.affordance_weights_sha256
-    if new_aff and old_aff and new_aff != old_aff:
-        diffs.append(f"affordance_weights_sha256 {old_aff!r} -> {new_aff!r}")
+    for name in ("affordance_weights_sha256", "cvae_weights_sha256"):
+        new_sha, old_sha = getattr(config, name), getattr(old, name)
+        if new_sha and old_sha and new_sha != old_sha:
+            diffs.append(f"{name} {old_sha!r} -> {new_sha!r}")
     old_shared, new_shared = _shared_pipeline(old), _shared_pipeline(config)
     diffs += [
         f"pipeline.{k} {old_shared[k]!r} -> {new_shared[k]!r}"
@@ -435,7 +454,12 @@ def check_resumable(
             f"{config.out} holds an evaluation with other settings ({'; '.join(diffs)})"
             ": use another --out or the same settings"
         )
-    return dc.replace(config, affordance_weights_sha256=new_aff or old_aff)
+    return dc.replace(
+        config,
+        affordance_weights_sha256=config.affordance_weights_sha256
+        or old.affordance_weights_sha256,
+        cvae_weights_sha256=config.cvae_weights_sha256 or old.cvae_weights_sha256,
+    )
 
 
 def read_run_config(out: Path) -> EvaluationConfig | None:

@@ -41,7 +41,11 @@ def _run_config(out: Path, methods: list[str]):
     if config is None:
         raise ValueError(f"{out}: no evaluation here (no run_config.yaml)")
     checked = check_models(dc.replace(config, out=str(out), methods=methods))
-    for name in ("skill_weights_sha256", "affordance_weights_sha256"):
+    for name in (
+        "skill_weights_sha256",
+        "affordance_weights_sha256",
+        "cvae_weights_sha256",
+    ):
         then, now = getattr(config, name), getattr(checked, name)
         if then and now and now != then:
             raise ValueError(

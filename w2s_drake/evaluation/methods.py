@@ -6,11 +6,11 @@ comparison says it should (shared/paper/ §4).
     method = METHODS["affordance-privileged"]
     config = method.pipeline_config(PipelineConfig(skill=..., affordance=...))
 
-A baseline that chooses a start its own way (the CVAE of issue 17) becomes a
-``chooser`` of the pipeline and one more entry here; an ablation is the affordance
-chooser with another checkpoint (``affordance``). The methods of issue 17 that are
-not built yet are listed in ``NOT_BUILT`` with what they need, so asking for one
-says so in one line instead of "unknown method".
+A baseline that chooses a start its own way (the CVAE of issue 17: chooser
+``cvae``) is a ``chooser`` of the pipeline and one more entry here; an ablation is
+the affordance chooser with another checkpoint (``affordance``). The methods of
+issue 17 that are not built yet are listed in ``NOT_BUILT`` with what they need, so
+asking for one says so in one line instead of "unknown method".
 """
 
 import copy
@@ -59,6 +59,11 @@ class Method:
         """Whether the method scores starts with an affordance model."""
         return self.chooser == "affordance"
 
+    @property
+    def needs_cvae(self) -> bool:
+        """Whether the method samples starts from the generative baseline's CVAE."""
+        return self.chooser == "cvae"
+
     def pipeline_config(self, base: PipelineConfig) -> PipelineConfig:
         """``base`` (the run's settings, unchanged) with this method's changes."""
         config = dc.replace(
@@ -83,6 +88,16 @@ METHODS = {
             "target) in the perceived geometry, reached by the planner, then the skill",
         ),
         Method(
+            name="cvae",
+            label="generative (CVAE start)",
+            chooser="cvae",
+            figures=("fig3_baselines",),
+            description="the generative baseline: starts sampled from a conditional "
+            "VAE over the rollouts' successful starts, conditioned on the scene "
+            "observation; those passing the sampler's checks in the perceived "
+            "geometry, likeliest first, reached by the planner, then the skill",
+        ),
+        Method(
             name="affordance",
             label="ours (perceived geometry)",
             chooser="affordance",
@@ -105,8 +120,6 @@ METHODS = {
 
 # Methods of issue 17 not built yet: name -> what they need.
 NOT_BUILT = {
-    "cvae": "the generative baseline (a CVAE over successful starts, issue 17) "
-    "is not trained yet (w2s train-baseline)",
     "bc2-ee": "BC2-EE (a policy reaching a start, then the skill) is not built yet",
     "bc2-joint": "BC2-joint is not built yet",
     "bc-ee": "end-to-end BC-EE needs cluttered demonstrations (issue 17); not built",

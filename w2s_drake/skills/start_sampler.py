@@ -298,6 +298,9 @@ class StartSampler:
         q = self.view.ik(X_WE)
         if q is None:
             return "unreachable (IK)", None
+        return self._check(q, ranges, looking_away)
+
+    def _check(self, q, ranges, looking_away) -> tuple[str, StartSample | None]:
         if not self._in_limits(q):
             return "near a joint limit", None
         if not self.view.collision_free(q):
@@ -314,6 +317,17 @@ class StartSampler:
         elif pixels < self.config.min_target_pixels:
             return "target occluded or too small", None
         return "", StartSample(q, d, angle, pixels, looking_away)
+
+    def check(
+        self, q: np.ndarray, *, looking_away: bool = False
+    ) -> tuple[str, StartSample | None]:
+        """The checks of a drawn start, on a configuration from elsewhere (the
+        generative baseline's): ("", the StartSample) if q passes them, else the
+        rejection reason and None."""
+        q = np.asarray(q, float).reshape(-1)
+        if q.shape != (7,) or not np.all(np.isfinite(q)):
+            raise ValueError(f"StartSampler.check: need 7 finite joint angles, got {q}")
+        return self._check(q, self._ranges(looking_away), looking_away)
 
     def sample(
         self, rng: np.random.Generator, n: int, *, looking_away: bool = False
