@@ -152,3 +152,23 @@ def test_perceived_boxes_inside_the_arm_at_its_initial_configuration_are_dropped
     cleared = _clear_of_robot(scene, panda.Q_HOME, PlannerConfig())
     assert [o.name for o in cleared.structure] == ["voxels_2"]
     assert cleared.obstacles == scene.obstacles and cleared.target == scene.target
+
+
+@pytest.mark.slow
+def test_the_cvae_chooser_hands_a_checked_start_to_the_planner():
+    """The generative baseline with the shipped CVAE: its start keeps the sampler's
+    margin from the true scene and carries its negative ELBO; a scene where none of
+    its samples passes the checks says so at choose."""
+    scene = clutter()
+    result = run_pipeline_episode(
+        scene=scene, config=PipelineConfig(chooser="cvae"), seed=0
+    )
+    assert result.stage not in ("observe", "know"), result.failure_reason
+    assert "CVAE starts kept" in result.sampling or "no CVAE start" in (
+        result.failure_reason
+    )
+    if result.stage != "choose":
+        q = np.array(result.q_start)
+        assert robot_env_distance(scene, q) >= 0.01
+        assert np.isfinite(result.nelbo) and np.isnan(result.score)
+        assert result.optimiser is None and result.plan["success"]

@@ -192,14 +192,16 @@ def test_every_method_gets_the_same_scene_seed_and_scene_file(tmp_path, affordan
     by_scene = {}
     for item in items:
         by_scene.setdefault((item.env_type, item.seed, item.episode), []).append(item)
-    assert len(by_scene) == 8 and all(len(v) == 3 for v in by_scene.values())
+    assert len(by_scene) == 8
+    assert all(len(v) == len(METHODS) for v in by_scene.values())
     for group in by_scene.values():
         assert len({(i.scene_seed, i.scenes_dir) for i in group}) == 1
         assert {i.method for i in group} == set(METHODS)
-        assert (
-            group[2].pipeline.privileged_geometry
-            and not group[1].pipeline.privileged_geometry
-        )
+        by_method = {i.method: i.pipeline for i in group}
+        assert by_method["affordance-privileged"].privileged_geometry
+        assert not by_method["affordance"].privileged_geometry
+        assert by_method["cvae"].chooser == "cvae"
+        assert Path(by_method["cvae"].cvae).is_absolute()
     assert len({i.scene_seed for i in items}) == 8
     # The scene seed does not depend on the grid.
     assert me.scene_seed(0, 3, 1, 1) == me.method_item(cfg, "naive", 3, 1, 1).scene_seed
@@ -240,7 +242,7 @@ def test_a_scene_is_generated_once_and_read_by_every_method(
         else:
             with pytest.raises(GenerationError, match="no valid scene after 3"):
                 me.episode_scene(item)
-    assert len(set(digests.values())) == 1 and len(digests) == 3
+    assert len(set(digests.values())) == 1 and len(digests) == len(METHODS)
     # Env type 3 generated once, env type 6 tried once (its reason kept, reread).
     assert sorted(e for e, _ in calls) == [3, 6]
     row = me.run_evaluation_item(items[-1])
