@@ -1,28 +1,70 @@
 """``w2s --help`` and argument errors come before any heavy import: building the
 parser imports neither torch nor Drake (each verb imports what it needs in its run),
-and the parser's copies of library constants are the library's."""
+nor does ``import w2s_drake`` (its public API loads on first use), and the parser's
+copies of library constants are the library's."""
 
 import subprocess
 import sys
+import time
+
+HEAVY = ("torch", "pydrake", "ray", "trimesh", "numpy")
 
 CHECK = (
     "import sys\n"
     "from w2s_drake.cli.main import build_parser\n"
     "build_parser()\n"
-    "heavy = ('torch', 'pydrake', 'ray', 'trimesh')\n"
+    f"heavy = {HEAVY!r}\n"
     "print(sorted(m for m in heavy if m in sys.modules))\n"
 )
 
+# `w2s --help` run as the console script runs it; prints what it imported after
+# argparse exits.
+HELP = (
+    "import atexit, sys\n"
+    f"heavy = {HEAVY!r}\n"
+    "atexit.register(lambda: print(sorted(m for m in heavy if m in sys.modules)))\n"
+    "from w2s_drake.cli.main import main\n"
+    "sys.exit(main(sys.argv[1:]))\n"
+)
+
+
+def _python(code: str, *args: str) -> tuple[subprocess.CompletedProcess, float]:
+    t0 = time.perf_counter()
+    out = subprocess.run(
+        [sys.executable, "-c", code, *args], capture_output=True, text=True
+    )
+    return out, time.perf_counter() - t0
+
 
 def test_building_the_parser_imports_no_heavy_module():
-    out = subprocess.run(
-        [sys.executable, "-c", CHECK], capture_output=True, text=True, check=True
+    out, _ = _python(CHECK)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
+
+
+def test_help_and_argument_errors_import_no_heavy_module():
+    # The wall times are printed (pytest -s), not asserted: this machine is shared.
+    for args, code in ((["--help"], 0), (["scene", "--help"], 0), (["scene", "-x"], 2)):
+        out, wall_s = _python(HELP, *args)
+        print(f"w2s {' '.join(args)}: {wall_s:.2f} s")
+        assert out.returncode == code, out.stderr
+        assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_importing_the_package_and_its_api_names_is_light():
+    code = (
+        "import sys, w2s_drake\n"
+        "assert 'generate_scene' in dir(w2s_drake)\n"
+        f"print(sorted(m for m in {HEAVY!r} if m in sys.modules))\n"
     )
+    out, _ = _python(code)
+    assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"
 
 
 def test_the_parsers_constants_are_the_librarys():
-    from w2s_drake.cli import plan, scene, train_skill
+    from w2s_drake.cli import plan, tasks, train_skill
+    from w2s_drake.datasets import episode
     from w2s_drake.learning.policy_network import PRESET_NAMES
     from w2s_drake.planning.planner_config import SMOOTHING
     from w2s_drake.robot.panda import FINGER_MAX
@@ -31,4 +73,4 @@ def test_the_parsers_constants_are_the_librarys():
     assert plan.SMOOTHING == SMOOTHING
     assert plan.MAX_FINGER_WIDTH == 2 * FINGER_MAX
     assert train_skill.PRESET_NAMES == PRESET_NAMES
-    assert scene.TASKS == TASKS
+    assert tasks.TASKS == TASKS == episode.TASKS

@@ -17,7 +17,7 @@ import argparse
 import json
 import sys
 
-from w2s_drake.datasets.episode import TASKS
+from w2s_drake.cli.tasks import TASKS
 from w2s_drake.executor import ExecutorConfig, add_executor_arguments
 
 

@@ -27,7 +27,7 @@ from w2s_drake.cli.mesh_options import (
     describe,
     user_object,
 )
-from w2s_drake.datasets.episode import TASKS
+from w2s_drake.cli.tasks import TASKS
 from w2s_drake.executor import ExecutorConfig, add_executor_arguments
 
 

@@ -12,7 +12,7 @@ with ``--resume`` (and, if wanted, more ``--epochs``) to continue. Exit status: 
 import argparse
 import json
 
-from w2s_drake.datasets.episode import TASKS
+from w2s_drake.cli.tasks import TASKS
 
 # learning.policy_network.PRESET_NAMES (torch is imported only to train; a test
 # keeps the two equal).
