@@ -78,3 +78,32 @@ def test_render_shows_the_target(generator_config):
     # The target is near the image centre (the camera looks at it).
     rows, cols = np.nonzero(green)
     assert abs(rows.mean() - 120) < 60 and abs(cols.mean() - 160) < 80
+
+
+def test_verbose_counts_the_rejections_and_a_raising_oracle_is_one_line(
+    decomposition, capsys, monkeypatch
+):
+    from w2s_drake.oracles import oracle_episode
+    from w2s_drake.scenes.generator import OracleVerdict
+
+    verdicts = iter([OracleVerdict(False, "no reachable start")] * 2 + [True])
+    monkeypatch.setattr(
+        oracle_episode, "scene_oracle", lambda task: lambda s: next(verdicts)
+    )
+    argv = _args(decomposition, "--env-type", "1", "--oracle", "--verbose")
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    reason = "the oracle failed in the scene: no reachable start"
+    assert f"attempt 1: rejected: {reason}" in err
+    assert "rejected attempts: 2" in err
+    assert f"     2  {reason}" in err
+
+    def broken(scene):
+        raise RuntimeError("annotation cache unreadable")
+
+    monkeypatch.setattr(oracle_episode, "scene_oracle", lambda task: broken)
+    assert main(argv) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[0].startswith("w2s scene: error: env type 1, seed 0, task grasp, ")
+    assert "the oracle hook broken raised RuntimeError: annotation cache" in err[0]
+    assert "Traceback" not in "\n".join(err)

@@ -13,6 +13,7 @@ from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.generator import (
     OBSTACLE_COUNTS,
     GenerationError,
+    OracleHookError,
     OracleVerdict,
     generate_scene,
 )
@@ -117,6 +118,44 @@ def test_an_oracle_verdict_says_why_and_rejections_are_counted(generator_config)
             config=config,
             oracle=lambda s: OracleVerdict(False, "no grasp at all"),
         )
+
+
+def test_every_rejected_attempt_is_reported_and_all_reasons_are_named(
+    generator_config,
+):
+    seen = []
+    config = dc.replace(generator_config, max_attempts=3)
+    reasons = ["no grasp at all", "no reachable start", "no room to lift"]
+    verdicts = iter(OracleVerdict(False, why) for why in reasons)
+    with pytest.raises(GenerationError) as raised:
+        generate_scene(
+            env_type=1,
+            seed=0,
+            config=config,
+            oracle=lambda s: next(verdicts),
+            on_rejection=lambda attempt, why: seen.append((attempt, why)),
+        )
+    assert [a for a, _ in seen] == [0, 1, 2]
+    assert [why for _, why in seen] == [
+        f"the oracle failed in the scene: {why}" for why in reasons
+    ]
+    for why in reasons:  # all of them, not only the three most frequent
+        assert f"{why} (1x)" in str(raised.value)
+
+
+def test_an_oracle_hook_that_raises_is_reported_as_such(generator_config):
+    def broken_oracle(scene):
+        raise KeyError("grasp cache")
+
+    with pytest.raises(OracleHookError) as raised:
+        generate_scene(
+            env_type=1, seed=0, config=generator_config, oracle=broken_oracle
+        )
+    message = str(raised.value)
+    assert "attempt 0: the oracle hook broken_oracle raised KeyError" in message
+    assert "\n" not in message
+    assert isinstance(raised.value.__cause__, KeyError)
+    assert not isinstance(raised.value, GenerationError)  # not a skippable seed
 
 
 def test_impossible_placement_gives_up_with_a_clear_message(generator_config):

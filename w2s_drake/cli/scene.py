@@ -12,6 +12,7 @@ Examples::
 from __future__ import annotations
 
 import argparse
+import collections
 import json
 import sys
 import time
@@ -23,9 +24,8 @@ from w2s_drake.cli.mesh_options import (
     describe,
     user_object,
 )
-
-# scenes.spec.TASKS (the parser is built without Drake; a test keeps them equal).
-TASKS = ("grasp", "place")
+from w2s_drake.cli.tasks import TASKS
+from w2s_drake.fileio import one_line
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -77,6 +77,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         action="store_true",
         help="decompose every library instance of --split now (warms the cache)",
     )
+    p.add_argument(
+        "--verbose",
+        action="store_true",
+        help="print each rejected attempt and a count of the rejection reasons",
+    )
     p.add_argument("--json", action="store_true", help="JSON summary on the last line")
     p.set_defaults(func=run)
 
@@ -87,7 +92,11 @@ def run(args: argparse.Namespace) -> int:
 
     # Imports here keep `w2s --help` fast.
     from w2s_drake.scenes.decomposition import DecompositionConfig
-    from w2s_drake.scenes.generator import GeneratorConfig, generate_scene
+    from w2s_drake.scenes.generator import (
+        GeneratorConfig,
+        OracleHookError,
+        generate_scene,
+    )
 
     apply_decomposition_timeout(args)
     decomposition = DecompositionConfig(cache_dir=args.cache_dir)
@@ -127,13 +136,24 @@ def run(args: argparse.Namespace) -> int:
             from w2s_drake.oracles.oracle_episode import scene_oracle
 
             oracle = scene_oracle(args.task)
-        scene = generate_scene(
-            env_type=args.env_type,
-            seed=args.seed,
-            task=args.task,
-            config=config,
-            oracle=oracle,
-        )
+        rejections: collections.Counter[str] = collections.Counter()
+        try:
+            scene = generate_scene(
+                env_type=args.env_type,
+                seed=args.seed,
+                task=args.task,
+                config=config,
+                oracle=oracle,
+                rejections=rejections,
+                on_rejection=_say_rejected if args.verbose else None,
+            )
+        except OracleHookError as e:
+            # A fault of the oracle, not of the scene: one line, no traceback.
+            print(f"w2s scene: error: {one_line(e)}", file=sys.stderr)
+            return 1
+        finally:
+            if args.verbose:
+                _say_rejections(rejections)
     summary: dict[str, object] = dict(
         env_type=scene.env_type,
         seed=scene.seed,
@@ -175,6 +195,18 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary, sort_keys=True))
     return code
+
+
+def _say_rejected(attempt: int, reason: str) -> None:
+    print(f"attempt {attempt}: rejected: {reason}", file=sys.stderr)
+
+
+def _say_rejections(rejections: collections.Counter[str]) -> None:
+    """The count of each rejection reason, most frequent first (stderr)."""
+    total = sum(rejections.values())
+    print(f"rejected attempts: {total}", file=sys.stderr)
+    for reason, count in rejections.most_common():
+        print(f"{count:6d}  {reason}", file=sys.stderr)
 
 
 def _user_meshes(args: argparse.Namespace, decomposition) -> dict:

@@ -79,6 +79,11 @@ class GenerationError(sp.SceneSpecError):
     """No valid scene after the allowed number of attempts."""
 
 
+class OracleHookError(RuntimeError):
+    """The oracle hook raised: a fault of the hook, not a rejection of the scene
+    (so not a GenerationError, which callers that skip unlucky seeds catch)."""
+
+
 class _RejectedError(Exception):
     """One attempt failed; the message says why."""
 
@@ -149,6 +154,7 @@ def generate_scene(
     config: GeneratorConfig | None = None,
     oracle: Oracle | None = None,
     rejections: collections.Counter[str] | None = None,
+    on_rejection: Callable[[int, str], None] | None = None,
 ) -> sp.SceneSpec:
     """Generates a valid scene of ``env_type`` (see the module docstring).
 
@@ -160,11 +166,22 @@ def generate_scene(
         oracle: Optional; a scene is kept only if ``oracle(scene)`` is truthy.
         rejections: Optional; counts the reasons of this call's rejected attempts
             (the attempts made are their total plus one on success).
+        on_rejection: Optional; called as ``on_rejection(attempt, reason)`` for
+            every rejected attempt (0-based), as it happens.
 
     Raises:
         SceneSpecError: an unknown env type or task.
         MeshError: a user mesh (config.target_mesh, ...) is unusable, naming it.
-        GenerationError: no valid scene after ``config.max_attempts`` attempts.
+        GenerationError: no valid scene after ``config.max_attempts`` attempts
+            (naming every reason, most frequent first, with its count).
+        OracleHookError: the oracle hook raised; the attempt and the hook's
+            exception named in one line (the exception is its ``__cause__``).
+
+    Example::
+
+        reasons = collections.Counter()
+        scene = generate_scene(env_type=2, seed=7, rejections=reasons)
+        print(scene.obstacles, reasons.most_common())
     """
     config = config or GeneratorConfig()
     if env_type not in sp.ENV_TYPES:
@@ -185,27 +202,42 @@ def generate_scene(
         rejections if rejections is not None else collections.Counter()
     )
     reasons.clear()
-    for _ in range(config.max_attempts):
+    where = f"env type {env_type}, seed {seed}, task {task}"
+    for attempt in range(config.max_attempts):
         try:
             scene = _attempt(env_type, seed, task, config, rng)
             if oracle is not None:
-                verdict = oracle(scene)
-                if not verdict:
-                    why = getattr(verdict, "reason", "")
-                    raise _RejectedError(
-                        "the oracle failed in the scene" + (f": {why}" if why else "")
-                    )
+                _ask_oracle(oracle, scene, f"{where}, attempt {attempt}")
             return scene
         except _RejectedError as e:
-            reasons[str(e)] += 1
+            reason = str(e)
         except DecompositionError as e:
             # Only library meshes get here: draw others.
-            reasons[f"a library mesh was rejected ({e})"] += 1
-    listed = "; ".join(f"{why} ({n}x)" for why, n in reasons.most_common(3))
+            reason = f"a library mesh was rejected ({e})"
+        reasons[reason] += 1
+        if on_rejection is not None:
+            on_rejection(attempt, reason)
+    listed = "; ".join(f"{why} ({n}x)" for why, n in reasons.most_common())
     raise GenerationError(
-        f"env type {env_type}, seed {seed}, task {task}: no valid scene after "
-        f"{config.max_attempts} attempts: {listed}"
+        f"{where}: no valid scene after {config.max_attempts} attempts: {listed}"
     )
+
+
+def _ask_oracle(oracle: Oracle, scene: sp.SceneSpec, where: str) -> None:
+    """Rejects the scene (_RejectedError) unless the oracle completes it; an oracle
+    that raises is the hook's failure, not the scene's: OracleHookError."""
+    try:
+        verdict = oracle(scene)
+    except Exception as e:  # any exception of the user's hook is reported as such
+        name = getattr(oracle, "__name__", type(oracle).__name__)
+        raise OracleHookError(
+            f"{where}: the oracle hook {name} raised {type(e).__name__}: {e}"
+        ) from e
+    if not verdict:
+        why = getattr(verdict, "reason", "")
+        raise _RejectedError(
+            "the oracle failed in the scene" + (f": {why}" if why else "")
+        )
 
 
 @dc.dataclass
