@@ -33,6 +33,7 @@ from w2s_drake.oracles.grasp_validation import (
     iter_valid_grasps,
     validate_grasp_in_station,
 )
+from w2s_drake.oracles.oracle_start import OracleStart
 from w2s_drake.oracles.scene_grasps import (
     MIN_RISE,
     ArmClearance,
@@ -153,14 +154,15 @@ def _approach_start(rng, robot, model, X_WG, p_WT, diff_ik, config):
     return None
 
 
-def grasp_oracle_completes(
+def grasp_oracle_start(
     scene: sp.SceneSpec,
     config: RolloutConfig | None = None,
     check: SceneCheckConfig | None = None,
-) -> OracleVerdict:
+) -> OracleStart:
     """Whether the grasp oracle grasps and lifts the scene's target without any
-    collision; the scene generator's oracle hook
-    (``generate_scene(oracle=grasp_oracle_completes)``). The oracle ignores
+    collision, and if so from which grasp and start: the work of
+    grasp_oracle_completes (the scene generator's oracle hook,
+    ``generate_scene(oracle=grasp_oracle_completes)``). The oracle ignores
     obstacles, so a scene it completes is one a converged skill can.
 
     Every annotated grasp whose approach comes through the structure's open side
@@ -169,7 +171,8 @@ def grasp_oracle_completes(
     looked for behind its pre-grasp (start_pose.approach_start_pose, on a hand path
     clear of the scene), the grasp is validated in physics (reach, close, lift,
     shake, on the target and its support alone), and the oracle is run from the
-    start in the whole scene. The verdict is truthy iff a run succeeded; otherwise
+    start in the whole scene. The result's verdict is truthy iff a run succeeded
+    (then it carries that run's grasp, start and waypoints); otherwise
     its reason names the step that failed: no grasp at all, no grasp through the
     open side, no reachable start, none survived physics validation, or the oracle
     run failed (and why).
@@ -191,23 +194,29 @@ def grasp_oracle_completes(
         source = f"mesh_{mesh_hash(mesh)[:16]}"
     grasps = load_or_sample_grasps(mesh=mesh, source=source, cache_root=cache)
     if not grasps:
-        return OracleVerdict(False, "no grasp at all (no antipodal grasp fits)")
+        return OracleStart(
+            OracleVerdict(False, "no grasp at all (no antipodal grasp fits)")
+        )
     X_WO = scene.target.X_WO.GetDeterministicValue()
     points_W = scene_surface_points(scene, decomposition)
     target_points_O = target_surface_points(mesh)
     room = headroom((X_WO @ target_points_O.T).T, points_W)
     if room < MIN_RISE:
-        return OracleVerdict(
-            False, f"no room to lift the target ({room * 100:.1f} cm above it)"
+        return OracleStart(
+            OracleVerdict(
+                False, f"no room to lift the target ({room * 100:.1f} cm above it)"
+            )
         )
     candidates = scene_grasp_candidates(
         grasps, X_WO, points_W, target_points_O, pregrasp=PREGRASP
     )
     if not candidates:
-        return OracleVerdict(
-            False,
-            f"no grasp through the open side (none of {len(grasps)} leaves the open"
-            " hand clear of the scene)",
+        return OracleStart(
+            OracleVerdict(
+                False,
+                f"no grasp through the open side (none of {len(grasps)} leaves the open"
+                " hand clear of the scene)",
+            )
         )
     robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
     p_WCom = X_WO @ mesh.center_mass
@@ -266,25 +275,50 @@ def grasp_oracle_completes(
             timings={},
         )
         if record.success and not record.collision:
-            return OracleVerdict(True)
+            return OracleStart(
+                OracleVerdict(True),
+                scene=scene,
+                q0=q0,
+                X_WG=X_WG,
+                width=grasp.width,
+                waypoints=grasp_waypoints(X_WG, PREGRASP),
+                object_source=source,
+            )
         failures[record.failure_reason] += 1
         if sum(failures.values()) >= check.max_oracle_runs:
             break
     if failures:
         runs = sum(failures.values())
         why = failures.most_common(1)[0][0]
-        return OracleVerdict(False, f"the oracle run failed ({runs}x): {why}")
+        return OracleStart(
+            OracleVerdict(False, f"the oracle run failed ({runs}x): {why}")
+        )
     if with_start:
-        return OracleVerdict(
-            False,
-            f"none of {with_start} open-side grasps with a start survived physics"
-            " validation",
+        return OracleStart(
+            OracleVerdict(
+                False,
+                f"none of {with_start} open-side grasps with a start survived physics"
+                " validation",
+            )
         )
     why = start_failures.most_common(1)[0][0] if start_failures else "none tried"
-    return OracleVerdict(
-        False,
-        f"no reachable start behind any open-side grasp (mostly: {why})",
+    return OracleStart(
+        OracleVerdict(
+            False,
+            f"no reachable start behind any open-side grasp (mostly: {why})",
+        )
     )
+
+
+def grasp_oracle_completes(
+    scene: sp.SceneSpec,
+    config: RolloutConfig | None = None,
+    check: SceneCheckConfig | None = None,
+) -> OracleVerdict:
+    """The scene generator's oracle hook for grasp scenes
+    (``generate_scene(oracle=grasp_oracle_completes)``): grasp_oracle_start's
+    verdict."""
+    return grasp_oracle_start(scene, config, check).verdict
 
 
 def run_grasp_oracle_episode(

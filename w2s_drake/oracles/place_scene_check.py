@@ -69,6 +69,7 @@ from w2s_drake.oracles.grasp_validation import (
     GraspValidityCache,
     validate_grasp_in_station,
 )
+from w2s_drake.oracles.oracle_start import HeldInHand, OracleStart
 from w2s_drake.oracles.place_episode import (
     HELD_GRASP_TILT,
     clear_width,
@@ -335,15 +336,15 @@ def arm_touches_held(scene, q0, held) -> bool:
     return bool(find_interpenetrations(robot.plant(), plant_context, tolerance=2e-3))
 
 
-def place_oracle_completes(
+def place_oracle_start(
     scene: sp.SceneSpec,
     config: RolloutConfig | None = None,
     check: SceneCheckConfig | None = None,
-) -> OracleVerdict:
+) -> OracleStart:
     """Whether the place oracle, holding the scene's held object, puts it into the
-    container without any collision; the scene generator's oracle hook for place
-    scenes (``generate_scene(task="place", oracle=place_oracle_completes)``). The
-    steps, and the reasons a verdict gives, are the module docstring's."""
+    container without any collision, and if so from which start (with the held
+    object in the hand there): the work of place_oracle_completes. The steps, and
+    the reasons a verdict gives, are the module docstring's."""
     if scene.task != "place" or scene.container is None:
         raise ValueError(
             f"place_oracle_completes needs a place scene with a container, got "
@@ -356,19 +357,26 @@ def place_oracle_completes(
     decomposition = DecompositionConfig()
     held, source, widths = held_objects(scene, decomposition)
     if not held:
-        return OracleVerdict(False, "no grasp of the held object from above")
+        return OracleStart(
+            OracleVerdict(False, "no grasp of the held object from above")
+        )
     try:
         geometry = container_geometry(target_mesh(scene.container))
     except sp.SceneSpecError as e:
-        return OracleVerdict(False, f"the container has no usable cavity ({e})")
+        return OracleStart(
+            OracleVerdict(False, f"the container has no usable cavity ({e})")
+        )
     place = Place(scene.container.X_WO.GetDeterministicValue(), geometry)
     points = scene_surface_points(scene, decomposition)
     candidates = release_candidates(points, place, held)
     if not candidates:
-        return OracleVerdict(
-            False,
-            "no release pose through the open side (no hand orientation leaves the "
-            f"hand and the held object clear of the scene, {len(held)} held grasps)",
+        return OracleStart(
+            OracleVerdict(
+                False,
+                "no release pose through the open side (no hand orientation leaves "
+                "the hand and the held object clear of the scene, "
+                f"{len(held)} held grasps)",
+            )
         )
     away = held_away(scene)
     robot, model = MakeRobotDiagram(scene=away, static_objects=True)
@@ -421,21 +429,47 @@ def place_oracle_completes(
             held_points=grip.points_O,
         )
         if record.success and not record.collision:
-            return OracleVerdict(True)
+            return OracleStart(
+                OracleVerdict(True),
+                scene=run_scene,
+                q0=q0,
+                waypoints=list(waypoints),
+                object_source=source,
+                held=HeldInHand(
+                    width=grip.width, points_O=grip.points_O, geometry=geometry
+                ),
+            )
         failures[record.failure_reason] += 1
         if sum(failures.values()) >= check.max_oracle_runs:
             break
     if failures:
         runs = sum(failures.values())
         why = failures.most_common(1)[0][0]
-        return OracleVerdict(False, f"the oracle run failed ({runs}x): {why}")
+        return OracleStart(
+            OracleVerdict(False, f"the oracle run failed ({runs}x): {why}")
+        )
     if with_start:
-        return OracleVerdict(
-            False,
-            f"none of {with_start} held grasps with a start survived physics"
-            " validation",
+        return OracleStart(
+            OracleVerdict(
+                False,
+                f"none of {with_start} held grasps with a start survived physics"
+                " validation",
+            )
         )
     why = start_failures.most_common(1)[0][0] if start_failures else "none tried"
-    return OracleVerdict(
-        False, f"no reachable start behind any release pose (mostly: {why})"
+    return OracleStart(
+        OracleVerdict(
+            False, f"no reachable start behind any release pose (mostly: {why})"
+        )
     )
+
+
+def place_oracle_completes(
+    scene: sp.SceneSpec,
+    config: RolloutConfig | None = None,
+    check: SceneCheckConfig | None = None,
+) -> OracleVerdict:
+    """The scene generator's oracle hook for place scenes
+    (``generate_scene(task="place", oracle=place_oracle_completes)``):
+    place_oracle_start's verdict."""
+    return place_oracle_start(scene, config, check).verdict
