@@ -27,8 +27,13 @@ LAYERS = [
     {"optimisation", "baselines"},
     {"pipeline"},
     {"evaluation"},
+    {"api"},
     {"cli"},
 ]
+# The one import that points up: the package root re-exports the public API lazily,
+# inside its module __getattr__ (PEP 562), so importing the package imports nothing
+# heavy; test_the_lazy_reexport_is_the_only_upward_edge keeps it inside a function.
+LAZY = {"w2s_drake": {"w2s_drake.api"}}
 
 
 def module_name(path: Path) -> str:
@@ -98,7 +103,25 @@ def cycle(graph: dict[str, set[str]]) -> list[str] | None:
 def graph() -> dict[str, set[str]]:
     modules = all_modules()
     names = set(modules)
-    return {m: imports_of(p, names) - {m} for m, p in modules.items()}
+    return {
+        m: imports_of(p, names) - {m} - LAZY.get(m, set()) for m, p in modules.items()
+    }
+
+
+def test_the_lazy_reexport_is_the_only_upward_edge():
+    root = PACKAGE / "__init__.py"
+    module_level = set()
+    for node in ast.parse(root.read_text()).body:  # top-level statements only
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            module_level |= imports_of_node(node)
+    assert not module_level & LAZY["w2s_drake"]
+    assert imports_of(root, set(all_modules())) == LAZY["w2s_drake"]
+
+
+def imports_of_node(node) -> set[str]:
+    if isinstance(node, ast.Import):
+        return {a.name for a in node.names}
+    return {f"{node.module}.{a.name}" for a in node.names} | {node.module or ""}
 
 
 def test_every_package_has_a_layer(graph):

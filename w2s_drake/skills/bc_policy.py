@@ -112,21 +112,31 @@ class BCSkillPolicy:
 
 
 def check_policy(
-    checkpoint_dir: Path, *, task: str, weights: str = "best"
+    checkpoint_dir: Path,
+    *,
+    task: str | None,
+    weights: str = "best",
+    gripper_logit_offset: float | None = None,
 ) -> BCSkillPolicy:
-    """Loads the checkpoint as a policy and checks it can act as a ``task`` skill.
+    """Loads the checkpoint as a policy and checks it can act as a ``task`` skill
+    (None: as the skill its config.yaml names).
 
     Checks what BCSkillPolicy loads (config.yaml, normalisation.json, the weights
     against the network config.yaml describes, gripper.json), that the checkpoint is
     a ``task`` skill, and that one step on an empty cloud gives a finite action and
-    logit. Evaluators call it before running any episode, so a broken checkpoint is
-    never measured as a 0 % skill.
+    logit (``gripper_logit_offset`` as BCSkillPolicy's). Evaluators call it before
+    running any episode, so a broken checkpoint is never measured as a 0 % skill.
 
     Raises:
         CheckpointError: one line naming the file or the setting that is wrong.
     """
-    policy = BCSkillPolicy(Path(checkpoint_dir), weights=weights, num_threads=None)
-    if policy.task != task:
+    policy = BCSkillPolicy(
+        Path(checkpoint_dir),
+        weights=weights,
+        num_threads=None,
+        gripper_logit_offset=gripper_logit_offset,
+    )
+    if task is not None and policy.task != task:
         raise ckpt.CheckpointError(
             f"{checkpoint_dir}: is a {policy.task} skill (config.yaml task), not {task}"
         )

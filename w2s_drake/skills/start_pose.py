@@ -80,7 +80,14 @@ def approach_start_pose(
 
 def camera_sees(X_WE: RigidTransform, p_WT: np.ndarray, fraction=VIEW_FRACTION):
     """True if point p_WT is in front of the wrist camera of a TCP at X_WE, beyond
-    its near depth, and within the central ``fraction`` of its image."""
+    its near depth, and within the central ``fraction`` of its image.
+
+    A field-of-view test on a pose, before any IK: nothing occludes here. The
+    oracles use it to pre-filter start poses cheaply (their episodes' success is
+    then judged in physics); where occlusion matters, the label image rendered
+    from the configuration counts the visible target pixels
+    (KinematicView.target_pixels, as the start sampler checks every start;
+    w2s_drake.api.target_visibility)."""
     camera = StationConfig().wrist_camera
     p_CT = (X_WE @ X_TcpCamera).inverse() @ np.asarray(p_WT, float)
     if p_CT[2] < camera.z_near:
