@@ -6,44 +6,39 @@ Run: ``python scripts/choose_start.py [ENV_TYPE [SEED]]``
 """
 
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from w2s_drake.affordance.affordance_model import AffordanceModel
-from w2s_drake.optimisation.start_configuration import SolveStartConfiguration
-from w2s_drake.oracles.grasp_episode import grasp_oracle_completes
-from w2s_drake.scenes.generator import GeneratorConfig, generate_scene
-from w2s_drake.skills.scene_observation import observe_scene
-from w2s_drake.skills.start_sampler import StartDomain, StartSampler
+import w2s_drake as w2s
 
-ROOT = Path(__file__).resolve().parents[1]
+SKILL = w2s.MODELS_DIR / "skills" / "grasp_cpu"
+AFFORDANCE = w2s.MODELS_DIR / "affordance" / "grasp_cpu"
 
 
 def main(env_type: int = 3, seed: int = 0) -> None:
     # 1. A scene the oracle can complete (test objects), and the shipped models.
-    scene = generate_scene(
+    scene = w2s.generate_scene(
         env_type=env_type,
         seed=seed,
-        config=GeneratorConfig(split="test"),
-        oracle=grasp_oracle_completes,
+        config=w2s.GeneratorConfig(split="test"),
+        oracle=True,
     )
-    skill = ROOT / "models/skills/grasp_cpu"
-    model = AffordanceModel(ROOT / "models/affordance/grasp_cpu")
+    model = w2s.AffordanceModel(AFFORDANCE)
 
     # 2. Observe the scene (three wrist views) and encode it once.
-    sampler = StartSampler(scene=scene, domain=StartDomain.load(skill))
-    observation = observe_scene(sampler.view, seed=seed)
+    sampler = w2s.StartSampler(scene=scene, domain=w2s.StartDomain.load(SKILL))
+    observation = w2s.observe_scene(sampler.view, seed=seed)
     encoding = model.encode(observation.target_W, observation.obstacles_W)
 
     # 3. Three starts from the sampler, then the program from all three at once.
     starts, report = sampler.sample(np.random.default_rng(seed), 3)
     print("sampler:", report.summary())
-    result = SolveStartConfiguration(
+    result = w2s.SolveStartConfiguration(
         view=sampler.view, model=model, encoding=encoding, initial=[s.q for s in starts]
     )
 
-    # 4. What each start became, and the one chosen.
+    # 4. What each start became, and the one chosen (and how much of the target
+    # its wrist camera sees, occlusion included).
     for k, s in enumerate(result.starts):
         print(f"start {k}: score {s['score']:.3f}, feasible {s['feasible']}")
     print(
@@ -51,7 +46,9 @@ def main(env_type: int = 3, seed: int = 0) -> None:
         f"evaluations, {result.time_s:.2f} s"
     )
     if result.success:
+        seen = w2s.target_visibility(sampler.view, result.q)
         print(f"chosen: score {result.score:.3f}, q = {np.round(result.q, 3)}")
+        print(f"the wrist camera sees {seen.pixels} target pixels from it")
     else:
         print("no start:", result.reason)
 

@@ -9,18 +9,18 @@ import json
 import sys
 from pathlib import Path
 
-from w2s_drake.pipeline import load_scenario, run_pipeline_episode, scenario_scene
+import w2s_drake as w2s
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def main(scenario_file: str, video: str) -> None:
     # 1. The scenario (Drake's yaml_load_typed) and its scene.
-    scenario = load_scenario(scenario_file)
-    scene = scenario_scene(scenario)
+    scenario = w2s.load_scenario(scenario_file)
+    scene = w2s.scenario_scene(scenario)
 
     # 2. The episode, filmed by the station's offscreen scene camera.
-    result = run_pipeline_episode(
+    result = w2s.run_pipeline_episode(
         scene=scene,
         config=scenario.pipeline,
         seed=scenario.episode_seed,

@@ -10,26 +10,23 @@ from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
-from w2s_drake.fileio import load_yaml_typed
-from w2s_drake.robot import panda
-from w2s_drake.scenes import spec as sp
-from w2s_drake.station.station import MakeStation, StationConfig
+import w2s_drake as w2s
 
 SCENARIO = Path(__file__).resolve().parents[1] / "diagrams" / "station.yaml"
 
 
 def main() -> None:
     # 1. A scene: a box to grasp and a can beside it, on the table (world z = 0).
-    scene = sp.SceneSpec(
-        target=sp.SceneObject(
+    scene = w2s.SceneSpec(
+        target=w2s.SceneObject(
             name="target",
-            shape=sp.Box(size=[0.05, 0.05, 0.1]),
+            shape=w2s.Box(size=[0.05, 0.05, 0.1]),
             X_WO=Transform(RigidTransform([0.5, 0.0, 0.05])),
         ),
         obstacles=[
-            sp.SceneObject(
+            w2s.SceneObject(
                 name="can",
-                shape=sp.Cylinder(radius=0.035, length=0.12),
+                shape=w2s.Cylinder(radius=0.035, length=0.12),
                 X_WO=Transform(RigidTransform([0.5, 0.15, 0.06])),
             )
         ],
@@ -37,13 +34,12 @@ def main() -> None:
 
     # 2. The station: plant, PD-controlled arm, gripper, wrist camera, perception,
     # its settings read from a scenario file with Drake's yaml_load_typed.
-    config = load_yaml_typed(StationConfig, path=SCENARIO)
-    station = MakeStation(scene=scene, config=config)
+    station = w2s.build_station(scene, SCENARIO)
     context = station.diagram.CreateDefaultContext()
     station.set_default_state(context)
 
     # 3. Command a joint configuration a little off the home pose, gripper open.
-    q_goal = panda.Q_HOME + np.array([0.2, 0.1, 0.0, 0.1, 0.0, -0.1, 0.0])
+    q_goal = w2s.Q_HOME + np.array([0.2, 0.1, 0.0, 0.1, 0.0, -0.1, 0.0])
     station.diagram.GetInputPort("panda_q_desired").FixValue(context, q_goal)
     station.diagram.GetInputPort("panda_v_desired").FixValue(context, np.zeros(7))
     station.diagram.GetInputPort("gripper_width_desired").FixValue(context, [0.08])
