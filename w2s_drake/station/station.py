@@ -122,15 +122,16 @@ def action_video_camera(
     p_WTarget,
     *,
     name: str = "video",
-    distance: float = 1.0,
+    distance: float = 0.55,
     side: str = "front",
     **kw,
 ) -> CameraConfig:
     """A scene camera framed on the action around a target at p_WTarget: from the
     front and the robot's right of the target, 25 degrees up, ``distance`` m away,
-    aimed 15 cm above it (the hand's approach and the lift stay in the frame); at
-    45 degrees of vertical field of view a 10 cm object fills about an eighth of the
-    frame's height.
+    aimed 15 cm above it (the hand 30 cm above the target and 15 cm to any side,
+    and the lift, stay in the frame); at 45 degrees of vertical field of view a
+    10 cm object fills about a sixth of the frame's height (an eighth from the
+    robot's side; a tenth from 1 m, the earlier default).
 
     ``side="robot"`` films from the robot's side of the target instead (70 degrees
     to its right, 40 degrees up): walls, shelves and cubbies open towards the robot,
