@@ -1,6 +1,8 @@
 """The deployed pipeline: each stage's failure is a reason in the result, and a
 naive and an optimised start each run end to end (reach, then the skill)."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
@@ -172,3 +174,16 @@ def test_the_cvae_chooser_hands_a_checked_start_to_the_planner():
         assert robot_env_distance(scene, q) >= 0.01
         assert np.isfinite(result.nelbo) and np.isnan(result.score)
         assert result.optimiser is None and result.plan["success"]
+
+
+def test_the_shipped_models_are_found_from_any_working_directory(tmp_path, monkeypatch):
+    from w2s_drake import MODELS_DIR, shipped_path
+
+    monkeypatch.chdir(tmp_path)
+    config = PipelineConfig().with_shipped_paths()
+    assert Path(config.skill) == MODELS_DIR / "skills" / "grasp_cpu"
+    assert (Path(config.affordance) / "config.yaml").is_file()
+    # A path that exists where it is given wins; one that exists nowhere stays.
+    (tmp_path / "models" / "skills" / "grasp_cpu").mkdir(parents=True)
+    assert shipped_path("models/skills/grasp_cpu") == "models/skills/grasp_cpu"
+    assert shipped_path("no/such/model") == "no/such/model"

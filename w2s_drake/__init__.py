@@ -12,6 +12,19 @@ __version__ = "0.1.0"
 #: The repository's models/ directory (Drake package ``w2s_drake_models``).
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 
+
+def shipped_path(path: str) -> str:
+    """``path`` as given where it exists (or is absolute); else, for a relative path
+    that names something in this repository (the defaults and diagrams/ say
+    "models/skills/grasp_cpu"), that file: so the shipped models are found from any
+    working directory."""
+    given = Path(path).expanduser()
+    if given.is_absolute() or given.exists():
+        return str(given)
+    in_repo = MODELS_DIR.parent / given
+    return str(in_repo) if in_repo.exists() else str(given)
+
+
 # w2s_drake.api.__all__ (a test keeps them equal; listed here so that dir() and
 # the lazy lookup work without importing the API).
 API = (

@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from w2s_drake import shipped_path
 from w2s_drake.affordance.scorer import AffordanceScorer
 from w2s_drake.baselines.cvae_chooser import CVAEChooserConfig, choose_cvae_starts
 from w2s_drake.datasets.episode import EpisodeSpec
@@ -110,6 +111,16 @@ class PipelineConfig:
             raise ValueError(f"PipelineConfig.starts: must be >= 1, got {self.starts}")
         if len(self.q_initial) != 7:
             raise ValueError("PipelineConfig.q_initial: need 7 joint angles (rad)")
+
+    def with_shipped_paths(self) -> "PipelineConfig":
+        """A copy whose checkpoint paths are found from any working directory
+        (w2s_drake.shipped_path: a relative path not found here is the repo's)."""
+        return dc.replace(
+            self,
+            skill=shipped_path(self.skill),
+            affordance=shipped_path(self.affordance),
+            cvae=shipped_path(self.cvae),
+        )
 
 
 @dc.dataclass
@@ -313,7 +324,7 @@ def run_pipeline_episode(
             instead of the checkpoints the config names (tests, evaluation
             workers).
     """
-    config = config or PipelineConfig()
+    config = (config or PipelineConfig()).with_shipped_paths()
     if config.task != "grasp":
         raise NotImplementedError(
             "the place pipeline needs the held object's in-hand pose at the start "

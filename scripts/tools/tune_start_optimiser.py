@@ -21,7 +21,6 @@ from tqdm import tqdm
 from w2s_drake.fileio import atomic_write_text
 from w2s_drake.optimisation.start_configuration import (
     SolveStartConfiguration,
-    StartOptimiserConfig,
 )
 from w2s_drake.oracles.grasp_episode import grasp_oracle_completes
 from w2s_drake.pipeline import PipelineConfig, _affordance, known_scene
@@ -112,7 +111,8 @@ def plot(summary: dict, path: Path) -> None:
         ax.grid(alpha=0.3)
     n = summary[str(limits[0])]["scenes"]
     fig.suptitle(
-        f"start optimiser on {n} validation scenes (scripts/tools/tune_start_optimiser.py)"
+        f"start optimiser on {n} validation scenes "
+        "(scripts/tools/tune_start_optimiser.py)"
     )
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -128,7 +128,7 @@ def main() -> None:
     torch.set_num_threads(1)
     limits = [int(x) for x in args.limits.split(",")]
     env_types = [int(x) for x in args.env_types.split(",")]
-    config = PipelineConfig()
+    config = PipelineConfig().with_shipped_paths()
     args.out.mkdir(parents=True, exist_ok=True)
     rows_path = args.out / "rows.jsonl"
     done = set()

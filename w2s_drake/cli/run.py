@@ -19,6 +19,7 @@ import math
 import sys
 from pathlib import Path
 
+from w2s_drake import shipped_path
 from w2s_drake.cli.mesh_options import (
     add_mesh_arguments,
     apply_decomposition_timeout,
@@ -130,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
     for what, (path, train) in needed.items():
         if what in ("affordance", "cvae") and config.chooser != what:
             continue
-        if not (Path(path).expanduser() / "config.yaml").is_file():
+        if not (Path(shipped_path(path)) / "config.yaml").is_file():
             raise ValueError(
                 f"no {what} checkpoint at {path} (train one: {train}; "
                 "or --method naive)"

@@ -12,8 +12,9 @@ joint limits. SNOPT solves it, within ``max_iterations`` major iterations (chose
 validation scenes: docs/pipeline.md); a copy that does not end feasible, or ends
 lower than it began, keeps its initial start where that satisfies the constraints
 (so the result is never worse than the sampler's starts), and only where no copy
-is then feasible does IPOPT run from the same initial guess. Each copy starts at one of the sampler's starts (in distribution for
-the model, as the seed does); the result keeps the best copy by score among those
+is then feasible does IPOPT run from the same initial guess. Each copy starts at
+one of the sampler's starts (in distribution for the model, as the seed does); the
+result keeps the best copy by score among those
 that satisfy the constraints at the solution and whose camera sees the target in
 the rendered label image (occlusion included).
 
