@@ -187,7 +187,11 @@ class StartProblem:
         solver_name = "snopt"
         result = snopt.Solve(self.prog, guess, options)
         starts = self._copies(initial, result)
-        starts = [self._better_of(s) for s in starts]
+        # One batched call for the initial starts' logits (this is the cost's path).
+        q0_logits = self.model.logits(self.encoding, np.stack(initial))
+        starts = [
+            self._better_of(s, l0) for s, l0 in zip(starts, q0_logits, strict=True)
+        ]
         if not any(s["feasible"] for s in starts):
             # SNOPT ended without a usable start: IPOPT from the same guess.
             solver_name = f"snopt ({result.get_solution_result().name}), then ipopt"
@@ -196,14 +200,13 @@ class StartProblem:
         status = result.get_solution_result().name
         return self._choose(starts, solver_name, status, time.perf_counter() - t0)
 
-    def _better_of(self, copy: dict) -> dict:
-        """The copy's solution, or its initial start where the solution is not
-        feasible (e.g. at the iteration limit) or scores lower and the start is
-        feasible: the optimisation never does worse than the sampler's starts."""
-        if copy["feasible"]:
-            q0_logit = float(self.model.logits(self.encoding, copy["q0"][None])[0])
-            if copy["logit"] >= q0_logit:
-                return copy
+    def _better_of(self, copy: dict, q0_logit: float) -> dict:
+        """The copy's solution, or its initial start (logit ``q0_logit``) where the
+        solution is not feasible (e.g. at the iteration limit) or scores lower and
+        the start is feasible: the optimisation never does worse than the sampler's
+        starts."""
+        if copy["feasible"] and copy["logit"] >= q0_logit:
+            return copy
         initial = {**self._judge(copy["q0"], copy["q0"]), "kept": "q0"}
         return initial if initial["feasible"] else copy
 
