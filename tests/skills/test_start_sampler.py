@@ -167,3 +167,18 @@ def test_the_domain_is_measured_from_demos_and_round_trips(tmp_path):
     assert StartDomain.load(tmp_path) == domain
     with pytest.raises(FileNotFoundError, match="measure the skill's start domain"):
         StartDomain.load(tmp_path / "missing")
+
+
+def test_check_judges_a_configuration_from_elsewhere_by_the_same_rules(cluttered):
+    scene, sampler, starts, _ = cluttered
+    reason, sample = sampler.check(starts[0].q)
+    assert reason == "" and sample.target_pixels == starts[0].target_pixels
+    # The same configuration against a domain it is not in: no IK ran, so the
+    # reason does not say "after IK".
+    far = StartSampler(
+        scene=scene,
+        domain=StartDomain(task="grasp", distance_m=[0.6, 0.7], view_angle_rad=0.25),
+    )
+    assert far.check(starts[0].q) == ("off the domain", None)
+    with pytest.raises(ValueError, match="7 finite joint angles"):
+        sampler.check(np.full(7, np.nan))

@@ -298,9 +298,11 @@ class StartSampler:
         q = self.view.ik(X_WE)
         if q is None:
             return "unreachable (IK)", None
-        return self._check(q, ranges, looking_away)
+        return self._check(q, ranges, looking_away, after_ik=True)
 
-    def _check(self, q, ranges, looking_away) -> tuple[str, StartSample | None]:
+    def _check(
+        self, q, ranges, looking_away, *, after_ik: bool
+    ) -> tuple[str, StartSample | None]:
         if not self._in_limits(q):
             return "near a joint limit", None
         if not self.view.collision_free(q):
@@ -313,7 +315,7 @@ class StartSampler:
         elif angle > ranges["angle"][1] or not (
             ranges["distance"][0] <= d <= ranges["distance"][1]
         ):
-            return "off the domain after IK", None
+            return "off the domain after IK" if after_ik else "off the domain", None
         elif pixels < self.config.min_target_pixels:
             return "target occluded or too small", None
         return "", StartSample(q, d, angle, pixels, looking_away)
@@ -327,7 +329,7 @@ class StartSampler:
         q = np.asarray(q, float).reshape(-1)
         if q.shape != (7,) or not np.all(np.isfinite(q)):
             raise ValueError(f"StartSampler.check: need 7 finite joint angles, got {q}")
-        return self._check(q, self._ranges(looking_away), looking_away)
+        return self._check(q, self._ranges(looking_away), looking_away, after_ik=False)
 
     def sample(
         self, rng: np.random.Generator, n: int, *, looking_away: bool = False
