@@ -14,9 +14,9 @@ lower than it began, keeps its initial start where that satisfies the constraint
 (so the result is never worse than the sampler's starts), and only where no copy
 is then feasible does IPOPT run from the same initial guess. Each copy starts at
 one of the sampler's starts (in distribution for the model, as the seed does); the
-result keeps the best copy by score among those
-that satisfy the constraints at the solution and whose camera sees the target in
-the rendered label image (occlusion included).
+result keeps the best copy by score among those that satisfy the constraints at
+the solution and whose camera sees the target in the rendered label image
+(occlusion included).
 
 The geometry the constraints see is the scene's (the privileged meshes, as the
 seed's simulation did); the caller may pass a scene built from what the robot
@@ -78,7 +78,7 @@ class StartResult:
     score: float
     logit: float
     # Per copy: q0, q, logit, score, feasible, target_pixels, view_angle_rad, kept
-    # ("solution", or "q0": the solution was infeasible and the initial start kept).
+    # ("solution", or "q0": the solution was infeasible or lower, the start kept).
     starts: list[dict]
     # Solver(s) used and their status, cost evaluations (torch calls), wall time.
     solver: str
