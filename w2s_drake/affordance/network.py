@@ -59,6 +59,27 @@ def _sa(centres, radius, k, widths) -> SetAbstractionConfig:
     return SetAbstractionConfig(centres, radius, k, list(widths))
 
 
+def sa_stacks(preset: str) -> dict[str, SetAbstractionConfig]:
+    """The SA stacks of a preset: target_sa1/2 and obstacle_sa1/2, defined once here
+    for the affordance network and every model that loads its SA weights (the
+    generative baseline's scene encoder)."""
+    if preset == "cpu":
+        return dict(
+            target_sa1=_sa(64, 0.03, 16, [32, 32, 64]),
+            target_sa2=_sa(16, 0.08, 16, [64, 64, 128]),
+            obstacle_sa1=_sa(128, 0.05, 16, [32, 32, 64]),
+            obstacle_sa2=_sa(32, 0.15, 16, [64, 64, 128]),
+        )
+    if preset == "paper":
+        return dict(
+            target_sa1=_sa(128, 0.03, 32, [64, 64, 128]),
+            target_sa2=_sa(16, 0.08, 32, [128, 192, 256]),
+            obstacle_sa1=_sa(256, 0.05, 32, [64, 64, 128]),
+            obstacle_sa2=_sa(32, 0.15, 32, [128, 192, 256]),
+        )
+    raise ValueError(f"unknown preset {preset!r}; known: {PRESET_NAMES}")
+
+
 @dc.dataclass
 class AffordanceNetworkConfig:
     """Sizes and variant of the affordance network. Round-trips through YAML."""
@@ -70,16 +91,16 @@ class AffordanceNetworkConfig:
     obstacle_points: int = 1024
     # Two SA layers per cloud; the second's centres are the graph's nodes (~3 %).
     target_sa1: SetAbstractionConfig = dc.field(
-        default_factory=lambda: _sa(64, 0.03, 16, [32, 32, 64])
+        default_factory=lambda: sa_stacks("cpu")["target_sa1"]
     )
     target_sa2: SetAbstractionConfig = dc.field(
-        default_factory=lambda: _sa(16, 0.08, 16, [64, 64, 128])
+        default_factory=lambda: sa_stacks("cpu")["target_sa2"]
     )
     obstacle_sa1: SetAbstractionConfig = dc.field(
-        default_factory=lambda: _sa(128, 0.05, 16, [32, 32, 64])
+        default_factory=lambda: sa_stacks("cpu")["obstacle_sa1"]
     )
     obstacle_sa2: SetAbstractionConfig = dc.field(
-        default_factory=lambda: _sa(32, 0.15, 16, [64, 64, 128])
+        default_factory=lambda: sa_stacks("cpu")["obstacle_sa2"]
     )
     # Node embedding width (the GATv2 layers' output, 1 head).
     hidden: int = 64
@@ -127,10 +148,7 @@ def affordance_preset(name: str, **variant) -> AffordanceNetworkConfig:
     if name == "paper":
         return AffordanceNetworkConfig(
             preset="paper",
-            target_sa1=_sa(128, 0.03, 32, [64, 64, 128]),
-            target_sa2=_sa(16, 0.08, 32, [128, 192, 256]),
-            obstacle_sa1=_sa(256, 0.05, 32, [64, 64, 128]),
-            obstacle_sa2=_sa(32, 0.15, 32, [128, 192, 256]),
+            **sa_stacks("paper"),
             hidden=256,
             **variant,
         )

@@ -43,6 +43,7 @@ from safetensors import SafetensorError
 from safetensors.torch import load_file
 from torch import nn
 
+from w2s_drake.affordance.network import sa_stacks
 from w2s_drake.learning.pointnet2 import (
     GlobalAbstraction,
     SamplingIndices,
@@ -56,10 +57,6 @@ PRESET_NAMES = ("cpu", "paper")
 PRIORS = ("conditional", "standard")
 
 
-def _sa(centres, radius, k, widths) -> SetAbstractionConfig:
-    return SetAbstractionConfig(centres, radius, k, list(widths))
-
-
 @dc.dataclass
 class CVAEConfig:
     """Sizes of the CVAE. Round-trips through YAML."""
@@ -71,16 +68,16 @@ class CVAEConfig:
     obstacle_points: int = 1024
     # The SA stacks: the affordance network's cpu preset.
     target_sa1: SetAbstractionConfig = dc.field(
-        default_factory=lambda: _sa(64, 0.03, 16, [32, 32, 64])
+        default_factory=lambda: sa_stacks("cpu")["target_sa1"]
     )
     target_sa2: SetAbstractionConfig = dc.field(
-        default_factory=lambda: _sa(16, 0.08, 16, [64, 64, 128])
+        default_factory=lambda: sa_stacks("cpu")["target_sa2"]
     )
     obstacle_sa1: SetAbstractionConfig = dc.field(
-        default_factory=lambda: _sa(128, 0.05, 16, [32, 32, 64])
+        default_factory=lambda: sa_stacks("cpu")["obstacle_sa1"]
     )
     obstacle_sa2: SetAbstractionConfig = dc.field(
-        default_factory=lambda: _sa(32, 0.15, 16, [64, 64, 128])
+        default_factory=lambda: sa_stacks("cpu")["obstacle_sa2"]
     )
     # Width of each cloud's pooled embedding (the condition is twice this).
     scene_width: int = 64
@@ -135,10 +132,7 @@ def cvae_preset(name: str, **overrides) -> CVAEConfig:
     if name == "paper":
         sizes = dict(
             preset="paper",
-            target_sa1=_sa(128, 0.03, 32, [64, 64, 128]),
-            target_sa2=_sa(16, 0.08, 32, [128, 192, 256]),
-            obstacle_sa1=_sa(256, 0.05, 32, [64, 64, 128]),
-            obstacle_sa2=_sa(32, 0.15, 32, [128, 192, 256]),
+            **sa_stacks("paper"),
             scene_width=256,
             hidden=512,
             latent=8,
