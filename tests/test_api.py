@@ -67,7 +67,7 @@ def test_run_episode_rejects_bad_input_in_one_line():
     with pytest.raises(ValueError, match="q0: need 7 finite joint angles"):
         api.run_episode(scene, policy=None, q0=[0.0] * 6)
     place = api.SceneSpec(env_type=1, task="place", target=target)
-    with pytest.raises(ValueError, match="needs the held object in the hand"):
+    with pytest.raises(ValueError, match="needs the held object and its grasp"):
         api.run_episode(place, policy=None, q0=np.zeros(7))
 
 

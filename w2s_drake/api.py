@@ -306,8 +306,12 @@ def run_episode(
         seed: the sensor noise's seed (default: the scene's seed); the same seed
             gives two policies the same noise.
         video_path: film the episode with the scene camera to this MP4.
-        held: place only: the held object in the hand at q0 (OracleStart.held; the
-            scene is then OracleStart.scene, the object already in the hand).
+        held: place only: the held object and its grasp (OracleStart.held). The
+            object is put in the hand at q0 before the simulation starts, at
+            X_WE(q0) @ held.X_EO, the fingers closed to ``held.width``
+            (HeldInHand.scene_at), so any start serves: the oracle's, a sampled
+            one, a chosen one; the scene may be OracleStart.scene or the scene
+            as generated (the object waiting on the table).
         object_source: the target's provenance for the record (default: the
             scene's target.source).
 
@@ -320,6 +324,10 @@ def run_episode(
         record = run_episode(scene, load_policy("models/skills/grasp_cpu"), q0,
                              video_path="out/episode.mp4")
         print(record.success, record.failure_reason, record.num_steps)
+        # Place from a sampled start, the object in the hand as the oracle held it.
+        start = oracle_start(place_scene)
+        q = sample_starts(place_scene, domain, 1, rng=rng)[0][0].q
+        record = run_episode(place_scene, start.oracle(q0=q), q, held=start.held)
     """
     q0 = np.asarray(q0, dtype=float)
     if q0.shape != (7,) or not np.all(np.isfinite(q0)):
@@ -327,8 +335,8 @@ def run_episode(
     task = scene.task
     if task == "place" and held is None:
         raise ValueError(
-            "a place episode needs the held object in the hand: pass "
-            "held=OracleStart.held and the OracleStart's scene"
+            "a place episode needs the held object and its grasp: pass "
+            "held=OracleStart.held"
         )
     spec = EpisodeSpec(task=task, index=0, seed=scene.seed if seed is None else seed)
     source = object_source or scene.require_target("an episode").source
@@ -336,7 +344,7 @@ def run_episode(
     if task == "place":
         return execute_place_episode(
             spec=spec,
-            scene=scene,
+            scene=held.scene_at(scene, q0),
             q0=q0,
             policy=policy,
             object_source=source,

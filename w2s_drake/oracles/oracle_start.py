@@ -1,7 +1,8 @@
 """OracleStart: what the scene generator's oracle check chose in a scene (the grasp,
 the start, the scripted expert's waypoints) besides its verdict, so a script can run
 another policy from the very start the oracle completed the task from
-(``w2s_drake.api.oracle_start``)."""
+(``w2s_drake.api.oracle_start``), or, for place, from any other start with the held
+object in the hand as the oracle held it (HeldInHand.scene_at)."""
 
 import dataclasses as dc
 from typing import Optional
@@ -9,7 +10,11 @@ from typing import Optional
 import numpy as np
 from pydrake.math import RigidTransform
 
-from w2s_drake.oracles.episode_setup import RolloutConfig
+from w2s_drake.oracles.episode_setup import RolloutConfig, oracle_diff_ik
+from w2s_drake.oracles.place_episode import (
+    held_at_configuration,
+    place_oracle_waypoints,
+)
 from w2s_drake.oracles.waypoint_oracle import WaypointOracle
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.generator import OracleVerdict
@@ -19,11 +24,21 @@ from w2s_drake.scenes.generator import OracleVerdict
 class HeldInHand:
     """A place episode's held object in the closed hand: the fingers' width on
     it, m; its points in its own frame O (N, 3), m; the container's geometry
-    (oracles.place_episode.ContainerGeometry)."""
+    (oracles.place_episode.ContainerGeometry); its pose in the TCP frame E (the
+    grasp, kept wherever the hand starts)."""
 
     width: float
     points_O: np.ndarray
     geometry: object
+    X_EO: RigidTransform
+
+    def scene_at(self, scene: sp.SceneSpec, q: np.ndarray) -> sp.SceneSpec:
+        """A copy of the place ``scene`` with the held object in the hand of the arm
+        at ``q`` (7 joint angles, rad): at X_WE(q) @ X_EO
+        (place_episode.held_at_configuration). The scene a place episode from q
+        runs in, whatever start q is; the episode closes the fingers to ``width``.
+        """
+        return held_at_configuration(scene, q, self.X_EO)
 
 
 @dc.dataclass
@@ -54,10 +69,35 @@ class OracleStart:
     def __bool__(self) -> bool:
         return bool(self.verdict)
 
-    def oracle(self, config: RolloutConfig | None = None) -> WaypointOracle:
-        """The scripted expert that completed the task from q0 (a SkillPolicy)."""
+    def oracle(
+        self, config: RolloutConfig | None = None, *, q0: np.ndarray | None = None
+    ) -> WaypointOracle:
+        """The scripted expert that completed the task from q0 (a SkillPolicy).
+
+        With ``q0`` (place only), the expert from that start instead: the place
+        oracle keeps the hand's orientation at its start, so its waypoints (above
+        the container, down to the release) are recomputed from the TCP's pose at
+        q0 (place_episode.place_oracle_waypoints). The grasp oracle's waypoints are
+        world poses of the grasp, the same from any start.
+        """
         if self.q0 is None:
             raise ValueError(
                 f"the oracle did not complete the task: {self.verdict.reason}"
             )
-        return WaypointOracle(self.waypoints, (config or RolloutConfig()).oracle)
+        waypoints = self.waypoints
+        if (
+            q0 is not None
+            and self.held is not None
+            and not np.array_equal(np.asarray(q0, dtype=float), self.q0)
+        ):
+            X_WE0 = oracle_diff_ik().tcp_pose(np.asarray(q0, dtype=float))
+            held = self.held
+            waypoints = place_oracle_waypoints(
+                X_WE0,
+                self.scene.container.X_WO.GetDeterministicValue(),
+                held.X_EO,
+                held.points_O,
+                held.geometry,
+                held.width,
+            )
+        return WaypointOracle(waypoints, (config or RolloutConfig()).oracle)

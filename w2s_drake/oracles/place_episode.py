@@ -6,6 +6,7 @@ oracle moves above the container (keeping the hand's orientation), lowers the ob
 until its bottom is 2 cm above the container floor and opens; the arm retreats 10 cm.
 """
 
+import copy
 import time
 
 import numpy as np
@@ -200,14 +201,17 @@ def _place_start(rng, spec, config, decomposition, held):
         rim_W = X_WK.translation()[2] + geometry.rim_z
         if bottom < rim_W + 0.03:
             continue
-        held_obj.X_WO = Transform(X_WO)
         held_obj.rgba = HELD_RGBA
-        scene = sp.SceneSpec(
-            env_type=0,
-            seed=spec.seed,
-            task="place",
-            target=held_obj,
-            container=container,
+        scene = held_in_hand(
+            sp.SceneSpec(
+                env_type=0,
+                seed=spec.seed,
+                task="place",
+                target=held_obj,
+                container=container,
+            ),
+            X_WE0,
+            X_GO,
         )
         robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
         q0 = start_ik(robot, model, X_WE0, gripper_width=width, limit_margin=0.0)
@@ -296,6 +300,31 @@ def run_place_oracle_episode(
         held_points=held_points,
         video_path=video_path,
     )
+
+
+def held_in_hand(
+    scene: sp.SceneSpec, X_WE: RigidTransform, X_EO: RigidTransform
+) -> sp.SceneSpec:
+    """A copy of the place ``scene`` with its held object (the target) in the hand:
+    at X_WE @ X_EO, the TCP at X_WE and the object in the TCP's frame at X_EO (the
+    grasp kept). Where every place episode sets its held object up before the
+    simulation starts (the open episodes, the scene check, run_episode from any
+    start); the fingers are closed on it by the episode (initial width)."""
+    scene = copy.deepcopy(scene)
+    scene.require_target("the held object").X_WO = Transform(X_WE @ X_EO)
+    return scene
+
+
+def held_at_configuration(
+    scene: sp.SceneSpec, q: np.ndarray, X_EO: RigidTransform
+) -> sp.SceneSpec:
+    """held_in_hand with the TCP where the arm's joint angles ``q`` (7, rad) put it
+    (forward kinematics of the station's Panda): the scene to start a place episode
+    from q, or a reach that starts at q."""
+    q = np.asarray(q, dtype=float)
+    if q.shape != (7,) or not np.all(np.isfinite(q)):
+        raise ValueError(f"q: need 7 finite joint angles, got {q.tolist()}")
+    return held_in_hand(scene, oracle_diff_ik().tcp_pose(q), X_EO)
 
 
 def place_judge(X_WK: RigidTransform, held_points, geometry: ContainerGeometry):

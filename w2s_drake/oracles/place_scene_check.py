@@ -75,6 +75,7 @@ from w2s_drake.oracles.place_episode import (
     clear_width,
     container_geometry,
     execute_place_episode,
+    held_in_hand,
     place_oracle_waypoints,
 )
 from w2s_drake.oracles.scene_grasps import (
@@ -250,9 +251,7 @@ def held_objects(scene: sp.SceneSpec, decomposition) -> tuple[list, str, object]
 
 def in_hand(scene: sp.SceneSpec, X_WE: RigidTransform, held: HeldObject):
     """A copy of the scene with the held object in the hand, the TCP at X_WE."""
-    scene = copy.deepcopy(scene)
-    scene.target.X_WO = Transform(X_WE @ held.X_GO)
-    return scene
+    return held_in_hand(scene, X_WE, held.X_GO)
 
 
 def held_away(scene: sp.SceneSpec) -> sp.SceneSpec:
@@ -380,7 +379,8 @@ def place_oracle_start(
         )
     away = held_away(scene)
     robot, model = MakeRobotDiagram(scene=away, static_objects=True)
-    env = (robot, model, ArmClearance(robot, model, "target"), oracle_diff_ik())
+    diff_ik = oracle_diff_ik()
+    env = (robot, model, ArmClearance(robot, model, "target"), diff_ik)
     # The held grasp is validated as the open episodes validate it: the object
     # alone on the table (where it waits, upright), same cache.
     held_scene = sp.SceneSpec(
@@ -436,7 +436,12 @@ def place_oracle_start(
                 waypoints=list(waypoints),
                 object_source=source,
                 held=HeldInHand(
-                    width=grip.width, points_O=grip.points_O, geometry=geometry
+                    width=grip.width,
+                    points_O=grip.points_O,
+                    geometry=geometry,
+                    # The grasp relative to the hand as the arm at q0 holds it
+                    # (IK put the TCP within 2 mm of X_WE0).
+                    X_EO=diff_ik.tcp_pose(q0).inverse() @ X_WE0 @ grip.X_GO,
                 ),
             )
         failures[record.failure_reason] += 1
