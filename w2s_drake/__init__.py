@@ -51,6 +51,7 @@ API = (
     "OracleVerdict",
     "PipelineConfig",
     "PipelineResult",
+    "PipelineScenario",
     "SamplingReport",
     "SceneObject",
     "SceneSpec",

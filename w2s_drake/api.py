@@ -45,6 +45,7 @@ from w2s_drake.oracles.place_scene_check import place_oracle_start
 from w2s_drake.pipeline import (
     PipelineConfig,
     PipelineResult,
+    PipelineScenario,
     load_scenario,
     run_pipeline_episode,
     scenario_scene,
@@ -138,6 +139,7 @@ __all__ = [
     # the deployed pipeline
     "PipelineConfig",
     "PipelineResult",
+    "PipelineScenario",
     "load_scenario",
     "run_pipeline_episode",
     "scenario_scene",

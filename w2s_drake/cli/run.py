@@ -78,14 +78,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from pydrake.common.yaml import yaml_dump_typed
 
-    from w2s_drake.pipeline import (
-        PipelineConfig,
-        PipelineScenario,
-        load_scenario,
-        run_pipeline_episode,
-        scenario_scene,
-    )
-    from w2s_drake.scenes.generator import GenerationError
+    # A thin wrapper over the public API (w2s_drake/api.py), imported here to keep
+    # `w2s --help` fast.
+    from w2s_drake import api
 
     video = Path(args.video) if args.video else None
     if video is not None and video.suffix != ".mp4":
@@ -101,16 +96,16 @@ def run(args: argparse.Namespace) -> int:
         describe(prepared, "--target-mesh")
         target_mesh = str(prepared.path)
     if args.scenario:
-        scenario = load_scenario(args.scenario)
+        scenario = api.load_scenario(args.scenario)
     else:
-        scenario = PipelineScenario(
+        scenario = api.PipelineScenario(
             scene_file=args.scene,
             env_type=args.env_type,
             seed=args.seed,
             split=args.split,
             target_mesh=target_mesh,
             episode_seed=args.seed,
-            pipeline=PipelineConfig(
+            pipeline=api.PipelineConfig(
                 task=args.task,
                 chooser=args.method,
                 privileged_geometry=args.privileged_geometry,
@@ -137,8 +132,8 @@ def run(args: argparse.Namespace) -> int:
                 "or --method naive)"
             )
     try:
-        scene = scenario_scene(scenario)
-    except GenerationError as e:
+        scene = api.scenario_scene(scenario)
+    except api.GenerationError as e:
         raise ValueError(f"no scene: {e}") from None
     if video is not None:
         video.parent.mkdir(parents=True, exist_ok=True)
@@ -146,16 +141,14 @@ def run(args: argparse.Namespace) -> int:
         atomic_write_text(
             video.with_suffix(".scenario.yaml"), yaml_dump_typed(scenario)
         )
-        from w2s_drake.scenes.spec import save_scene
-
-        save_scene(scene, video.with_suffix(".scene.yaml"))
+        api.save_scene(scene, video.with_suffix(".scene.yaml"))
     meshcat = None
     if args.meshcat:
         from pydrake.geometry import StartMeshcat
 
         meshcat = StartMeshcat()
         print(f"meshcat: {meshcat.web_url()}", flush=True)
-    result = run_pipeline_episode(
+    result = api.run_pipeline_episode(
         scene=scene,
         config=config,
         seed=scenario.episode_seed,

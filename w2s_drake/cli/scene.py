@@ -87,19 +87,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from w2s_drake.scenes import scene_file
-    from w2s_drake.scenes import spec as sp
-
-    # Imports here keep `w2s --help` fast.
-    from w2s_drake.scenes.decomposition import DecompositionConfig
-    from w2s_drake.scenes.generator import (
-        GeneratorConfig,
-        OracleHookError,
-        generate_scene,
-    )
+    # A thin wrapper over the public API (w2s_drake/api.py), imported here to keep
+    # `w2s --help` fast.
+    from w2s_drake import api
 
     apply_decomposition_timeout(args)
-    decomposition = DecompositionConfig(cache_dir=args.cache_dir)
+    decomposition = api.DecompositionConfig(cache_dir=args.cache_dir)
     if args.prepare_library:
         from w2s_drake.scenes.library import prepare_library
 
@@ -119,10 +112,10 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(f"{flag} {path!r}: is a directory, not a file")
     start = time.perf_counter()
     if args.input:
-        scene = scene_file.load_scene(args.input)
+        scene = api.load_scene(args.input)
     else:
         meshes = _user_meshes(args, decomposition)
-        config = GeneratorConfig(
+        config = api.GeneratorConfig(
             max_attempts=args.max_attempts,
             split=args.split,
             categories=[c for c in args.categories.split(",") if c],
@@ -131,23 +124,18 @@ def run(args: argparse.Namespace) -> int:
             obstacle_meshes=meshes["obstacles"],
             decomposition=decomposition,
         )
-        oracle = None
-        if args.oracle:
-            from w2s_drake.oracles.oracle_episode import scene_oracle
-
-            oracle = scene_oracle(args.task)
         rejections: collections.Counter[str] = collections.Counter()
         try:
-            scene = generate_scene(
+            scene = api.generate_scene(
                 env_type=args.env_type,
                 seed=args.seed,
                 task=args.task,
                 config=config,
-                oracle=oracle,
+                oracle=args.oracle,
                 rejections=rejections,
                 on_rejection=_say_rejected if args.verbose else None,
             )
-        except OracleHookError as e:
+        except api.OracleHookError as e:
             # A fault of the oracle, not of the scene: one line, no traceback.
             print(f"w2s scene: error: {one_line(e)}", file=sys.stderr)
             return 1
@@ -164,7 +152,7 @@ def run(args: argparse.Namespace) -> int:
         seconds=round(time.perf_counter() - start, 3),
     )
     if args.out:
-        sp.save_scene(scene, args.out)
+        api.save_scene(scene, args.out)
         summary["out"] = args.out
     if args.render:
         from w2s_drake.scenes.render import RenderConfig, save_render
@@ -213,7 +201,7 @@ def _user_meshes(args: argparse.Namespace, decomposition) -> dict:
     """The user's meshes repaired, scaled and rested (scenes.user_object), as the
     files the generator places; prints what was done, and why a target the hand
     cannot grasp from above has no grasp."""
-    from w2s_drake.scenes.user_object import UserObject
+    from w2s_drake.api import UserObject
 
     out: dict = {"target": "", "container": "", "obstacles": []}
     for role in ("target", "container"):
