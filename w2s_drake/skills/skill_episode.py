@@ -18,6 +18,7 @@ from w2s_drake.skills.skill_execution import (
 )
 from w2s_drake.station.diagrams import MakeSkillDiagram
 from w2s_drake.station.outcome import ContactMonitor, grasp_succeeded
+from w2s_drake.station.reach_camera import ReachFraming
 from w2s_drake.station.station import (
     MakeRobotDiagram,
     MakeStation,
@@ -62,7 +63,9 @@ class SkillEpisodeRunner:
             the scene observation it scores, and the record's timings carry its
             score of the configuration reached (``start_score``).
         video_side: where the video camera films from (station.action_video_camera:
-            "front", or "robot" for scenes whose structure hides the front).
+            "front", or "robot" for scenes whose structure hides the front). With
+            reach, the camera frames the hand and the target together during the
+            reach and settles on the action after it (station/reach_camera.py).
         meshcat: a pydrake Meshcat: every episode ``run`` is drawn there and, when
             it ends, published as a recording the viewer can replay.
     """
@@ -89,14 +92,17 @@ class SkillEpisodeRunner:
         self.scene, self.task, self._judge = scene, task, judge
         self.execution = execution or ExecutionConfig(task=task)
         self._width0 = 2 * panda.FINGER_MAX if initial_width is None else initial_width
+        # The video camera framed on the action; with a reach, a ReachCamera that
+        # frames the hand and the target together until the reach ends.
+        p_WAction = _action_point(scene)
+        camera = action_video_camera(p_WAction, side=video_side) if video else None
+        framing = None
+        if camera is not None and reach:
+            framing = ReachFraming(camera, tuple(p_WAction), video_side)
         station_config = StationConfig(
             **({} if q_build is None else {"q0": list(q_build)}),
             gripper_width0=self._width0,
-            scene_cameras=(
-                [action_video_camera(_action_point(scene), side=video_side)]
-                if video
-                else []
-            ),
+            scene_cameras=[camera] if camera is not None and not reach else [],
         )
         scene.require_target("a skill episode")
         self.station = MakeStation(scene=scene, config=station_config)
@@ -126,8 +132,12 @@ class SkillEpisodeRunner:
             monitor=self.monitor,
             supervisor=self.supervisor,
             scorer=scorer,
-            video_camera_name="video" if video else None,
+            video_camera_name="video" if video and not reach else None,
+            reach_camera=framing,
             meshcat=meshcat,
+        )
+        self._reach_camera = (
+            self.diagram.GetSubsystemByName("reach_camera") if framing else None
         )
         self._meshcat = (
             self.diagram.GetSubsystemByName("meshcat_visualizer") if meshcat else None
@@ -155,6 +165,10 @@ class SkillEpisodeRunner:
             handover = self.supervisor.set_reach(
                 self.supervisor.GetMyMutableContextFromRoot(context), reach
             )
+            if self._reach_camera is not None:
+                self._reach_camera.set_reach_end(
+                    self._reach_camera.GetMyMutableContextFromRoot(context), handover
+                )
             q_initial = reach.value(0.0).ravel()
         elif reach is not None:
             raise ValueError("this runner was built without reach=True")

@@ -15,6 +15,7 @@ from pydrake.systems.primitives import (
 )
 from pydrake.trajectories import Trajectory
 
+from w2s_drake.station.reach_camera import AddReachCamera, ReachFraming
 from w2s_drake.station.station import Station
 from w2s_drake.station.video import VideoRecorder
 
@@ -68,10 +69,15 @@ def MakeSkillDiagram(
     supervisor=None,
     scorer=None,
     video_camera_name: str | None = None,
+    reach_camera: ReachFraming | None = None,
     meshcat=None,
 ) -> tuple[Diagram, VideoRecorder | None]:
     """The station driven by a SkillExecutor (skills/skill_execution.py), with an
     optional ContactMonitor (station/outcome.py) and video recorder.
+
+    The recorder films the station's scene camera ``video_camera_name``, or, with
+    ``reach_camera``, a ReachCamera named "reach_camera" (station/reach_camera.py)
+    that follows the hand during the supervisor's reach.
 
     With a ``meshcat`` (pydrake.geometry.Meshcat) the station's illustration
     geometry is drawn there by a MeshcatVisualizer named "meshcat_visualizer"
@@ -135,7 +141,25 @@ def MakeSkillDiagram(
             builder, plant_station.GetOutputPort("query_object"), meshcat
         )
         visualizer.set_name("meshcat_visualizer")
-    recorder = _add_recorder(builder, station, plant_station, video_camera_name)
+    if reach_camera is not None:
+        camera = AddReachCamera(builder=builder, station=station, framing=reach_camera)
+        builder.Connect(
+            plant_station.GetOutputPort("query_object"),
+            camera.GetInputPort("query_object"),
+        )
+        recorder = builder.AddNamedSystem(
+            "video_recorder",
+            VideoRecorder(
+                width=reach_camera.camera.width,
+                height=reach_camera.camera.height,
+                fps=reach_camera.camera.fps,
+            ),
+        )
+        builder.Connect(
+            camera.GetOutputPort("rgb_image"), recorder.GetInputPort("rgb_image")
+        )
+    else:
+        recorder = _add_recorder(builder, station, plant_station, video_camera_name)
     return builder.Build(), recorder
 
 

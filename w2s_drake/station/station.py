@@ -136,6 +136,15 @@ def action_video_camera(
     ``side="robot"`` films from the robot's side of the target instead (70 degrees
     to its right, 40 degrees up): walls, shelves and cubbies open towards the robot,
     so their back and sides do not hide the hand."""
+    p_WT, direction = action_view(p_WTarget, side=side)
+    return video_camera(
+        name, p_WC=tuple(p_WT + distance * direction), p_WT=tuple(p_WT), **kw
+    )
+
+
+def action_view(p_WTarget, *, side: str = "front") -> tuple[np.ndarray, np.ndarray]:
+    """(p_WAim, u_W) of action_video_camera: the point it aims at (15 cm above the
+    target) and the unit direction from there to the camera."""
     if side not in ("front", "robot"):
         raise ValueError(f"action_video_camera: side {side!r} not 'front' or 'robot'")
     p_WT = np.asarray(p_WTarget, float) + [0.0, 0.0, 0.15]
@@ -150,9 +159,7 @@ def action_video_camera(
             np.sin(elevation),
         ]
     )
-    return video_camera(
-        name, p_WC=tuple(p_WT + distance * direction), p_WT=tuple(p_WT), **kw
-    )
+    return p_WT, direction
 
 
 @dc.dataclass
