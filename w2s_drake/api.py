@@ -37,6 +37,7 @@ from w2s_drake.optimisation.start_configuration import (
     SolveStartConfiguration,
     StartOptimiserConfig,
 )
+from w2s_drake.oracles.episode_setup import RolloutConfig
 from w2s_drake.oracles.grasp_episode import grasp_oracle_start
 from w2s_drake.oracles.oracle_episode import scene_oracle
 from w2s_drake.oracles.oracle_start import HeldInHand, OracleStart
@@ -198,7 +199,11 @@ def generate_scene(
         ]
     if meshes:
         config = dc.replace(config, **meshes)
-    hook = scene_oracle(task) if oracle is True else (oracle or None)
+    hook = (
+        scene_oracle(task, RolloutConfig(decomposition=config.decomposition))
+        if oracle is True
+        else (oracle or None)
+    )
     return generator.generate_scene(
         env_type=env_type,
         seed=seed,

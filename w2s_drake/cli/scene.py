@@ -133,9 +133,12 @@ def run(args: argparse.Namespace) -> int:
         )
         oracle = None
         if args.oracle:
+            from w2s_drake.oracles.episode_setup import RolloutConfig
             from w2s_drake.oracles.oracle_episode import scene_oracle
 
-            oracle = scene_oracle(args.task)
+            # The oracle's check prepares meshes as the generator does: same
+            # cache (--cache-dir), coacd settings and timeout.
+            oracle = scene_oracle(args.task, RolloutConfig(decomposition=decomposition))
         rejections: collections.Counter[str] = collections.Counter()
         try:
             scene = generate_scene(

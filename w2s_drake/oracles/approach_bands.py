@@ -6,7 +6,8 @@ the approaches that shelves and cubbies need, not only those from above.
 The open episodes (no band) choose among grasps from above ranked from a nominal pose
 above the object, which almost never picks a horizontal one. A banded episode:
 
-1. puts a library object down on the open table as they do, and with the band's
+1. puts a library object (or the user's, ``EpisodeSpec.target_object``) down on
+   the open table as they do, and with the band's
    RAISED_FRACTION chance lifts it onto a board BOARD_HEIGHT high whose top is the
    object's footprint plus BOARD_MARGIN (a pedestal: a horizontal hand passes beside
    its edge, below the object, where on the table its palm would hit the table);
@@ -23,8 +24,10 @@ above the object, which almost never picks a horizontal one. A banded episode:
    the table and board heights: the candidate filter has checked the hand against
    both).
 
-An object with no grasp in the band is drawn again; the episode's setup error then
-says ``no grasp in the <band> band`` with the range of the object's clear grasps.
+A library object with no grasp in the band is drawn again; the episode's setup error
+then says ``no grasp in the <band> band`` with the range of the object's clear
+grasps. A user's object with none fails at once with that reason (drawing it again
+would not give it one).
 """
 
 import collections
@@ -58,7 +61,6 @@ from w2s_drake.oracles.scene_grasps import (
     scene_surface_points,
     target_surface_points,
 )
-from w2s_drake.scenes import library as lib
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.decomposition import DecompositionConfig
 from w2s_drake.scenes.placement import collision_points
@@ -155,14 +157,17 @@ def banded_grasp_setup(
     for _ in range(config.max_object_tries):
         try:
             scene, instance = open_grasp_scene(
-                rng, split=spec.split, decomposition=decomposition
+                rng,
+                split=spec.split,
+                decomposition=decomposition,
+                user=spec.target_object,
             )
         except UNUSABLE_OBJECT as e:
             reasons.append(str(e))
             continue
         if rng.random() < RAISED_FRACTION[band]:
             raise_on_board(rng, scene, decomposition)
-        mesh = lib.LibraryObject.mesh(instance)
+        mesh = instance.mesh()
         grasps = load_or_sample_grasps(
             mesh=mesh, source=instance.source, cache_root=cache
         )
@@ -173,6 +178,10 @@ def banded_grasp_setup(
         )
         inside = band_grasps(candidates, band)
         if not inside:
+            if spec.target_object is not None:
+                raise EpisodeSetupError(
+                    no_grasp_in_band(instance.source, band, candidates)
+                )
             reasons.append(no_grasp_in_band(instance.source, band, candidates))
             continue
         validity = GraspValidityCache(cache, f"{instance.source}@bands")
@@ -192,7 +201,9 @@ def banded_grasp_setup(
 def _band_grasp_and_start(rng, scene, inside, mesh, points, validity, config, check):
     """(X_WG, q0) of the first grasp of ``inside`` (in the scene check's order)
     with a start behind it that is valid in physics; None if none."""
-    robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+    robot, model = MakeRobotDiagram(
+        scene=scene, static_objects=True, decomposition=config.decomposition
+    )
     p_WCom = scene.target.X_WO.GetDeterministicValue() @ mesh.center_mass
     X_WNominal = RigidTransform(
         home_tcp_rotation(robot, model), p_WCom + [0.0, 0.0, 0.3]
@@ -228,7 +239,9 @@ def _band_grasp_and_start(rng, scene, inside, mesh, points, validity, config, ch
             if validations >= config.max_grasp_validations:
                 return None
             validations += 1
-            known = validate_grasp_in_station(scene, grasp.X_WG, width=grasp.width)
+            known = validate_grasp_in_station(
+                scene, grasp.X_WG, width=grasp.width, decomposition=config.decomposition
+            )
             validity.put(grasp.key, *known)
         if known[0]:
             return grasp.X_WG, q0

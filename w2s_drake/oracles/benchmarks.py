@@ -26,6 +26,7 @@ from __future__ import annotations
 import collections
 import time
 
+from w2s_drake.oracles.episode_setup import RolloutConfig
 from w2s_drake.oracles.oracle_episode import scene_oracle
 from w2s_drake.scenes.generator import GenerationError, GeneratorConfig, generate_scene
 
@@ -43,7 +44,9 @@ def scene_oracle_figures(
     ``task`` (the generator's ``oracle`` hook: by default scene_oracle(task));
     ``log`` (a callable), if given, gets one line per seed."""
     config = config or GeneratorConfig()
-    oracle = oracle or scene_oracle(task)
+    oracle = oracle or scene_oracle(
+        task, RolloutConfig(decomposition=config.decomposition)
+    )
     name = "scene_oracle" if task == "grasp" else f"scene_oracle_{task}"
     figures: dict[str, float | int] = {f"{name}_seeds": len(seeds)}
     total_s, total_accepted = 0.0, 0

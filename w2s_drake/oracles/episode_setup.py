@@ -162,6 +162,10 @@ class RolloutConfig:
     max_object_tries: int = 12
     max_start_tries: int = 12
     max_grasp_validations: int = 4
+    # coacd settings (timeout, fallback) and cache of every mesh the episode or
+    # scene check prepares, in its own diagrams and stations too (default: $W2S_*
+    # environment, see scenes.decomposition).
+    decomposition: DecompositionConfig = dc.field(default_factory=DecompositionConfig)
 
 
 def home_tcp_rotation(robot, model) -> RotationMatrix:

@@ -52,7 +52,6 @@ from w2s_drake.oracles.waypoint_oracle import (
     order_grasps,
 )
 from w2s_drake.scenes import spec as sp
-from w2s_drake.scenes.decomposition import DecompositionConfig
 from w2s_drake.scenes.generator import OracleVerdict
 from w2s_drake.scenes.mesh import mesh_hash
 from w2s_drake.skills.skill_episode import execute_skill_episode
@@ -110,7 +109,9 @@ def _grasp_and_start(rng, scene, candidates, grasps, mesh, validity, config):
     """(X_WG, q0): the first physically valid grasp among ``candidates`` in the
     oracle's preference order that has a reachable approach start, and that start;
     None if none has."""
-    robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+    robot, model = MakeRobotDiagram(
+        scene=scene, static_objects=True, decomposition=config.decomposition
+    )
     p_WCom = scene.target.X_WO.GetDeterministicValue() @ mesh.center_mass
     # The grasp is chosen before the start, as from a nominal start: the hand in its
     # home orientation 30 cm above the centre of mass.
@@ -125,6 +126,7 @@ def _grasp_and_start(rng, scene, candidates, grasps, mesh, validity, config):
         widths=[g.width for g in grasps],
         cache=validity,
         max_validations=config.max_grasp_validations,
+        decomposition=config.decomposition,
     ):
         q0 = _approach_start(rng, robot, model, X_WG, p_WCom, diff_ik, config)
         if q0 is not None:
@@ -184,7 +186,7 @@ def grasp_oracle_start(
     config = config or RolloutConfig()
     check = check or SceneCheckConfig()
     rng = np.random.default_rng([scene.seed, 0x0AC1E])
-    decomposition = DecompositionConfig()
+    decomposition = config.decomposition
     cache = decomposition.cache_root()
     mesh = target_mesh(scene.target)
     # Library provenance names the annotations; any other mesh its content ("user"
@@ -218,7 +220,9 @@ def grasp_oracle_start(
                 " hand clear of the scene)",
             )
         )
-    robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+    robot, model = MakeRobotDiagram(
+        scene=scene, static_objects=True, decomposition=decomposition
+    )
     p_WCom = X_WO @ mesh.center_mass
     X_WNominal = RigidTransform(
         home_tcp_rotation(robot, model), p_WCom + [0.0, 0.0, 0.3]
@@ -261,7 +265,11 @@ def grasp_oracle_start(
                 break
             validations += 1
             known = validate_grasp_in_station(
-                support, X_WG, width=grasp.width, closed_loop=False
+                support,
+                X_WG,
+                width=grasp.width,
+                closed_loop=False,
+                decomposition=decomposition,
             )
             validity.put(grasp.key, *known)
         if not known[0]:
@@ -273,6 +281,7 @@ def grasp_oracle_start(
             policy=WaypointOracle(grasp_waypoints(X_WG, PREGRASP), config.oracle),
             object_source=source,
             timings={},
+            decomposition=decomposition,
         )
         if record.success and not record.collision:
             return OracleStart(
@@ -334,7 +343,7 @@ def run_grasp_oracle_episode(
     timings: dict[str, float] = {}
     start = time.perf_counter()
     rng = np.random.default_rng([spec.seed, 0xD3])
-    decomposition = DecompositionConfig()
+    decomposition = config.decomposition
     if spec.approach_band:
         setup = banded_grasp_setup(rng, spec, config, decomposition)
     else:
@@ -349,5 +358,6 @@ def run_grasp_oracle_episode(
         object_source=instance.source,
         timings=timings,
         video_path=video_path,
+        decomposition=decomposition,
     )
     return record

@@ -28,6 +28,7 @@ from w2s_drake.oracles.waypoint_oracle import (
 from w2s_drake.robot import panda
 from w2s_drake.robot.inverse_kinematics import IkError, solve_tcp_ik
 from w2s_drake.scenes import spec as sp
+from w2s_drake.scenes.decomposition import DecompositionConfig
 from w2s_drake.skills.skill_episode import execute_skill_episode
 from w2s_drake.station.diagrams import MakeTrajectoryFollowingDiagram
 from w2s_drake.station.station import MakeRobotDiagram, MakeStation, StationConfig
@@ -39,11 +40,19 @@ VALIDATION_VERSION = 3
 
 
 def validate_grasp_in_station(
-    scene: sp.SceneSpec, X_WG: RigidTransform, *, width: float, closed_loop=True
+    scene: sp.SceneSpec,
+    X_WG: RigidTransform,
+    *,
+    width: float,
+    closed_loop=True,
+    decomposition: DecompositionConfig | None = None,
 ) -> tuple[bool, str]:
     """Runs reach-close-lift-shake on the scene's target, then (if ``closed_loop``)
-    the grasp oracle from the pre-grasp; (valid, reason)."""
-    robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+    the grasp oracle from the pre-grasp; (valid, reason). ``decomposition``: the
+    coacd settings and cache of the scene's meshes."""
+    robot, model = MakeRobotDiagram(
+        scene=scene, static_objects=True, decomposition=decomposition
+    )
     X_WPre = X_WG @ RigidTransform([0, 0, -PREGRASP])
     try:
         q_pre = solve_tcp_ik(
@@ -72,7 +81,7 @@ def validate_grasp_in_station(
     )
     config = StationConfig(q0=list(q_pre), gripper_width0=w_open)
     try:
-        station = MakeStation(scene=scene, config=config)
+        station = MakeStation(scene=scene, config=config, decomposition=decomposition)
     except sp.SceneSpecError as e:
         return False, f"start in collision: {e}"
     diagram, _ = MakeTrajectoryFollowingDiagram(
@@ -89,10 +98,10 @@ def validate_grasp_in_station(
         return False, f"object not held after the shake (lifted {z1 - z0:.3f} m)"
     if not closed_loop:
         return True, ""
-    return _closed_loop_check(scene, X_WG, q_pre)
+    return _closed_loop_check(scene, X_WG, q_pre, decomposition)
 
 
-def _closed_loop_check(scene, X_WG, q_pre) -> tuple[bool, str]:
+def _closed_loop_check(scene, X_WG, q_pre, decomposition) -> tuple[bool, str]:
     """The grasp oracle itself, from the pre-grasp, through the shared skill
     execution: a grasp that survives the shake but slips when the closed-loop
     approach and the executor's gripper close on it is no use to the oracle."""
@@ -105,6 +114,7 @@ def _closed_loop_check(scene, X_WG, q_pre) -> tuple[bool, str]:
         policy=WaypointOracle(grasp_waypoints(X_WG, PREGRASP), OracleConfig()),
         object_source="grasp validation",
         timings={},
+        decomposition=decomposition,
     )
     if not record.success:
         return False, f"closed-loop oracle failed: {record.failure_reason}"
@@ -141,6 +151,7 @@ def iter_valid_grasps(
     widths: list[float],
     cache: GraspValidityCache,
     max_validations: int,
+    decomposition: DecompositionConfig | None = None,
 ):
     """Yields the (index, X_WG) candidates that are physically valid, in order:
     cached verdicts are reused, unknown ones validated in the station (at most
@@ -152,7 +163,9 @@ def iter_valid_grasps(
             if validations >= max_validations:
                 return
             validations += 1
-            known = validate_grasp_in_station(scene, X_WG, width=widths[index])
+            known = validate_grasp_in_station(
+                scene, X_WG, width=widths[index], decomposition=decomposition
+            )
             cache.put(index, *known)
         if known[0]:
             yield index, X_WG

@@ -4,6 +4,8 @@ its own Drake diagrams, so nothing unpicklable crosses processes. ``scene_oracle
 the scene generator's oracle check for either task.
 """
 
+import functools
+
 from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
 from w2s_drake.oracles.episode_setup import RolloutConfig
 from w2s_drake.oracles.grasp_episode import (
@@ -37,11 +39,13 @@ def run_oracle_episode(
     return run(spec, config, video_path=video_path, policy=policy)
 
 
-def scene_oracle(task: str):
+def scene_oracle(task: str, config: RolloutConfig | None = None):
     """The generator's oracle check of a ``task`` scene (``generate_scene(...,
-    oracle=scene_oracle(task))``): grasp_oracle_completes or
-    place_oracle_completes."""
+    oracle=scene_oracle(task, config))``): grasp_oracle_completes or
+    place_oracle_completes, run with ``config`` (give it the generator's
+    decomposition, ``RolloutConfig(decomposition=...)``, so that the check prepares
+    the scene's meshes with the same coacd settings and cache)."""
     checks = {"grasp": grasp_oracle_completes, "place": place_oracle_completes}
     if task not in checks:
         raise ValueError(f"task {task!r} is not one of {sorted(checks)}")
-    return checks[task]
+    return functools.partial(checks[task], config=config or RolloutConfig())

@@ -72,7 +72,6 @@ from w2s_drake.oracles.scene_grasps import (
 )
 from w2s_drake.oracles.waypoint_oracle import WaypointOracle
 from w2s_drake.scenes import spec as sp
-from w2s_drake.scenes.decomposition import DecompositionConfig
 from w2s_drake.station.station import MakeRobotDiagram
 
 # The wrist camera's elevation above the container per band, degrees: the camera
@@ -100,7 +99,9 @@ def _banded_place_setup(rng, spec, config, decomposition, check):
     band = spec.approach_band
     reasons = []
     for _ in range(config.max_object_tries):
-        held = held_grasp(rng, spec.split, decomposition, config)
+        held = held_grasp(
+            rng, spec.split, decomposition, config, user=spec.target_object
+        )
         if held is None:
             raise EpisodeSetupError("no held object with a validated grasp")
         instance, held_obj, X_OG, width = held
@@ -114,6 +115,7 @@ def _banded_place_setup(rng, spec, config, decomposition, check):
                 radius=CONTAINER_RADIUS,
                 bearing=CONTAINER_BEARING,
                 decomposition=decomposition,
+                user=spec.container_object,
             )
         except UNUSABLE_OBJECT as e:
             reasons.append(str(e))
@@ -149,7 +151,9 @@ def _carry_in(rng, scene, box, X_OG, width, band, config, check, decomposition):
     X_GO = X_OG.inverse()
     held = HeldObject(-1, X_GO, clear_width(points_O, X_GO, width), points_O)
     points = scene_surface_points(scene, decomposition)
-    robot, model = MakeRobotDiagram(scene=held_away(scene), static_objects=True)
+    robot, model = MakeRobotDiagram(
+        scene=held_away(scene), static_objects=True, decomposition=decomposition
+    )
     env = (robot, model, ArmClearance(robot, model, "target"), oracle_diff_ik())
     failures: collections.Counter[str] = collections.Counter()
     searched = 0
@@ -177,7 +181,7 @@ def _carry_in(rng, scene, box, X_OG, width, band, config, check, decomposition):
             continue
         q0, X_WE0, waypoints = found
         run_scene = in_hand(scene, X_WE0, held)
-        if arm_touches_held(run_scene, q0, held):
+        if arm_touches_held(run_scene, q0, held, decomposition):
             failures["the arm at the start touches the held object"] += 1
             continue
         return run_scene, q0, waypoints, held, geometry
@@ -198,7 +202,7 @@ def run_banded_place_episode(
     timings: dict[str, float] = {}
     start = time.perf_counter()
     rng = np.random.default_rng([spec.seed, 0x9A, 0xBA])
-    decomposition = DecompositionConfig()
+    decomposition = config.decomposition
     check = check or SceneCheckConfig()
     setup = _banded_place_setup(rng, spec, config, decomposition, check)
     instance, box, scene, q0, waypoints, held, geometry = setup
@@ -214,4 +218,5 @@ def run_banded_place_episode(
         geometry=geometry,
         held_points=held.points_O,
         video_path=video_path,
+        decomposition=decomposition,
     )

@@ -29,7 +29,6 @@ from w2s_drake.oracles.grasp_validation import GraspValidityCache, iter_valid_gr
 from w2s_drake.oracles.waypoint_oracle import WaypointOracle, place_waypoints
 from w2s_drake.robot import panda
 from w2s_drake.scenes import spec as sp
-from w2s_drake.scenes.decomposition import DecompositionConfig
 from w2s_drake.scenes.placement import collision_points
 from w2s_drake.scenes.scene_models import find_interpenetrations
 from w2s_drake.skills.skill_episode import execute_skill_episode
@@ -147,6 +146,7 @@ def held_grasp(rng, split, decomposition, config, user=None):
             widths=[g.width for g in grasps],
             cache=validity,
             max_validations=config.max_grasp_validations,
+            decomposition=decomposition,
         ):
             return instance, scene.target, X_WO.inverse() @ X_WG, grasps[index].width
     return None
@@ -209,7 +209,9 @@ def _place_start(rng, spec, config, decomposition, held):
             target=held_obj,
             container=container,
         )
-        robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+        robot, model = MakeRobotDiagram(
+            scene=scene, static_objects=True, decomposition=decomposition
+        )
         q0 = start_ik(robot, model, X_WE0, gripper_width=width, limit_margin=0.0)
         if q0 is None:
             continue
@@ -276,7 +278,7 @@ def run_place_oracle_episode(
     timings: dict[str, float] = {}
     start = time.perf_counter()
     rng = np.random.default_rng([spec.seed, 0x9A])
-    decomposition = DecompositionConfig()
+    decomposition = config.decomposition
     scene, held, box, X_WE0, q0, width, geometry, X_GO, held_points = _place_scene(
         rng, spec, config, decomposition
     )
@@ -295,6 +297,7 @@ def run_place_oracle_episode(
         geometry=geometry,
         held_points=held_points,
         video_path=video_path,
+        decomposition=decomposition,
     )
 
 
@@ -328,9 +331,11 @@ def execute_place_episode(
     geometry,
     held_points,
     video_path=None,
+    decomposition=None,
 ) -> EpisodeRecord:
     """One place episode from q0, the scene's target (the held object) in the hand
-    closed to ``width``, judged by place_judge."""
+    closed to ``width``, judged by place_judge; ``decomposition``: the coacd
+    settings and cache of the scene's meshes."""
     X_WK = scene.container.X_WO.GetDeterministicValue()
     return execute_skill_episode(
         spec=spec,
@@ -345,4 +350,5 @@ def execute_place_episode(
         execution=ExecutionConfig(task="place", settle_s=0.3),
         judge=place_judge(X_WK, held_points, geometry),
         video_path=video_path,
+        decomposition=decomposition,
     )

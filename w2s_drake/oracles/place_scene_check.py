@@ -89,7 +89,6 @@ from w2s_drake.oracles.scene_grasps import (
 )
 from w2s_drake.oracles.waypoint_oracle import WaypointOracle
 from w2s_drake.scenes import spec as sp
-from w2s_drake.scenes.decomposition import DecompositionConfig
 from w2s_drake.scenes.generator import OracleVerdict
 from w2s_drake.scenes.mesh import mesh_hash
 from w2s_drake.scenes.scene_models import find_interpenetrations
@@ -320,10 +319,12 @@ def place_start(
     return None, True
 
 
-def arm_touches_held(scene, q0, held) -> bool:
+def arm_touches_held(scene, q0, held, decomposition=None) -> bool:
     """Whether the Panda at q0, closed to the held object's width, interpenetrates
     anything in ``scene`` (the arm folded onto the held object, say)."""
-    robot, model = MakeRobotDiagram(scene=scene, static_objects=True)
+    robot, model = MakeRobotDiagram(
+        scene=scene, static_objects=True, decomposition=decomposition
+    )
     context = robot.CreateDefaultContext()
     plant_context = robot.plant().GetMyMutableContextFromRoot(context)
     SetPandaPositions(
@@ -354,7 +355,7 @@ def place_oracle_start(
     config = config or RolloutConfig()
     check = check or SceneCheckConfig()
     rng = np.random.default_rng([scene.seed, 0x9AC1E])
-    decomposition = DecompositionConfig()
+    decomposition = config.decomposition
     held, source, widths = held_objects(scene, decomposition)
     if not held:
         return OracleStart(
@@ -379,7 +380,9 @@ def place_oracle_start(
             )
         )
     away = held_away(scene)
-    robot, model = MakeRobotDiagram(scene=away, static_objects=True)
+    robot, model = MakeRobotDiagram(
+        scene=away, static_objects=True, decomposition=decomposition
+    )
     env = (robot, model, ArmClearance(robot, model, "target"), oracle_diff_ik())
     # The held grasp is validated as the open episodes validate it: the object
     # alone on the table (where it waits, upright), same cache.
@@ -408,13 +411,15 @@ def place_oracle_start(
                 break
             validations += 1
             X_WG = scene.target.X_WO.GetDeterministicValue() @ grip.X_GO.inverse()
-            known = validate_grasp_in_station(held_scene, X_WG, width=widths[grip.key])
+            known = validate_grasp_in_station(
+                held_scene, X_WG, width=widths[grip.key], decomposition=decomposition
+            )
             validity.put(grip.key, *known)
         if not known[0]:
             continue
         q0, X_WE0, waypoints = found
         run_scene = in_hand(scene, X_WE0, grip)
-        if arm_touches_held(run_scene, q0, grip):
+        if arm_touches_held(run_scene, q0, grip, decomposition):
             start_failures["the arm at the start touches the held object"] += 1
             continue
         record = execute_place_episode(
@@ -427,6 +432,7 @@ def place_oracle_start(
             width=grip.width,
             geometry=geometry,
             held_points=grip.points_O,
+            decomposition=decomposition,
         )
         if record.success and not record.collision:
             return OracleStart(

@@ -65,6 +65,8 @@ class SkillEpisodeRunner:
             "front", or "robot" for scenes whose structure hides the front).
         meshcat: a pydrake Meshcat: every episode ``run`` is drawn there and, when
             it ends, published as a recording the viewer can replay.
+        decomposition: the coacd settings and cache of the scene's meshes (default
+            DecompositionConfig()).
     """
 
     def __init__(
@@ -82,6 +84,7 @@ class SkillEpisodeRunner:
         scorer=None,
         video_side: str = "front",
         meshcat=None,
+        decomposition=None,
     ):
         t0 = time.perf_counter()
         if task == "place" and judge is None:
@@ -99,7 +102,9 @@ class SkillEpisodeRunner:
             ),
         )
         scene.require_target("a skill episode")
-        self.station = MakeStation(scene=scene, config=station_config)
+        self.station = MakeStation(
+            scene=scene, config=station_config, decomposition=decomposition
+        )
         robot, model = MakeRobotDiagram(scene=None)
         self.executor = SkillExecutor(
             policy=policy,
@@ -310,10 +315,12 @@ def execute_skill_episode(
     execution: ExecutionConfig | None = None,
     judge=None,
     video_path: str | None = None,
+    decomposition=None,
 ) -> EpisodeRecord:
     """Runs ``policy`` through the skill execution in the station from q0 and judges
     the outcome: one SkillEpisodeRunner, one run (its arguments say what each is)."""
     runner = SkillEpisodeRunner(
+        decomposition=decomposition,
         scene=scene,
         policy=policy,
         task=spec.task,

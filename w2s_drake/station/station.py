@@ -48,6 +48,7 @@ from pydrake.systems.sensors import CameraConfig, RgbdSensor
 from w2s_drake.perception.point_cloud import CameraIntrinsics
 from w2s_drake.perception.wrist_perception import PerceptionConfig, WristPerception
 from w2s_drake.robot import panda
+from w2s_drake.scenes.decomposition import DecompositionConfig
 from w2s_drake.scenes.render import render_engine_params
 from w2s_drake.scenes.scene_models import (
     AddScene,
@@ -267,21 +268,35 @@ def _instance_q_index(plant: MultibodyPlant, model: panda.PandaModel, name: str)
     return starts.index(plant.GetJointByName(name, model.instance).position_start())
 
 
-def _add_robot_and_scene(*, plant: MultibodyPlant, scene: SceneSpec | None):
+def _add_robot_and_scene(
+    *,
+    plant: MultibodyPlant,
+    scene: SceneSpec | None,
+    decomposition: DecompositionConfig | None,
+):
     model = panda.AddPanda(plant=plant)
-    scene_bodies = AddScene(scene=scene, plant=plant) if scene is not None else None
+    scene_bodies = (
+        AddScene(scene=scene, plant=plant, decomposition=decomposition)
+        if scene is not None
+        else None
+    )
     return model, scene_bodies
 
 
 def MakeRobotDiagram(
-    *, scene: SceneSpec | None, time_step: float = 1e-3, static_objects: bool = False
+    *,
+    scene: SceneSpec | None,
+    time_step: float = 1e-3,
+    static_objects: bool = False,
+    decomposition: DecompositionConfig | None = None,
 ) -> tuple[RobotDiagram, panda.PandaModel]:
     """A finalised RobotDiagram (plant + scene graph) of the Panda in a scene.
 
     For collision checking, IK and planning; no controllers, no cameras. With
     ``static_objects`` every object is welded where the scene puts it, so the only
     degrees of freedom are the Panda's and object-object / object-table contacts are
-    filtered (as for any bodies welded to the world).
+    filtered (as for any bodies welded to the world). ``decomposition``: the coacd
+    settings and cache of the scene's meshes (default DecompositionConfig()).
     """
     if scene is not None and static_objects:
         scene = copy.deepcopy(scene)
@@ -292,7 +307,9 @@ def MakeRobotDiagram(
     if time_step > 0:
         # SAP, as in the station, so the fingers' coupler constraint is parsed.
         plant.set_discrete_contact_approximation(DiscreteContactApproximation.kSap)
-    model, _ = _add_robot_and_scene(plant=plant, scene=scene)
+    model, _ = _add_robot_and_scene(
+        plant=plant, scene=scene, decomposition=decomposition
+    )
     plant.Finalize()
     return builder.Build(), model
 
@@ -354,8 +371,15 @@ def _add_camera(*, builder, plant, scene_graph, config: CameraConfig, parent_fra
     return sensor, X_PB
 
 
-def MakeStation(*, scene: SceneSpec, config: StationConfig | None = None) -> Station:
-    """Builds the station diagram for a scene (see the module docstring for ports).
+def MakeStation(
+    *,
+    scene: SceneSpec,
+    config: StationConfig | None = None,
+    decomposition: DecompositionConfig | None = None,
+) -> Station:
+    """Builds the station diagram for a scene (see the module docstring for ports);
+    ``decomposition``: the coacd settings and cache of the scene's meshes (default
+    DecompositionConfig()).
 
     Raises:
         SceneSpecError: the scene is invalid, or objects start interpenetrating each
@@ -366,7 +390,9 @@ def MakeStation(*, scene: SceneSpec, config: StationConfig | None = None) -> Sta
     plant, scene_graph = AddMultibodyPlant(config.plant, builder)
 
     # The robot and the scene; the arm's gravity is compensated as on the real robot.
-    model, bodies = _add_robot_and_scene(plant=plant, scene=scene)
+    model, bodies = _add_robot_and_scene(
+        plant=plant, scene=scene, decomposition=decomposition
+    )
     plant.set_gravity_enabled(model.instance, False)
     _set_panda_gains(plant, model, config)
     plant.Finalize()
