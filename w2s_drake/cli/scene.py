@@ -246,7 +246,7 @@ def _say_if_ungraspable(prepared, flag: str, decomposition) -> None:
     from w2s_drake.oracles.episode_setup import target_mesh
     from w2s_drake.scenes.mesh import mesh_hash
 
-    mesh = target_mesh(prepared.scene_object(name="target"))
+    mesh = target_mesh(prepared.scene_object(name="target"), decomposition)
     grasps = ga.load_or_sample_grasps(
         mesh=mesh,
         source=f"mesh_{mesh_hash(mesh)[:16]}",

@@ -233,17 +233,18 @@ def start_ik(
     return q
 
 
-def target_mesh(obj: sp.SceneObject):
+def target_mesh(obj: sp.SceneObject, decomposition: DecompositionConfig | None = None):
     """The object's mesh in its frame O (a trimesh), for grasp annotation: the
     library instance, the user's mesh as repaired (closed) and scaled for the
-    simulation, or the primitive."""
+    simulation (prepared with ``decomposition``), or the primitive."""
     import trimesh
 
     shape = obj.shape
     if obj.source and obj.source.count("/") == 2:
         return lib.parse_source(obj.source).mesh()
     if isinstance(shape, sp.Mesh):
-        return trimesh.load(prepare_mesh_shape(shape).visual_path, force="mesh")
+        prepared = prepare_mesh_shape(shape, config=decomposition)
+        return trimesh.load(prepared.visual_path, force="mesh")
     if isinstance(shape, sp.Box):
         return trimesh.creation.box(shape.size)
     if isinstance(shape, sp.Cylinder):

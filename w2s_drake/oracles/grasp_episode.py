@@ -188,7 +188,7 @@ def grasp_oracle_start(
     rng = np.random.default_rng([scene.seed, 0x0AC1E])
     decomposition = config.decomposition
     cache = decomposition.cache_root()
-    mesh = target_mesh(scene.target)
+    mesh = target_mesh(scene.target, decomposition)
     # Library provenance names the annotations; any other mesh its content ("user"
     # is every user's mesh).
     source = scene.target.source

@@ -229,7 +229,7 @@ def held_objects(scene: sp.SceneSpec, decomposition) -> tuple[list, str, object]
     """The held object's grasps from above in its upright resting pose (step 1), as
     HeldObjects; its library source (or a mesh hash); its mesh."""
     obj = scene.target
-    mesh = target_mesh(obj)
+    mesh = target_mesh(obj, decomposition)
     source = obj.source or f"mesh_{mesh_hash(mesh)[:16]}"
     grasps = load_or_sample_grasps(
         mesh=mesh, source=source, cache_root=decomposition.cache_root()
@@ -362,7 +362,7 @@ def place_oracle_start(
             OracleVerdict(False, "no grasp of the held object from above")
         )
     try:
-        geometry = container_geometry(target_mesh(scene.container))
+        geometry = container_geometry(target_mesh(scene.container, decomposition))
     except sp.SceneSpecError as e:
         return OracleStart(
             OracleVerdict(False, f"the container has no usable cavity ({e})")
