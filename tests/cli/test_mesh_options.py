@@ -97,3 +97,39 @@ def test_w2s_scene_rejects_an_unreadable_mesh_in_one_line(tmp_path, capsys):
     assert main(["scene", "--target-mesh", str(bad)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--target-mesh" in err[0] and "Traceback" not in err[0]
+
+
+def _wide_cube(folder):
+    return tm.millimetre_box_obj(folder, size_mm=(150.0, 150.0, 150.0))
+
+
+# Every mesh class of issue 18 through the command line: (make, options, what the
+# output must say). Each loads, is repaired as it needs, rested and decomposed, and a
+# scene is generated around it; an object the hand cannot hold is said to be so.
+MESH_CLASSES = {
+    "zero_area_faces": (tm.capped_tube_stl, [], ["T-junctions"]),
+    "internal_face": (tm.box_with_internal_face, [], ["dropped 2 internal faces"]),
+    "open_cup": (tm.open_cup_obj, [], ["remeshed into a closed solid"]),
+    "multi_shell": (tm.multi_shell_obj, [], ["united 5 overlapping shells"]),
+    "millimetres": (tm.millimetre_box_obj, ["--units", "mm"], ["5.0 x 3.0 x 8.0 cm"]),
+    "flat": (tm.flat_object_obj, [], ["from above"]),
+    "too_wide": (
+        _wide_cube,
+        ["--units", "mm"],
+        ["cannot be grasped by the Panda hand", "cannot grasp it from above"],
+    ),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(MESH_CLASSES))
+def test_every_mesh_class_goes_through_w2s_scene(name, tmp_path, capsys, monkeypatch):
+    make, options, expected = MESH_CLASSES[name]
+    monkeypatch.setenv("W2S_DRAKE_CACHE", str(tmp_path / "cache"))
+    path = make(tmp_path)
+    argv = ["scene", "--env-type", "1", "--target-mesh", str(path), *options]
+    code = main([*argv, "--categories", "box,cube", "--out", str(tmp_path / "s.yaml")])
+    captured = capsys.readouterr()
+    assert code == 0, captured.out + captured.err
+    for text in expected:
+        assert text in captured.out, captured.out

@@ -84,3 +84,27 @@ def test_the_grasp_oracle_lifts_a_users_flat_object(tmp_path):
     )
     assert record.object_source.startswith("user:tilted_flat@")
     assert record.success and not record.collision, record.failure_reason
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "make, units",
+    [
+        (tm.capped_tube_stl, "m"),
+        (tm.open_cup_obj, "m"),
+        (tm.multi_shell_obj, "m"),
+        (tm.millimetre_box_obj, "mm"),
+    ],
+    ids=["zero_area_faces", "open_cup", "multi_shell", "millimetres"],
+)
+def test_the_grasp_oracle_lifts_each_mesh_class(make, units, tmp_path):
+    from w2s_drake.datasets.episode import EpisodeSpec
+    from w2s_drake.oracles.oracle_episode import run_oracle_episode
+
+    path = make(tmp_path)
+    target = UserObject(path=str(path), units=units)
+    record = run_oracle_episode(
+        EpisodeSpec(task="grasp", index=0, seed=1, target_object=target)
+    )
+    assert record.object_source.startswith(f"user:{path.stem}@")
+    assert record.success and not record.collision, record.failure_reason

@@ -48,4 +48,6 @@ def scene_oracle(task: str, config: RolloutConfig | None = None):
     checks = {"grasp": grasp_oracle_completes, "place": place_oracle_completes}
     if task not in checks:
         raise ValueError(f"task {task!r} is not one of {sorted(checks)}")
-    return functools.partial(checks[task], config=config or RolloutConfig())
+    # Named as the check it binds (a generator's rejections and logs name it).
+    check = functools.partial(checks[task], config=config or RolloutConfig())
+    return functools.update_wrapper(check, checks[task])
