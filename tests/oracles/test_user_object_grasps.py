@@ -46,6 +46,33 @@ def test_low_objects_get_grasps_from_above(make, tmp_path, decomposition):
     assert ga.explain_no_grasp(mesh) == ""
 
 
+def test_a_thin_walled_cup_is_grasped_across_its_cavity(tmp_path):
+    """Walls 3 mm thick: every ray leaves the wall too soon for the hand to pinch,
+    so only the pass across the cavity finds grasps (around the whole cup)."""
+    outer = trimesh.creation.cylinder(radius=0.033, height=0.1, sections=48)
+    inner = trimesh.creation.cylinder(radius=0.030, height=0.1, sections=48)
+    cup = outer.difference(inner.apply_translation([0, 0, 0.004]))
+    z = float(cup.bounds[0][2])
+    plain = ga.sample_antipodal_grasps(
+        cup, rng=np.random.default_rng(0), config=ga.GraspSamplerConfig()
+    )
+    assert _from_above(plain, cup) == 0
+    grasps = ga.load_or_sample_grasps(
+        mesh=cup, source="user:cup@0", cache_root=tmp_path
+    )
+    above = [
+        g
+        for g in grasps
+        if ga.usable_on_support(g.pose(), g.width, z, ga.FROM_ABOVE_RISE_DEG)
+    ]
+    assert len(above) >= ga.MIN_USABLE
+    assert all(g.width == pytest.approx(0.066, abs=0.002) for g in above)
+    assert ga.explain_no_grasp(cup) == ""
+    # Library annotations never take that pass (the demonstrations' grasps).
+    library = ga.load_or_sample_grasps(mesh=cup, source="cup/0/0", cache_root=tmp_path)
+    assert _from_above(library, cup) == 0
+
+
 def test_a_box_with_enough_grasps_keeps_its_plain_sampling(tmp_path):
     box = trimesh.creation.box([0.04, 0.05, 0.1])
     first = ga.load_or_sample_grasps(mesh=box, source="tall_box", cache_root=tmp_path)

@@ -14,7 +14,12 @@ Objects rest with O's z up on their lowest point. When fewer than ``MIN_USABLE``
 the best grasps are usable there (approach not from below, fingertips clear of the
 support: low and flat objects, whose best contacts are near the table), the object
 is sampled again with ``USABLE_PASS_FACTOR`` times the candidates, keeping only usable
-grasps before ranking; ``explain_no_grasp`` says why an object has none.
+grasps before ranking. A user's object that still has no usable grasp (a thin-walled
+cup: every ray leaves its wall a few mm in, narrower than the hand can pinch) is
+sampled a third time with p2 the first exit along the ray that is far enough, across
+the cavity (``across=True``: the fingers close on the outside of both walls); library
+annotations never take this pass, so the library's grasps are those the shipped
+demonstrations were recorded with. ``explain_no_grasp`` says why an object has none.
 """
 
 import dataclasses as dc
@@ -154,6 +159,7 @@ def sample_antipodal_grasps(
     config: GraspSamplerConfig,
     support_z: float | None = None,
     candidates: int | None = None,
+    across: bool = False,
 ) -> list[Grasp]:
     """Antipodal grasps of a watertight mesh (in its own frame O), best first.
 
@@ -164,6 +170,9 @@ def sample_antipodal_grasps(
         support_z: If given, only grasps usable on the plane z = support_z of O
             (usable_on_support) are kept, before ranking.
         candidates: Surface points sampled (default config.candidates).
+        across: p2 is the first exit of the ray from the mesh that is at least
+            config.min_width away (across a cavity: the ray leaves a wall, crosses
+            the hollow, enters and leaves the opposite wall), not its first exit.
     """
     if not mesh.is_watertight:
         raise ValueError("grasp sampling needs a watertight mesh")
@@ -174,12 +183,19 @@ def sample_antipodal_grasps(
     hits, rays, tri = mesh.ray.intersects_location(
         p1 - 1e-5 * n1, -n1, multiple_hits=True
     )
-    # The first exit along each ray: the hit nearest to its origin.
-    best: dict[int, tuple[float, np.ndarray, int]] = {}
+    along: dict[int, list[tuple[float, np.ndarray, int]]] = {}
     for hit, ray, face in zip(hits, rays, tri, strict=True):
         d = float(np.linalg.norm(hit - p1[ray]))
-        if d > 1e-4 and (ray not in best or d < best[ray][0]):
-            best[ray] = (d, hit, face)
+        if d > 1e-4:
+            along.setdefault(int(ray), []).append((d, hit, face))
+    # The first exit along each ray: the hit nearest to its origin; across, the
+    # first far enough of the exits (the ray starts inside: every other hit).
+    best: dict[int, tuple[float, np.ndarray, int]] = {}
+    for ray, found in along.items():
+        exits = sorted(found, key=lambda h: h[0])[:: 2 if across else len(found)]
+        if across:
+            exits = [h for h in exits if h[0] >= config.min_width] or exits
+        best[ray] = exits[0]
     cos_cone = np.cos(np.deg2rad(config.friction_cone_deg))
     surface = trimesh.sample.sample_surface(mesh, 3000, seed=seed + 1)[0]
     grasps = []
@@ -239,12 +255,19 @@ def load_or_sample_grasps(
                 Grasp(tuple(map(tuple, g["X_OG"])), g["width"], g["quality"])
                 for g in data["grasps"]
             ]
-            # Written before the usable-only pass existed: keep it if it did not
-            # need one (or if there is no mesh to sample again from).
-            if (
-                data.get("usable_pass") is not None
-                or mesh is None
-                or not _too_few_usable(grasps, float(mesh.bounds[0][2]))
+            # Written before the usable-only (or across) pass existed: keep it if
+            # it did not need one (or if there is no mesh to sample again from).
+            support_z = None if mesh is None else float(mesh.bounds[0][2])
+            if mesh is None or (
+                (
+                    data.get("usable_pass") is not None
+                    or not _too_few_usable(grasps, support_z)
+                )
+                and (
+                    data.get("across_pass") is not None
+                    or _is_library(source)
+                    or not _none_usable(grasps, support_z)
+                )
             ):
                 return grasps
     if mesh is None:
@@ -261,12 +284,23 @@ def load_or_sample_grasps(
             support_z=support_z,
             candidates=USABLE_PASS_FACTOR * config.candidates,
         )
+    across_pass = not _is_library(source) and _none_usable(grasps, support_z)
+    if across_pass:
+        grasps = sample_antipodal_grasps(
+            mesh,
+            rng=rng,
+            config=config,
+            support_z=support_z,
+            candidates=USABLE_PASS_FACTOR * config.candidates,
+            across=True,
+        )
     atomic_write_json(
         path,
         {
             "source": source,
             "config": dc.asdict(config),
             "usable_pass": usable_pass,
+            "across_pass": across_pass,
             "grasps": [dc.asdict(g) for g in grasps],
         },
     )
@@ -275,6 +309,19 @@ def load_or_sample_grasps(
 
 # The open-scene episodes take grasps from above: within 60 deg of straight down.
 FROM_ABOVE_RISE_DEG = -30.0
+
+
+def _is_library(source: str) -> bool:
+    """Whether ``source`` is a library provenance ``category/index/seed``."""
+    return source.count("/") == 2
+
+
+def _none_usable(grasps: list[Grasp], support_z: float) -> bool:
+    """No grasp from above with the fingertips clear."""
+    return not any(
+        usable_on_support(g.pose(), g.width, support_z, FROM_ABOVE_RISE_DEG)
+        for g in grasps
+    )
 
 
 def _too_few_usable(grasps: list[Grasp], support_z: float) -> bool:
@@ -294,15 +341,16 @@ def explain_no_grasp(
     config = config or GraspSamplerConfig()
     rng = np.random.default_rng(0)
     support_z = float(mesh.bounds[0][2])
-    grasps = sample_antipodal_grasps(
-        mesh, rng=rng, config=config, candidates=USABLE_PASS_FACTOR * config.candidates
-    )
-    usable = [
-        g
-        for g in grasps
-        if usable_on_support(g.pose(), g.width, support_z, FROM_ABOVE_RISE_DEG)
-    ]
-    if usable:
+    grasps = []
+    for across in (False, True):
+        grasps += sample_antipodal_grasps(
+            mesh,
+            rng=rng,
+            config=config,
+            candidates=USABLE_PASS_FACTOR * config.candidates,
+            across=across,
+        )
+    if not _none_usable(grasps, support_z):
         return ""
     height = float(np.ptp(mesh.vertices[:, 2]))
     if grasps:
