@@ -88,7 +88,9 @@ def test_verbose_counts_the_rejections_and_a_raising_oracle_is_one_line(
 
     # w2s scene --oracle asks the API for the task's oracle (api.generate_scene).
     verdicts = iter([OracleVerdict(False, "no reachable start")] * 2 + [True])
-    monkeypatch.setattr(api, "scene_oracle", lambda task: lambda s: next(verdicts))
+    monkeypatch.setattr(
+        api, "scene_oracle", lambda task, config: lambda s: next(verdicts)
+    )
     argv = _args(decomposition, "--env-type", "1", "--oracle", "--verbose")
     assert main(argv) == 0
     err = capsys.readouterr().err
@@ -100,7 +102,7 @@ def test_verbose_counts_the_rejections_and_a_raising_oracle_is_one_line(
     def broken(scene):
         raise RuntimeError("annotation cache unreadable")
 
-    monkeypatch.setattr(api, "scene_oracle", lambda task: broken)
+    monkeypatch.setattr(api, "scene_oracle", lambda task, config: broken)
     assert main(argv) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert err[0].startswith("w2s scene: error: env type 1, seed 0, task grasp, ")
