@@ -1,10 +1,11 @@
 """Training the affordance model on rollout datasets (shared/paper/ §2.2): BCE on the
 rollouts' labels, positives weighted by the training data's negatives / positives,
 Adam at a constant 1e-4, batches of whole scenes (each scene encoded once, all its
-starts scored), validation each epoch, a checkpoint directory like the skills'
-(learning/checkpoint.py: config.yaml, weights, best weights by validation loss, the
-training state --resume reads, metrics.json, curves.png), deterministic under a seed
-on the CPU."""
+starts scored), validation each epoch. The epoch loop, the checkpoint directory
+(config.yaml, weights, best weights by validation loss, the training state --resume
+reads, metrics.json, curves.png) and the determinism under a seed on the CPU are the
+shared trainer's (learning/trainer.py); this module gives it the batch loss, the
+validation figures and the metrics."""
 
 import dataclasses as dc
 import time
@@ -23,11 +24,16 @@ from w2s_drake.affordance.network import (
     empty_obstacles,
 )
 from w2s_drake.datasets.rollout_dataset import RolloutDataset, SceneRollouts
-from w2s_drake.fileio import atomic_write
-from w2s_drake.learning import checkpoint as ckpt
-from w2s_drake.learning.bc_training import check_device, check_out_dir, ckpt_metrics
 from w2s_drake.learning.pointnet2 import SamplingIndices, compute_sampling, fps_indices
 from w2s_drake.learning.policy_network import count_parameters
+from w2s_drake.learning.trainer import (
+    Panel,
+    Trainer,
+    check_config,
+    optimiser_step,
+    save_curves,
+    shuffled_batches,
+)
 
 # Settings a resumed run may change (the rest must equal the checkpoint's).
 RESUME_MAY_CHANGE = ("epochs", "num_threads", "data", "val_data")
@@ -53,14 +59,9 @@ class AffordanceTrainConfig:
     device: str = "cpu"
 
     def __post_init__(self):
-        if self.task not in ("grasp", "place"):
-            raise ValueError(f"AffordanceTrainConfig.task: {self.task!r}")
-        if self.epochs < 1 or self.batch_scenes < 1:
-            raise ValueError("AffordanceTrainConfig: epochs and batch_scenes >= 1")
+        check_config(self, counts=("epochs", "batch_scenes"))
         if not 0 < self.fraction <= 1:
             raise ValueError(f"AffordanceTrainConfig.fraction: {self.fraction}")
-        if not self.lr > 0:
-            raise ValueError(f"AffordanceTrainConfig.lr: {self.lr}")
 
 
 def train_affordance_preset(name: str, **overrides) -> AffordanceTrainConfig:
@@ -215,11 +216,6 @@ def evaluate(model, samples: list[SceneSample], pos_weight: float) -> dict:
     }
 
 
-def _shuffled(n: int, seed, batch: int) -> list[np.ndarray]:
-    order = np.random.default_rng(seed).permutation(n)
-    return [order[i : i + batch] for i in range(0, n, batch)]
-
-
 def train_affordance(
     config: AffordanceTrainConfig,
     out_dir: Path,
@@ -232,24 +228,12 @@ def train_affordance(
     """Trains (or resumes) the affordance model; returns metrics.json's content.
 
     ``samples`` / ``val_samples`` replace reading ``config.data`` / ``val_data``
-    (tests). Raises ValueError, before any data is read, for a checkpoint in the way,
-    a config that differs from the one resumed, a device that is not there.
+    (tests). Raises ValueError where ``Trainer.start`` does (before any data is
+    read), and for data without rollouts.
     """
-    out_dir = Path(out_dir)
-    check_device(config.device)
-    has_state = check_out_dir(out_dir, resume=resume)
-    if resume and has_state:
-        stored = ckpt.load_config(out_dir, AffordanceTrainConfig)
-        free = {f: getattr(config, f) for f in RESUME_MAY_CHANGE}
-        if dc.replace(stored, **free) != config:
-            raise ValueError(
-                f"{out_dir}: its config.yaml differs from this run's (only "
-                f"{', '.join(RESUME_MAY_CHANGE)} may change on resume)"
-            )
-        ckpt.check_training_state(out_dir)
-    if config.num_threads:
-        torch.set_num_threads(config.num_threads)
-    torch.manual_seed(config.seed)
+    trainer = Trainer.start(
+        config, out_dir, resume=resume, progress=progress, may_change=RESUME_MAY_CHANGE
+    )
 
     # 1. Data: every scene once, its SA indices computed once.
     t0 = time.perf_counter()
@@ -261,7 +245,8 @@ def train_affordance(
         )
     if not samples:
         raise ValueError(f"no rollouts in {config.data}")
-    keep = _shuffled(len(samples), [config.seed, 0xF4], len(samples))[0]
+    rng = np.random.default_rng([config.seed, 0xF4])
+    keep = shuffled_batches(len(samples), len(samples), rng)[0]
     samples = [
         samples[i]
         for i in sorted(keep[: max(1, round(config.fraction * len(samples)))])
@@ -274,48 +259,21 @@ def train_affordance(
     # 2. Model, optimiser, or the state to resume.
     model = AffordanceNetwork(config.network)
     optimiser = torch.optim.Adam(model.parameters(), lr=config.lr)
-    meta = {"epoch": 0, "history": [], "best": None, "train_s": 0.0}
-    if resume and has_state:
-        meta = ckpt.load_training_state(out_dir, model, optimiser)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    ckpt.save_config(out_dir, config)
+    meta = trainer.restore(model, optimiser)
+    trainer.save_config()
     weight = torch.tensor(pos_weight)
 
-    # 3. Epochs.
-    for epoch in range(meta["epoch"] + 1, config.epochs + 1):
-        t_epoch = time.perf_counter()
-        total, n = 0.0, 0
-        batches = _shuffled(len(samples), [config.seed, epoch], config.batch_scenes)
-        bar = tqdm(
-            batches,
-            desc=f"epoch {epoch}/{config.epochs}",
-            disable=not progress,
-            leave=False,
+    def train_batch(idx: np.ndarray, _generator) -> dict:
+        batch = collate([samples[i] for i in idx])
+        loss = torch.nn.functional.binary_cross_entropy_with_logits(
+            logits_of(model, batch), batch["labels"], pos_weight=weight
         )
-        for idx in bar:
-            batch = collate([samples[i] for i in idx])
-            loss = torch.nn.functional.binary_cross_entropy_with_logits(
-                logits_of(model, batch), batch["labels"], pos_weight=weight
-            )
-            optimiser.zero_grad()
-            loss.backward()
-            optimiser.step()
-            total += float(loss.detach()) * len(batch["labels"])
-            n += len(batch["labels"])
-        row = {"epoch": epoch, "train_loss": total / max(n, 1)}
-        row.update(evaluate(model, val_samples, pos_weight))
-        row["epoch_s"] = time.perf_counter() - t_epoch
-        meta["history"].append(row)
-        meta["epoch"] = epoch
-        meta["train_s"] += row["epoch_s"]
-        key = "val_loss" if "val_loss" in row else "train_loss"
-        if meta["best"] is None or row[key] < meta["best"]["value"]:
-            meta["best"] = {"epoch": epoch, "key": key, "value": row[key]}
-            ckpt.save_weights(out_dir / ckpt.BEST_WEIGHTS, model, {"epoch": epoch})
-        meta["normalisation"] = {}  # the checkpoint format's field; no actions here
-        ckpt.save_training_state(out_dir, model, optimiser, meta)
-        ckpt.save_weights(out_dir / ckpt.WEIGHTS, model, {"epoch": epoch})
-        metrics = {
+        optimiser_step(optimiser, loss)
+        n = len(batch["labels"])
+        return {"loss": float(loss.detach()) * n, "n": n}
+
+    def describe(_meta: dict) -> dict:
+        return {
             "task": config.task,
             "preset": config.network.preset,
             "variant": config.network.variant(),
@@ -326,38 +284,25 @@ def train_affordance(
             "pos_weight": pos_weight,
             "val_scenes": len(val_samples),
             "val_rollouts": int(sum(len(s.labels) for s in val_samples)),
-            "prepare_s": prepare_s,
-            "train_s": meta["train_s"],
-            "epochs": epoch,
-            "best": meta["best"],
-            "history": meta["history"],
         }
-        ckpt.save_metrics(out_dir, metrics)
-        _save_curves(out_dir, meta["history"])
-    return ckpt_metrics(out_dir)
 
-
-def _save_curves(out_dir: Path, history: list[dict]) -> None:
-    """Loss and validation AUROC per epoch as curves.png."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    epochs = [h["epoch"] for h in history]
-    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.5))
-    for key, label in (("train_loss", "train"), ("val_loss", "val")):
-        if any(key in h for h in history):
-            a.plot(epochs, [h.get(key) for h in history], marker=".", label=label)
-    a.set_xlabel("epoch")
-    a.set_ylabel("weighted BCE")
-    a.legend()
-    if any("val_auroc" in h for h in history):
-        b.plot(epochs, [h.get("val_auroc") for h in history], marker=".")
-    b.set_xlabel("epoch")
-    b.set_ylabel("validation AUROC")
-    fig.tight_layout()
-    atomic_write(
-        out_dir / ckpt.CURVES, lambda tmp: fig.savefig(tmp, format="png", dpi=100)
+    # 3. Epochs.
+    return trainer.fit(
+        model,
+        optimiser,
+        meta,
+        num_samples=len(samples),
+        batch_size=config.batch_scenes,
+        prepare_s=prepare_s,
+        train_batch=train_batch,
+        evaluate=lambda: evaluate(model, val_samples, pos_weight),
+        describe=describe,
+        curves=lambda history: save_curves(trainer.out_dir, history, CURVES),
     )
-    plt.close(fig)
+
+
+# curves.png: the loss and the validation AUROC per epoch.
+CURVES = (
+    Panel("weighted BCE", [("train_loss", "train"), ("val_loss", "val")]),
+    Panel("validation AUROC", [("val_auroc", "")]),
+)

@@ -1,9 +1,10 @@
 """Training the generative baseline (baselines/cvae.py) on the successful starts of
 rollout datasets: the negative ELBO with a KL weight, Adam, batches of whole scenes
 (each scene encoded once, all its successful starts in the loss), validation each
-epoch, a checkpoint directory like the affordance model's (learning/checkpoint.py:
-config.yaml, weights, best weights by validation loss, the training state --resume
-reads, metrics.json, curves.png), deterministic under a seed on the CPU.
+epoch; the shared trainer (learning/trainer.py) runs the epochs and writes the
+checkpoint directory (config.yaml, weights, best weights by validation negative ELBO,
+the training state --resume reads, metrics.json, curves.png), deterministic under a
+seed on the CPU.
 
 Validation, per epoch, on the validation datasets' successful starts:
 
@@ -36,11 +37,15 @@ from w2s_drake.baselines.cvae import (
     load_sa_weights,
 )
 from w2s_drake.datasets.rollout_dataset import RolloutDataset, SceneRollouts
-from w2s_drake.fileio import atomic_write
-from w2s_drake.learning import checkpoint as ckpt
-from w2s_drake.learning.bc_training import check_device, check_out_dir, ckpt_metrics
 from w2s_drake.learning.pointnet2 import SamplingIndices
 from w2s_drake.learning.policy_network import count_parameters
+from w2s_drake.learning.trainer import (
+    Panel,
+    Trainer,
+    check_config,
+    optimiser_step,
+    save_curves,
+)
 
 # Settings a resumed run may change (the rest must equal the checkpoint's).
 RESUME_MAY_CHANGE = ("epochs", "num_threads", "data", "val_data")
@@ -80,16 +85,9 @@ class CVAETrainConfig:
     device: str = "cpu"
 
     def __post_init__(self):
-        if self.task not in ("grasp", "place"):
-            raise ValueError(f"CVAETrainConfig.task: {self.task!r}")
-        if self.epochs < 1 or self.batch_scenes < 1 or self.coverage_samples < 1:
-            raise ValueError(
-                "CVAETrainConfig: epochs, batch_scenes, coverage_samples >= 1"
-            )
-        if not self.lr > 0 or not self.beta >= 0:
-            raise ValueError(
-                f"CVAETrainConfig: lr {self.lr} > 0, beta {self.beta} >= 0"
-            )
+        check_config(self, counts=("epochs", "batch_scenes", "coverage_samples"))
+        if not self.beta >= 0:
+            raise ValueError(f"CVAETrainConfig.beta must be >= 0, got {self.beta}")
         if self.max_scenes < 0:
             raise ValueError(f"CVAETrainConfig.max_scenes: {self.max_scenes} < 0")
 
@@ -269,22 +267,6 @@ def evaluate(
     }
 
 
-def _shuffled(n: int, seed, batch: int) -> list[np.ndarray]:
-    order = np.random.default_rng(seed).permutation(n)
-    return [order[i : i + batch] for i in range(0, n, batch)]
-
-
-def _check_resume(config: CVAETrainConfig, out_dir: Path) -> None:
-    stored = ckpt.load_config(out_dir, CVAETrainConfig)
-    free = {f: getattr(config, f) for f in RESUME_MAY_CHANGE}
-    if dc.replace(stored, **free) != config:
-        raise ValueError(
-            f"{out_dir}: its config.yaml differs from this run's (only "
-            f"{', '.join(RESUME_MAY_CHANGE)} may change on resume)"
-        )
-    ckpt.check_training_state(out_dir)
-
-
 def train_cvae(
     config: CVAETrainConfig,
     out_dir: Path,
@@ -297,17 +279,12 @@ def train_cvae(
     """Trains (or resumes) the CVAE; returns metrics.json's content.
 
     ``samples`` / ``val_samples`` replace reading ``config.data`` / ``val_data``
-    (tests). Raises ValueError, before any data is read, for a checkpoint in the way,
-    a config that differs from the one resumed, a device that is not there.
+    (tests). Raises ValueError where ``Trainer.start`` does (before any data is
+    read), and for data without successful starts.
     """
-    out_dir = Path(out_dir)
-    check_device(config.device)
-    has_state = check_out_dir(out_dir, resume=resume)
-    if resume and has_state:
-        _check_resume(config, out_dir)
-    if config.num_threads:
-        torch.set_num_threads(config.num_threads)
-    torch.manual_seed(config.seed)
+    trainer = Trainer.start(
+        config, out_dir, resume=resume, progress=progress, may_change=RESUME_MAY_CHANGE
+    )
 
     # 1. Data: the scenes with a successful start, their SA indices computed once.
     t0 = time.perf_counter()
@@ -338,62 +315,34 @@ def train_cvae(
     optimiser = torch.optim.Adam(
         [p for p in model.parameters() if p.requires_grad], lr=config.lr
     )
-    meta = {"epoch": 0, "history": [], "best": None, "train_s": 0.0}
-    if resume and has_state:
-        meta = ckpt.load_training_state(out_dir, model, optimiser)
+    meta = trainer.restore(model, optimiser)
     if config.freeze_sa:
         cache_sa(model, samples)
         cache_sa(model, val_samples)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    ckpt.save_config(out_dir, config)
+    trainer.save_config()
 
-    # 3. Epochs: the posterior noise of epoch e comes from (seed, e), so a resumed
-    # run draws what the uninterrupted one would have.
-    for epoch in range(meta["epoch"] + 1, config.epochs + 1):
-        t_epoch = time.perf_counter()
-        generator = torch.Generator().manual_seed(config.seed * 100_003 + epoch)
-        sums = {"loss": 0.0, "nll": 0.0, "kl": 0.0}
-        n = 0
-        batches = _shuffled(len(samples), [config.seed, epoch], config.batch_scenes)
-        bar = tqdm(
-            batches,
-            desc=f"epoch {epoch}/{config.epochs}",
-            disable=not progress,
-            leave=False,
+    # 3. Epochs: the posterior noise of epoch e comes from the trainer's generator
+    # of (seed, e), so a resumed run draws what the uninterrupted one would have.
+    def train_batch(idx: np.ndarray, generator: torch.Generator) -> dict:
+        chunk = [samples[i] for i in idx]
+        batch = collate(chunk)
+        loss = model.loss(
+            condition_of(model, batch, chunk),
+            batch["q"],
+            batch["scene"],
+            beta=config.beta,
+            generator=generator,
         )
-        for idx in bar:
-            chunk = [samples[i] for i in idx]
-            batch = collate(chunk)
-            loss = model.loss(
-                condition_of(model, batch, chunk),
-                batch["q"],
-                batch["scene"],
-                beta=config.beta,
-                generator=generator,
-            )
-            optimiser.zero_grad()
-            loss.total.mean().backward()
-            optimiser.step()
-            B = len(batch["q"])
-            sums["loss"] += float(loss.total.detach().sum())
-            sums["nll"] += float(loss.nll.detach().sum())
-            sums["kl"] += float(loss.kl.detach().sum())
-            n += B
-        row = {"epoch": epoch} | {f"train_{k}": v / n for k, v in sums.items()}
-        row.update(evaluate(model, val_samples, config.coverage_samples))
-        row["epoch_s"] = time.perf_counter() - t_epoch
-        meta["history"].append(row)
-        meta["epoch"] = epoch
-        meta["train_s"] += row["epoch_s"]
-        key = "val_nelbo" if "val_nelbo" in row else "train_loss"
-        if meta["best"] is None or row[key] < meta["best"]["value"]:
-            meta["best"] = {"epoch": epoch, "key": key, "value": row[key]}
-            ckpt.save_weights(out_dir / ckpt.BEST_WEIGHTS, model, {"epoch": epoch})
-        meta["normalisation"] = {}  # the checkpoint format's field; none here
-        ckpt.save_training_state(out_dir, model, optimiser, meta)
-        ckpt.save_weights(out_dir / ckpt.WEIGHTS, model, {"epoch": epoch})
-        best_row = meta["history"][meta["best"]["epoch"] - 1]
-        metrics = {
+        optimiser_step(optimiser, loss.total.mean())
+        return {
+            "loss": float(loss.total.detach().sum()),
+            "nll": float(loss.nll.detach().sum()),
+            "kl": float(loss.kl.detach().sum()),
+            "n": len(batch["q"]),
+        }
+
+    def describe(meta: dict) -> dict:
+        return {
             "method": "cvae",
             "task": config.task,
             "preset": config.network.preset,
@@ -406,54 +355,44 @@ def train_cvae(
             "val_scenes": len(val_samples),
             "val_starts": int(sum(len(s.q) for s in val_samples)),
             "marginal_coverage_rad": reference,
-            "prepare_s": prepare_s,
-            "train_s": meta["train_s"],
-            "epochs": epoch,
-            "best": meta["best"],
-            "best_row": best_row,
-            "history": meta["history"],
+            "best_row": meta["history"][meta["best"]["epoch"] - 1],
         }
-        ckpt.save_metrics(out_dir, metrics)
-        if epoch % CURVES_EVERY == 0 or epoch == config.epochs:
-            _save_curves(out_dir, meta["history"], reference)
-    return ckpt_metrics(out_dir)
 
-
-def _save_curves(out_dir: Path, history: list[dict], reference) -> None:
-    """The loss terms and the validation coverage per epoch as curves.png."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    epochs = [h["epoch"] for h in history]
-    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.5))
-    for key, label in (
-        ("train_loss", "train loss (beta-weighted)"),
-        ("val_nelbo", "val negative ELBO"),
-        ("val_kl", "val KL"),
-    ):
-        if any(key in h for h in history):
-            a.plot(epochs, [h.get(key) for h in history], marker=".", label=label)
-    a.set_xlabel("epoch")
-    a.set_ylabel("nats per start")
-    a.legend()
-    if any("val_coverage_rad" in h for h in history):
-        b.plot(
-            epochs,
-            [h.get("val_coverage_rad") for h in history],
-            marker=".",
-            label="CVAE samples",
-        )
-        if reference is not None:
-            b.axhline(
-                reference, ls="--", c="grey", label="training starts, scene-blind"
-            )
-        b.legend()
-    b.set_xlabel("epoch")
-    b.set_ylabel("val success to nearest sample, rad")
-    fig.tight_layout()
-    atomic_write(
-        out_dir / ckpt.CURVES, lambda tmp: fig.savefig(tmp, format="png", dpi=100)
+    return trainer.fit(
+        model,
+        optimiser,
+        meta,
+        num_samples=len(samples),
+        batch_size=config.batch_scenes,
+        prepare_s=prepare_s,
+        train_batch=train_batch,
+        evaluate=lambda: evaluate(model, val_samples, config.coverage_samples),
+        describe=describe,
+        curves=lambda history: save_curves(
+            trainer.out_dir, history, _curves(reference)
+        ),
+        best_key="val_nelbo",
+        curves_every=CURVES_EVERY,
     )
-    plt.close(fig)
+
+
+def _curves(reference: float | None) -> tuple[Panel, Panel]:
+    """curves.png: the loss terms, and the validation coverage against the
+    scene-blind reference."""
+    return (
+        Panel(
+            "nats per start",
+            [
+                ("train_loss", "train loss (beta-weighted)"),
+                ("val_nelbo", "val negative ELBO"),
+                ("val_kl", "val KL"),
+            ],
+        ),
+        Panel(
+            "val success to nearest sample, rad",
+            [("val_coverage_rad", "CVAE samples")],
+            references=()
+            if reference is None
+            else [(reference, "training starts, scene-blind")],
+        ),
+    )

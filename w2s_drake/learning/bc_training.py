@@ -3,7 +3,9 @@
 ``train_skill(config, out_dir)`` reads the demo datasets, caches FPS / grouping per
 step (bc_dataset.py), trains with Adam at a constant learning rate on truncated-BPTT
 chunks, validates on held-out objects after every epoch and writes the checkpoint
-directory (bc_checkpoint.py) after every epoch; ``resume=True`` continues from it.
+directory (checkpoint.py) after every epoch; ``resume=True`` continues from it. The
+epoch loop and the checkpointing are the shared trainer's (trainer.py); this module
+gives it the chunked batch step, the validation and the metrics.
 
 Determinism: on CPU, the same config (seed included) gives bit-identical weights, and
 a run resumed at an epoch boundary gives the same weights as one that never stopped:
@@ -12,24 +14,21 @@ the initial weights come from the seed, and each epoch's episode order from
 """
 
 import dataclasses as dc
-import json
 import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import torch
-from tqdm import tqdm
 
 from w2s_drake.datasets.demo_dataset import DemoDataset
-from w2s_drake.datasets.episode import TASKS, EpisodeRecord
+from w2s_drake.datasets.episode import EpisodeRecord
 from w2s_drake.learning import checkpoint as ckpt
 from w2s_drake.learning.bc_dataset import (
     ActionNormalisation,
     Batch,
     EpisodeSamples,
     build_samples,
-    episode_batches,
     split_by_object,
 )
 from w2s_drake.learning.bc_loss import BCLossConfig, bc_loss, point_matching_loss
@@ -41,6 +40,7 @@ from w2s_drake.learning.policy_network import (
     policy_preset,
 )
 from w2s_drake.learning.rotation import transform_from_translation_6d
+from w2s_drake.learning.trainer import Panel, Trainer, check_config, save_curves
 
 
 @dc.dataclass
@@ -72,21 +72,7 @@ class TrainConfig:
     device: str = "cpu"
 
     def __post_init__(self):
-        if self.task not in TASKS:
-            raise ValueError(f"TrainConfig.task {self.task!r} not in {TASKS}")
-        for name in ("epochs", "batch_episodes", "chunk_len"):
-            if getattr(self, name) < 1:
-                raise ValueError(
-                    f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}"
-                )
-        if not self.lr > 0:
-            raise ValueError(f"TrainConfig.lr must be > 0, got {self.lr}")
-        if not self.device.startswith(("cpu", "cuda")):
-            raise ValueError(f"TrainConfig.device {self.device!r}: not cpu or cuda")
-        if self.num_threads < 0:
-            raise ValueError(
-                f"TrainConfig.num_threads must be >= 0: {self.num_threads}"
-            )
+        check_config(self, counts=("epochs", "batch_episodes", "chunk_len"))
 
 
 # TrainConfig fields a resumed run may change.
@@ -284,20 +270,15 @@ def train_skill(
             truncated or unreadable. All are raised before data preparation, with
             nothing written.
     """
-    out_dir = Path(out_dir)
-    check_device(config.device)
-    has_state = check_out_dir(out_dir, resume=resume)
-    if resume and has_state:
-        stored = ckpt.load_config(out_dir, TrainConfig)
-        free = {f: getattr(config, f) for f in RESUME_MAY_CHANGE}
-        if dc.replace(stored, **free) != config:
-            raise ValueError(
-                f"{out_dir}: its config.yaml differs from this run's (only "
-                f"{', '.join(RESUME_MAY_CHANGE)} may change on resume)"
-            )
-        ckpt.check_training_state(out_dir)
-    if config.num_threads:
-        torch.set_num_threads(config.num_threads)
+    trainer = Trainer.start(
+        config,
+        out_dir,
+        resume=resume,
+        progress=progress,
+        may_change=RESUME_MAY_CHANGE,
+        seed_torch=False,  # make_model seeds the initial weights
+    )
+    out_dir = trainer.out_dir
 
     # 1. Data: demos -> cached samples; validation held out by object.
     t0 = time.perf_counter()
@@ -330,51 +311,27 @@ def train_skill(
     # 2. Model and optimiser, or the state to resume.
     model = make_model(config)
     optimiser = torch.optim.Adam(model.parameters(), lr=config.lr)
-    meta = {"epoch": 0, "history": [], "best": None, "train_s": 0.0}
-    if resume and has_state:
-        meta = ckpt.load_training_state(out_dir, model, optimiser)
+    meta = trainer.restore(model, optimiser)
+    if trainer.resuming:
         norm = ActionNormalisation(**meta["normalisation"])
-    out_dir.mkdir(parents=True, exist_ok=True)
-    ckpt.save_config(out_dir, config)
+    trainer.save_config()
     ckpt.atomic_write_json(out_dir / ckpt.NORMALISATION, dc.asdict(norm))
 
     # 3. Epochs: train on shuffled episode batches, validate, checkpoint.
     steps_per_epoch = sum(s.num_steps for s in train_samples)
     baseline = constant_baseline(val_samples, norm)
-    for epoch in range(meta["epoch"] + 1, config.epochs + 1):
-        t_epoch = time.perf_counter()
-        rng = np.random.default_rng([config.seed, epoch])
-        batches = episode_batches(len(train_samples), config.batch_episodes, rng)
-        sums: dict = {}
-        bar = tqdm(
-            batches,
-            desc=f"epoch {epoch}/{config.epochs}",
-            unit="batch",
-            disable=not progress,
-            leave=False,
-        )
-        for idx in bar:
-            batch = Batch.collate([train_samples[i] for i in idx]).to(config.device)
-            sums = _add(sums, run_batch(model, batch, config, norm, optimiser))
-            bar.set_postfix(pose_mm=f"{1e3 * sums['pose'] / max(sums['n'], 1):.2f}")
-        train_s = time.perf_counter() - t_epoch
-        row = {"epoch": epoch, **_summarise(sums, "train")}
-        row.update(evaluate(model, val_samples, config, norm))
-        row["epoch_s"] = time.perf_counter() - t_epoch
-        row["train_samples_per_s"] = steps_per_epoch / max(train_s, 1e-9)
-        meta["history"].append(row)
-        meta["epoch"] = epoch
-        meta["train_s"] += row["epoch_s"]
-        key = "val_loss" if "val_loss" in row else "train_loss"
-        if meta["best"] is None or row[key] < meta["best"]["value"]:
-            meta["best"] = {"epoch": epoch, "key": key, "value": row[key]}
-            ckpt.save_weights(out_dir / ckpt.BEST_WEIGHTS, model, {"epoch": epoch})
-        meta["normalisation"] = dc.asdict(norm)
-        ckpt.save_training_state(out_dir, model, optimiser, meta)
-        ckpt.save_weights(out_dir / ckpt.WEIGHTS, model, {"epoch": epoch})
-        if progress:
-            tqdm.write(_epoch_line(row))
-        metrics = {
+
+    def train_batch(idx: np.ndarray, _generator) -> dict:
+        batch = Batch.collate([train_samples[i] for i in idx]).to(config.device)
+        return run_batch(model, batch, config, norm, optimiser)
+
+    def summarise(sums: dict, train_s: float) -> dict:
+        return _summarise(sums, "train") | {
+            "train_samples_per_s": steps_per_epoch / max(train_s, 1e-9)
+        }
+
+    def describe(_meta: dict) -> dict:
+        return {
             "task": config.task,
             "preset": config.network.preset,
             "parameters": count_parameters(model),
@@ -383,68 +340,50 @@ def train_skill(
             "val_episodes": len(val_samples),
             "val_objects": sorted({s.object_key for s in val_samples}),
             "val_constant_baseline": baseline,
-            "prepare_s": prepare_s,
-            "train_s": meta["train_s"],
-            "epochs": epoch,
-            "best": meta["best"],
-            "history": meta["history"],
         }
-        ckpt.save_metrics(out_dir, metrics)
-        ckpt.save_curves(out_dir, meta["history"], baseline=baseline)
-    return ckpt_metrics(out_dir)
+
+    return trainer.fit(
+        model,
+        optimiser,
+        meta,
+        num_samples=len(train_samples),
+        batch_size=config.batch_episodes,
+        prepare_s=prepare_s,
+        train_batch=train_batch,
+        evaluate=lambda: evaluate(model, val_samples, config, norm),
+        describe=describe,
+        curves=lambda history: save_curves(
+            out_dir, history, _curves(baseline), panel_width=4, dpi=90
+        ),
+        summarise=summarise,
+        normalisation=dc.asdict(norm),
+        postfix=lambda sums: {
+            "pose_mm": f"{1e3 * sums['pose'] / max(sums['n'], 1):.2f}"
+        },
+        report=_epoch_line,
+    )
 
 
-def check_device(device: str) -> None:
-    """Raises ValueError if torch cannot use ``device`` on this machine."""
-    if not device.startswith("cuda"):
-        return
-    if not torch.cuda.is_available():
-        raise ValueError(
-            f"TrainConfig.device {device!r}: CUDA is not available here (torch "
-            f"{torch.__version__}, CUDA build {torch.version.cuda}); use --device cpu"
+def _curves(baseline: dict) -> list[Panel]:
+    """curves.png: loss and pose-error curves per epoch (training and validation),
+    with the validation error of an input-blind constant policy (``baseline``)
+    dashed."""
+    return [
+        Panel(
+            "",
+            [("train_" + key, "train"), ("val_" + key, "val")],
+            references=[(baseline[f"val_{key}"], "constant")]
+            if f"val_{key}" in baseline
+            else [],
+            title=title,
+            log=True,
         )
-    index = device.partition(":")[2]
-    if index and (not index.isdigit() or int(index) >= torch.cuda.device_count()):
-        raise ValueError(
-            f"TrainConfig.device {device!r}: this machine has "
-            f"{torch.cuda.device_count()} CUDA devices"
+        for key, title in (
+            ("loss", "loss (alpha pose + beta BCE)"),
+            ("pose_mm", "point-matching error, mm"),
+            ("bce", "gripper BCE"),
         )
-
-
-def check_out_dir(out_dir: Path, *, resume: bool) -> bool:
-    """Refuses an ``out_dir`` this run must not write into; returns whether it holds
-    a training state to resume.
-
-    A directory holding any checkpoint file (weights, config, normalisation,
-    gripper.json) is written into only by resuming the run whose training state
-    it holds: a shipped or copied checkpoint (weights but no training state) is
-    never overwritten, nor its gripper.json left applying to other weights.
-    """
-    if out_dir.exists() and not out_dir.is_dir():
-        raise ValueError(f"--out {str(out_dir)!r}: is a file, not a directory")
-    has_state = (out_dir / ckpt.TRAINING_STATE).exists()
-    present = [
-        name
-        for name in (*ckpt.CHECKPOINT_FILES, ckpt.GRIPPER)
-        if (out_dir / name).exists()
     ]
-    if has_state and not resume:
-        raise ValueError(
-            f"{out_dir}: holds a checkpoint; pass --resume to continue its run, or "
-            "use another --out"
-        )
-    if present and not has_state:
-        raise ValueError(
-            f"{out_dir}: holds a checkpoint this run did not start "
-            f"({', '.join(present)}; no {ckpt.TRAINING_STATE} to resume): "
-            "use another --out"
-        )
-    return has_state
-
-
-def ckpt_metrics(out_dir: Path) -> dict:
-    """The metrics.json of a checkpoint directory."""
-    return json.loads((Path(out_dir) / ckpt.METRICS).read_text())
 
 
 def _epoch_line(row: dict) -> str:
