@@ -63,7 +63,7 @@ def test_importing_the_package_and_its_api_names_is_light():
 
 
 def test_the_parsers_constants_are_the_librarys():
-    from w2s_drake.cli import plan, tasks, train_skill
+    from w2s_drake.cli import plan, tasks, training_options
     from w2s_drake.datasets import episode
     from w2s_drake.learning.policy_network import PRESET_NAMES
     from w2s_drake.planning.planner_config import SMOOTHING
@@ -72,5 +72,5 @@ def test_the_parsers_constants_are_the_librarys():
 
     assert plan.SMOOTHING == SMOOTHING
     assert plan.MAX_FINGER_WIDTH == 2 * FINGER_MAX
-    assert train_skill.PRESET_NAMES == PRESET_NAMES
+    assert training_options.PRESET_NAMES == PRESET_NAMES
     assert tasks.TASKS == TASKS == episode.TASKS

@@ -13,10 +13,14 @@ curves.png) after every epoch; ``--resume`` continues one. Exit status: 0 done,
 """
 
 import argparse
-import json
+
+from w2s_drake.cli.training_options import (
+    add_training_arguments,
+    config_overrides,
+    print_summary,
+)
 
 METHODS = ("cvae",)
-PRESETS = ("cpu", "paper")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -26,14 +30,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Trains a baseline of the seed's comparison on w2s rollouts.",
     )
     p.add_argument("--method", required=True, choices=METHODS)
-    p.add_argument("--task", required=True, choices=("grasp", "place"))
-    p.add_argument("--data", required=True, nargs="+", help="rollout datasets")
-    p.add_argument("--val-data", nargs="*", default=[], help="validation datasets")
-    p.add_argument("--out", required=True, help="checkpoint directory")
-    p.add_argument("--preset", default="cpu", choices=PRESETS)
-    p.add_argument("--epochs", type=int, default=150)
-    p.add_argument("--batch-scenes", type=int, default=8)
-    p.add_argument("--lr", type=float, default=1e-3, help="Adam's learning rate")
+    add_training_arguments(
+        p, data_help="rollout datasets", epochs=150, lr=1e-3, batch=("scenes", 8)
+    )
     p.add_argument("--beta", type=float, default=1.0, help="the KL weight")
     p.add_argument(
         "--prior", default="conditional", help="conditional (p(z | scene)) or standard"
@@ -50,12 +49,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--max-scenes", type=int, default=0, help="first N scenes of each dataset"
     )
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--threads", type=int, default=0, help="torch threads (0: auto)")
-    p.add_argument("--device", default="cpu")
-    p.add_argument("--resume", action="store_true", help="continue --out's run")
-    p.add_argument("--no-progress", action="store_true")
-    p.add_argument("--json", action="store_true", help="JSON summary on the last line")
     p.set_defaults(func=run)
 
 
@@ -66,19 +59,11 @@ def run(args: argparse.Namespace) -> int:
 
     config = train_cvae_preset(
         args.preset,
-        task=args.task,
-        data=list(args.data),
-        val_data=list(args.val_data),
-        epochs=args.epochs,
-        batch_scenes=args.batch_scenes,
-        lr=args.lr,
         beta=args.beta,
         max_scenes=args.max_scenes,
         sa_init=args.sa_init,
         freeze_sa=not args.train_sa,
-        seed=args.seed,
-        num_threads=args.threads,
-        device=args.device,
+        **config_overrides(args),
     )
     network = {"prior": args.prior} | ({"latent": args.latent} if args.latent else {})
     config.network = dc.replace(config.network, **network)
@@ -92,14 +77,12 @@ def run(args: argparse.Namespace) -> int:
         if "val_coverage_rad" in best
         else ""
     )
-    print(
+    line = (
         f"{config.task} cvae ({metrics['parameters']} params): {metrics['epochs']} "
         f"epochs on {metrics['train_starts']} successful starts of "
         f"{metrics['train_scenes']} scenes; best epoch {metrics['best']['epoch']} "
         f"({metrics['best']['key']} {metrics['best']['value']:.3f}){coverage}, "
         f"{metrics['train_s']:.0f} s; checkpoint: {args.out}"
     )
-    if args.json:
-        summary = {k: v for k, v in metrics.items() if k != "history"}
-        print(json.dumps(summary, sort_keys=True))
+    print_summary(line, metrics, args, last=False)
     return 0

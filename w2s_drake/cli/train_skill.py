@@ -10,13 +10,12 @@ with ``--resume`` (and, if wanted, more ``--epochs``) to continue. Exit status: 
 """
 
 import argparse
-import json
 
-from w2s_drake.cli.tasks import TASKS
-
-# learning.policy_network.PRESET_NAMES (torch is imported only to train; a test
-# keeps the two equal).
-PRESET_NAMES = ("cpu", "paper")
+from w2s_drake.cli.training_options import (
+    add_training_arguments,
+    config_overrides,
+    print_summary,
+)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -28,46 +27,26 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "writes a checkpoint directory to --out; --resume continues one."
         ),
     )
-    p.add_argument("--task", required=True, choices=TASKS)
-    p.add_argument("--data", required=True, nargs="+", help="demo dataset directories")
-    p.add_argument("--out", required=True, help="checkpoint directory")
-    p.add_argument("--preset", default="cpu", choices=PRESET_NAMES)
-    p.add_argument("--epochs", type=int, default=None, help="default: the preset's")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument(
-        "--val-data",
-        nargs="*",
-        default=[],
-        help="validation datasets (default: "
+    add_training_arguments(
+        p,
+        data_help="demo dataset directories",
+        epochs=None,
+        lr=None,
+        batch=("episodes", None),
+        val_help="validation datasets (default: "
         "hold out --val-fraction of the training objects)",
     )
     p.add_argument("--val-fraction", type=float, default=0.1)
-    p.add_argument("--batch-episodes", type=int, default=None)
     p.add_argument("--chunk-len", type=int, default=None)
-    p.add_argument("--lr", type=float, default=None)
-    p.add_argument("--threads", type=int, default=0, help="torch threads (0: auto)")
-    p.add_argument("--device", default="cpu", help="torch device (cpu, cuda)")
-    p.add_argument("--resume", action="store_true", help="continue --out's run")
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
-    p.add_argument("--json", action="store_true", help="JSON summary on the last line")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from w2s_drake.learning.bc_training import train_preset, train_skill
 
-    overrides = {
-        "task": args.task,
-        "seed": args.seed,
-        "data": list(args.data),
-        "val_data": list(args.val_data),
-        "val_fraction": args.val_fraction,
-        "num_threads": args.threads,
-        "device": args.device,
-    }
-    for name in ("epochs", "batch_episodes", "chunk_len", "lr"):
-        if getattr(args, name) is not None:
-            overrides[name] = getattr(args, name)
+    overrides = config_overrides(args) | {"val_fraction": args.val_fraction}
+    if args.chunk_len is not None:
+        overrides["chunk_len"] = args.chunk_len
     config = train_preset(args.preset, **overrides)
     metrics = train_skill(
         config, args.out, resume=args.resume, progress=not args.no_progress
@@ -78,15 +57,12 @@ def run(args: argparse.Namespace) -> int:
         if "val_pose_mm" in last
         else "no validation, "
     )
-    print(
+    line = (
         f"{config.task} ({config.network.preset}, {metrics['parameters']} params): "
         f"{metrics['epochs']} epochs on {metrics['train_episodes']} demos, "
         f"train pose {last['train_pose_mm']:.2f} mm, {val}"
         f"best epoch {metrics['best']['epoch']}, {metrics['train_s']:.0f} s; "
         f"checkpoint: {args.out}"
     )
-    if args.json:
-        summary = {k: v for k, v in metrics.items() if k != "history"}
-        summary["last"] = last
-        print(json.dumps(summary, sort_keys=True))
+    print_summary(line, metrics, args)
     return 0
