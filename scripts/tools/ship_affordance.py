@@ -39,6 +39,27 @@ def portable(text: str) -> str:
     return text.replace(f"{ROOT}/", "").replace(str(Path.home()), "~")
 
 
+def ship_parser(doc: str) -> argparse.ArgumentParser:
+    """The options of a ship script (this one, ship_baseline.py): --checkpoint,
+    --name, --note; the script adds its own."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    parser.add_argument("--checkpoint", required=True, type=Path)
+    parser.add_argument("--name", required=True)
+    parser.add_argument("--note", type=Path, default=None)
+    return parser
+
+
+def copy_checkpoint(ckpt: Path, out: Path) -> None:
+    """Copies ``ckpt``'s SHIPPED files into ``out`` (created), the YAML and JSON
+    made portable."""
+    out.mkdir(parents=True, exist_ok=True)
+    for name in SHIPPED:
+        if name.endswith((".yaml", ".json")):
+            atomic_write_text(out / name, portable((ckpt / name).read_text()))
+        else:
+            shutil.copyfile(ckpt / name, out / name)
+
+
 def _rollouts_command(data: Path, scenes: int | None = None) -> tuple[str, dict]:
     """The command that records ``data`` (its first ``scenes`` scenes: a run that
     went on after training read it), and its manifest's counts."""
@@ -147,20 +168,12 @@ def write_record(ckpt: Path, ev: Path, out: Path, note: Path | None) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--checkpoint", required=True, type=Path)
+    parser = ship_parser(__doc__)
     parser.add_argument("--eval", required=True, type=Path)
-    parser.add_argument("--name", required=True)
-    parser.add_argument("--note", type=Path, default=None)
     args = parser.parse_args()
     ckpt, ev = args.checkpoint.expanduser(), args.eval.expanduser()
     out = ROOT / "models" / "affordance" / args.name
-    out.mkdir(parents=True, exist_ok=True)
-    for name in SHIPPED:
-        if name.endswith((".yaml", ".json")):
-            atomic_write_text(out / name, portable((ckpt / name).read_text()))
-        else:
-            shutil.copyfile(ckpt / name, out / name)
+    copy_checkpoint(ckpt, out)
     atomic_write_text(
         out / "eval_summary.json", portable((ev / "summary.json").read_text())
     )

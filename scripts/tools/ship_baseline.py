@@ -11,28 +11,19 @@ checkpoint's config.yaml and metrics.json (``w2s train-baseline``). The training
 state is not shipped; ``CVAEModel`` loads the shipped directory as it is.
 """
 
-import argparse
 import json
 import os
 import platform
-import shutil
 from pathlib import Path
 
 from pydrake.common.yaml import yaml_load
-from ship_affordance import _rollouts_command, portable
+from ship_affordance import _rollouts_command, copy_checkpoint, portable, ship_parser
 
 from w2s_drake.cli.bench import cpu_model
 from w2s_drake.fileio import atomic_write_text
 
 ROOT = Path(__file__).resolve().parents[2]
 EMPTY = "''"
-SHIPPED = (
-    "config.yaml",
-    "weights.safetensors",
-    "best_weights.safetensors",
-    "metrics.json",
-    "curves.png",
-)
 
 
 def write_record(ckpt: Path, out: Path, out_label: str, note: Path | None) -> str:
@@ -119,22 +110,14 @@ def write_record(ckpt: Path, out: Path, out_label: str, note: Path | None) -> st
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--checkpoint", required=True, type=Path)
-    parser.add_argument("--name", required=True)
+    parser = ship_parser(__doc__)
     parser.add_argument(
         "--out-label", default="", help="how MODEL.md names --out (default: as is)"
     )
-    parser.add_argument("--note", type=Path, default=None)
     args = parser.parse_args()
     ckpt = args.checkpoint.expanduser()
     out = ROOT / "models" / "baselines" / args.name
-    out.mkdir(parents=True, exist_ok=True)
-    for name in SHIPPED:
-        if name.endswith((".yaml", ".json")):
-            atomic_write_text(out / name, portable((ckpt / name).read_text()))
-        else:
-            shutil.copyfile(ckpt / name, out / name)
+    copy_checkpoint(ckpt, out)
     label = args.out_label or str(ckpt)
     atomic_write_text(out / "MODEL.md", write_record(ckpt, out, label, args.note))
     print(f"shipped {out}")
