@@ -13,14 +13,17 @@ from w2s_test_affordance import SMALL, obj
 from w2s_test_geometry import robot_env_distance
 
 from w2s_drake.affordance.network import AffordanceNetwork, _sa
-from w2s_drake.affordance.training import AffordanceTrainConfig, scene_inputs
+from w2s_drake.affordance.training import (
+    AffordanceTrainConfig,
+    collate_scenes,
+    scene_inputs,
+)
 from w2s_drake.baselines.cvae import CVAEConfig, StartCVAE, load_sa_weights
 from w2s_drake.baselines.cvae_chooser import CVAEChooserConfig, choose_cvae_starts
 from w2s_drake.baselines.cvae_model import CVAEModel
 from w2s_drake.baselines.cvae_training import (
     CVAETrainConfig,
     StartSceneSample,
-    collate,
     train_cvae,
 )
 from w2s_drake.cli.main import main
@@ -87,7 +90,7 @@ def _same(a, b) -> bool:
 def test_shapes_limits_and_the_loss_terms(data):
     torch.manual_seed(0)
     net = StartCVAE(TINY)
-    batch = collate(data[0][:2])
+    batch = collate_scenes(data[0][:2])
     c = net.encode_scene(
         batch["target"],
         batch["obstacles"],

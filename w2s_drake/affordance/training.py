@@ -146,9 +146,10 @@ def read_scene_samples(
     return out
 
 
-def collate(samples: list[SceneSample]) -> dict:
-    """Tensors of a batch of scenes: clouds (S, N, 3), SamplingIndices (S, ...), and
-    the B = sum K starts' q, labels and scene index."""
+def collate_scenes(samples: list) -> dict:
+    """Tensors of a batch of scenes (SceneSample, or any sample with its clouds,
+    SamplingIndices and starts q): clouds (S, N, 3), SamplingIndices (S, ...), the
+    B = sum K starts' q (B, 7) and their scene index (B,)."""
 
     def stack(field):
         return SamplingIndices(
@@ -166,11 +167,16 @@ def collate(samples: list[SceneSample]) -> dict:
         "target_sampling": stack("target_sampling"),
         "obstacle_sampling": stack("obstacle_sampling"),
         "q": torch.as_tensor(np.concatenate([s.q for s in samples])),
-        "labels": torch.as_tensor(np.concatenate([s.labels for s in samples])),
         "scene": torch.as_tensor(
             np.concatenate([np.full(len(s.q), i) for i, s in enumerate(samples)])
         ),
     }
+
+
+def collate(samples: list[SceneSample]) -> dict:
+    """collate_scenes, and the starts' labels (B,)."""
+    labels = np.concatenate([s.labels for s in samples])
+    return collate_scenes(samples) | {"labels": torch.as_tensor(labels)}
 
 
 def logits_of(model: AffordanceNetwork, batch: dict) -> torch.Tensor:

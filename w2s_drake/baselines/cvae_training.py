@@ -28,7 +28,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from w2s_drake.affordance.training import scene_inputs
+from w2s_drake.affordance.training import collate_scenes, scene_inputs
 from w2s_drake.baselines.cvae import (
     CVAEConfig,
     SAFeatures,
@@ -151,32 +151,6 @@ def read_start_samples(
     return out
 
 
-def collate(samples: list[StartSceneSample]) -> dict:
-    """Tensors of a batch of scenes: clouds (S, N, 3), SamplingIndices (S, ...),
-    the B = sum K starts (B, 7) and their scene index (B,)."""
-
-    def stack(field):
-        return SamplingIndices(
-            *(
-                torch.as_tensor(
-                    np.stack([getattr(getattr(s, field), f) for s in samples])
-                )
-                for f in SamplingIndices.FIELDS
-            )
-        )
-
-    return {
-        "target": torch.as_tensor(np.stack([s.target for s in samples])),
-        "obstacles": torch.as_tensor(np.stack([s.obstacles for s in samples])),
-        "target_sampling": stack("target_sampling"),
-        "obstacle_sampling": stack("obstacle_sampling"),
-        "q": torch.as_tensor(np.concatenate([s.q for s in samples])),
-        "scene": torch.as_tensor(
-            np.concatenate([np.full(len(s.q), i) for i, s in enumerate(samples)])
-        ),
-    }
-
-
 def condition_of(
     model: StartCVAE, batch: dict, samples: list[StartSceneSample]
 ) -> torch.Tensor:
@@ -206,7 +180,7 @@ def cache_sa(
     """Computes each scene's SA features once (frozen SA stacks), in place."""
     for i in range(0, len(samples), batch_scenes):
         chunk = samples[i : i + batch_scenes]
-        b = collate(chunk)
+        b = collate_scenes(chunk)
         sa = model.encode_sa(
             b["target"], b["obstacles"], b["target_sampling"], b["obstacle_sampling"]
         )
@@ -246,7 +220,7 @@ def evaluate(
     total, nll, kl, nearest = [], [], [], []
     for i in range(0, len(samples), batch_scenes):
         chunk = samples[i : i + batch_scenes]
-        batch = collate(chunk)
+        batch = collate_scenes(chunk)
         c = condition_of(model, batch, chunk)
         loss = model.loss(c, batch["q"], batch["scene"], beta=1.0, generator=generator)
         total.append(loss.total.numpy())
@@ -325,7 +299,7 @@ def train_cvae(
     # of (seed, e), so a resumed run draws what the uninterrupted one would have.
     def train_batch(idx: np.ndarray, generator: torch.Generator) -> dict:
         chunk = [samples[i] for i in idx]
-        batch = collate(chunk)
+        batch = collate_scenes(chunk)
         loss = model.loss(
             condition_of(model, batch, chunk),
             batch["q"],
