@@ -242,11 +242,3 @@ class Batch:
                 gripper=self.gripper[:, sl],
                 mask=self.mask[:, sl],
             )
-
-
-def episode_batches(
-    n: int, batch_episodes: int, rng: np.random.Generator
-) -> list[np.ndarray]:
-    """A shuffled partition of range(n) into batches of at most batch_episodes."""
-    order = rng.permutation(n)
-    return [order[i : i + batch_episodes] for i in range(0, n, batch_episodes)]
