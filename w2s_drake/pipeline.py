@@ -17,6 +17,9 @@ step per stage:
    are; the generative baseline (``chooser="cvae"``) samples starts from its CVAE for
    the observation and keeps those that pass the sampler's checks
    (baselines/cvae_chooser.py);
+   the BC2 baselines (``chooser="bc2-ee"`` / ``"bc2-joint"``) have no stages 1-4:
+   their policy drives the arm from the initial configuration until it signals the
+   hand-over, then the skill runs, in one diagram (``run_bc2_episode``);
 4. **reach**: the planner (planning/planner.py) from the initial configuration to
    the best start; where it cannot, the next best start is tried;
 5. **skill**: one Drake diagram (station/diagrams.MakeSkillDiagram with a
@@ -40,6 +43,7 @@ import numpy as np
 
 from w2s_drake import shipped_path
 from w2s_drake.affordance.scorer import AffordanceScorer
+from w2s_drake.baselines.bc2_policy import NO_HANDOVER, HandoverPolicy, handover_step
 from w2s_drake.baselines.cvae_chooser import CVAEChooserConfig, choose_cvae_starts
 from w2s_drake.datasets.episode import EpisodeSpec
 from w2s_drake.optimisation.start_configuration import (
@@ -59,6 +63,7 @@ from w2s_drake.skills.scene_observation import (
     observe_scene,
 )
 from w2s_drake.skills.skill_episode import SkillEpisodeRunner
+from w2s_drake.skills.skill_execution import ExecutionConfig
 from w2s_drake.skills.start_sampler import (
     NoStartError,
     StartDomain,
@@ -66,7 +71,9 @@ from w2s_drake.skills.start_sampler import (
     StartSamplerConfig,
 )
 
-CHOOSERS = ("affordance", "naive", "cvae")
+CHOOSERS = ("affordance", "naive", "cvae", "bc2-ee", "bc2-joint")
+# The choosers that are a BC2 policy (reach and hand-over learnt), not a start.
+BC2_CHOOSERS = ("bc2-ee", "bc2-joint")
 # The stages a result names, in order.
 STAGES = ("observe", "know", "choose", "reach", "skill")
 
@@ -82,8 +89,13 @@ class PipelineConfig:
     affordance: str = "models/affordance/grasp_cpu"
     # The generative baseline's CVAE checkpoint directory (chooser "cvae").
     cvae: str = "models/baselines/cvae_grasp_cpu"
-    # "affordance" (the method), "naive" (the sampler's start) or "cvae" (the
-    # generative baseline's samples).
+    # The BC2 baselines' policy checkpoints (choosers "bc2-ee", "bc2-joint"), and
+    # the steps at 30 Hz their policy has to signal the hand-over.
+    bc2_ee: str = "models/baselines/bc2_ee_grasp_cpu"
+    bc2_joint: str = "models/baselines/bc2_joint_grasp_cpu"
+    bc2_max_steps: int = 300
+    # "affordance" (the method), "naive" (the sampler's start), "cvae" (the
+    # generative baseline's samples), "bc2-ee" / "bc2-joint" (a BC2 policy).
     chooser: str = "affordance"
     # Starts drawn by the sampler: the optimiser's initial guesses.
     starts: int = 3
@@ -107,6 +119,10 @@ class PipelineConfig:
             raise ValueError(
                 f"PipelineConfig.chooser: {self.chooser!r} not in {CHOOSERS}"
             )
+        if self.bc2_max_steps < 1:
+            raise ValueError(
+                f"PipelineConfig.bc2_max_steps: must be >= 1, got {self.bc2_max_steps}"
+            )
         if self.starts < 1:
             raise ValueError(f"PipelineConfig.starts: must be >= 1, got {self.starts}")
         if len(self.q_initial) != 7:
@@ -120,6 +136,8 @@ class PipelineConfig:
             skill=shipped_path(self.skill),
             affordance=shipped_path(self.affordance),
             cvae=shipped_path(self.cvae),
+            bc2_ee=shipped_path(self.bc2_ee),
+            bc2_joint=shipped_path(self.bc2_joint),
         )
 
 
@@ -200,8 +218,9 @@ class PipelineResult:
     observed_target_points: int = 0
     perceived_boxes: int = 0
     # Skill steps at 30 Hz, simulated seconds (reach included) and when the skill
-    # took over, s.
+    # took over, s; a BC2 policy's steps before its hand-over (-1: it never did).
     steps: int = 0
+    reach_steps: int = 0
     sim_s: float = 0.0
     handover_s: float = 0.0
     # Wall time per stage, s (STAGES, plus "build" of the simulation diagram).
@@ -217,6 +236,15 @@ def _skill(checkpoint: str, offset: float | None):
     from w2s_drake.skills.bc_policy import BCSkillPolicy
 
     return BCSkillPolicy(Path(checkpoint), gripper_logit_offset=offset)
+
+
+@functools.lru_cache(maxsize=2)
+def _bc2(checkpoint: str, action: str):
+    from w2s_drake.skills.bc_policy import check_policy
+
+    return check_policy(
+        Path(checkpoint), task=None, role="bc2", action=action, gripper_logit_offset=0.0
+    )
 
 
 @functools.lru_cache(maxsize=2)
@@ -309,6 +337,7 @@ def run_pipeline_episode(
     policy=None,
     meshcat=None,
     cvae=None,
+    bc2=None,
 ) -> PipelineResult:
     """Runs one deployed episode in ``scene`` (see the module docstring).
 
@@ -320,9 +349,9 @@ def run_pipeline_episode(
         video_path: film the episode (reach and skill) to this MP4.
         meshcat: a pydrake Meshcat to draw the episode (reach and skill) in; the
             recording is published there for replay when it ends.
-        model, policy, cvae: an AffordanceModel, skill policy and CVAEModel to use
-            instead of the checkpoints the config names (tests, evaluation
-            workers).
+        model, policy, cvae, bc2: an AffordanceModel, skill policy, CVAEModel and
+            BC2 policy to use instead of the checkpoints the config names (tests,
+            evaluation workers).
     """
     config = (config or PipelineConfig()).with_shipped_paths()
     if config.task != "grasp":
@@ -340,6 +369,16 @@ def run_pipeline_episode(
     policy = policy or _skill(config.skill, config.gripper_logit_offset)
     if policy.task != config.task:
         raise ValueError(f"{config.skill} is a {policy.task} skill, not {config.task}")
+    if config.chooser in BC2_CHOOSERS:
+        return run_bc2_episode(
+            scene=scene,
+            config=config,
+            seed=seed,
+            policy=policy,
+            bc2=bc2,
+            video_path=video_path,
+            meshcat=meshcat,
+        )
     if config.chooser == "affordance" and model is None:
         model = _affordance(config.affordance)
     if config.chooser == "cvae" and cvae is None:
@@ -466,4 +505,77 @@ def run_pipeline_episode(
     except _StageError as e:
         result.failure_reason, result.stage = e.reason, e.stage
         wall[e.stage] = time.perf_counter() - t
+    return result
+
+
+def run_bc2_episode(
+    *,
+    scene: sp.SceneSpec,
+    config: PipelineConfig,
+    seed: int,
+    policy,
+    bc2=None,
+    video_path: str | None = None,
+    meshcat=None,
+) -> PipelineResult:
+    """A BC2 baseline's episode (shared/paper/ §4.2): in one diagram, the BC2
+    policy drives the arm from ``config.q_initial`` until its hand-over logit
+    passes 0 (within ``config.bc2_max_steps``, else the failure "no hand-over"),
+    then the unchanged skill runs from where the arm is (baselines/bc2_policy.py
+    HandoverPolicy); the ContactMonitor judges the whole episode on the true
+    geometry, as for every method. A failure before the hand-over is of stage
+    "reach", after it of stage "skill". ``bc2``: the BC2 policy to use instead of
+    the checkpoint the chooser names."""
+    action = "ee" if config.chooser == "bc2-ee" else "joint"
+    if bc2 is None:
+        bc2 = _bc2(config.bc2_ee if action == "ee" else config.bc2_joint, action)
+    wall: dict[str, float] = {}
+    result = PipelineResult(success=False, collision=False, failure_reason="", stage="")
+    result.wall_s = wall
+    q_initial = np.asarray(config.q_initial, float)
+    t = time.perf_counter()
+    execution = ExecutionConfig(task=config.task)
+    handover = HandoverPolicy(
+        reach=bc2,
+        skill=policy,
+        max_reach_steps=config.bc2_max_steps,
+        skill_max_steps=execution.max_steps,
+    )
+    runner = SkillEpisodeRunner(
+        scene=scene,
+        policy=handover,
+        task=config.task,
+        execution=dc.replace(execution, max_steps=handover.max_steps()),
+        video=bool(video_path),
+        q_build=q_initial,
+        video_side="robot",
+        meshcat=meshcat,
+    )
+    wall["build"] = time.perf_counter() - t
+    t = time.perf_counter()
+    timings: dict[str, float] = {}
+    record = runner.run(
+        spec=EpisodeSpec(task=config.task, index=0, seed=seed, split="test"),
+        q0=q_initial,
+        object_source=scene.target.source,
+        timings=timings,
+        video_path=video_path,
+    )
+    wall["skill"] = time.perf_counter() - t
+    k = handover_step(runner.final_memory)
+    log = runner.executor.log
+    result.reach_steps, result.sim_s = k, timings["sim_s"]
+    if 0 <= k < len(log):
+        result.q_start = [float(v) for v in log[k].q]
+        result.handover_s = float(log[k].t)
+        result.steps = record.num_steps - k
+    result.success = bool(record.success and not record.collision)
+    result.collision = bool(record.collision)
+    result.failure_reason = record.failure_reason
+    before = k < 0 or timings["sim_s"] <= result.handover_s + 1e-9
+    if record.collision and before:
+        result.failure_reason += " (during the reach)"
+    reach_failed = (record.collision and before) or record.failure_reason == NO_HANDOVER
+    result.stage = "" if result.success else ("reach" if reach_failed else "skill")
+    result.video = str(video_path) if video_path else ""
     return result

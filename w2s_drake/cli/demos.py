@@ -6,9 +6,18 @@
 Runs ``--episodes`` oracle episodes (indices 0..N-1, seeded from ``--seed``); the
 successful ones become demos. Running the same command again after an interruption
 resumes the run; a shard found truncated or corrupt on resume is moved aside (said
-on stderr) and its episodes recorded again. A directory with shards but no
-manifest.json is refused; ``--rebuild-manifest`` makes one from the shards, then
-resumes. Exit status: 0 done, 2 bad input, 130 interrupted.
+on stderr) and its episodes recorded again.
+
+    w2s demos --task bc2 --rollouts out/rollouts/grasp_train --episodes 500 \
+        --out out/demos/bc2_grasp
+
+records BC2 demonstrations instead (docs/baselines.md): episode i is the planner's
+path from the initial configuration to the i-th successful start of the rollouts
+(the task is theirs), executed in the station; --episodes defaults to all of them.
+
+A directory with shards but no manifest.json is refused; ``--rebuild-manifest``
+makes one from the shards, then resumes. Exit status: 0 done, 2 bad input, 130
+interrupted.
 """
 
 from __future__ import annotations
@@ -16,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from w2s_drake.cli.tasks import TASKS
 from w2s_drake.executor import ExecutorConfig, add_executor_arguments
@@ -31,8 +41,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "command to resume an interrupted run."
         ),
     )
-    p.add_argument("--task", required=True, help=f"one of {', '.join(TASKS)}")
-    p.add_argument("--episodes", required=True, type=int, help="episodes attempted")
+    p.add_argument(
+        "--task",
+        required=True,
+        help=f"one of {', '.join(TASKS)}, or bc2 (reaching the starts of --rollouts)",
+    )
+    p.add_argument(
+        "--episodes",
+        type=int,
+        default=None,
+        help="episodes attempted (required, except for bc2: default all the starts)",
+    )
+    p.add_argument(
+        "--rollouts",
+        default="",
+        help="bc2: the rollout dataset whose successful starts are demonstrated",
+    )
+    p.add_argument(
+        "--rollout-scenes",
+        type=int,
+        default=0,
+        help="bc2: use its first N scenes (default 0: all of a finished dataset)",
+    )
     p.add_argument("--out", required=True, help="dataset directory")
     p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     p.add_argument("--split", default="train", help="object split (default train)")
@@ -61,21 +91,37 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from w2s_drake.datasets.demo_run import (
+        BC2_EPISODE_FN,
         DEFAULT_EPISODE_FN,
         DemoRunConfig,
         parse_band_mix,
+        rollout_starts,
         run_demos,
     )
+    from w2s_drake.datasets.rollout_dataset import RolloutDataset
 
+    task, episodes, episode_fn = args.task, args.episodes, DEFAULT_EPISODE_FN
+    if (task == "bc2") != bool(args.rollouts):
+        raise ValueError("--task bc2 and --rollouts go together")
+    if task == "bc2":
+        task, episode_fn = RolloutDataset(Path(args.rollouts)).task, BC2_EPISODE_FN
+        if episodes is None:
+            episodes = len(
+                rollout_starts(args.rollouts, task=task, max_scenes=args.rollout_scenes)
+            )
+    if episodes is None:
+        raise ValueError("--episodes: required (except with --task bc2)")
     config = DemoRunConfig(
-        task=args.task,
-        episodes=args.episodes,
+        task=task,
+        episodes=episodes,
+        rollouts=args.rollouts,
+        rollout_scenes=args.rollout_scenes,
         seed=args.seed,
         split=args.split,
         out=args.out,
         shard_size=args.shard_size,
         executor=ExecutorConfig.from_arguments(args),
-        episode_fn=args.episode_fn or DEFAULT_EPISODE_FN,
+        episode_fn=args.episode_fn or episode_fn,
         approach_bands=parse_band_mix(args.approach_bands),
     )
     summary = run_demos(

@@ -26,7 +26,14 @@ from w2s_drake.executor import ExecutorConfig, add_executor_arguments
 
 # evaluation/methods.METHODS' names (a copy: the parser imports no Drake; a test
 # keeps them equal).
-METHOD_NAMES = ("naive", "cvae", "affordance", "affordance-privileged")
+METHOD_NAMES = (
+    "naive",
+    "cvae",
+    "bc2-ee",
+    "bc2-joint",
+    "affordance",
+    "affordance-privileged",
+)
 # What --methods runs by default.
 DEFAULT_METHODS = ("naive", "affordance", "affordance-privileged")
 
@@ -62,6 +69,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--skill", default="", help="skill checkpoint directory")
     p.add_argument("--affordance", default="", help="affordance checkpoint directory")
     p.add_argument("--cvae", default="", help="CVAE checkpoint directory (cvae)")
+    p.add_argument("--bc2-ee", default="", help="BC2-EE policy checkpoint (bc2-ee)")
+    p.add_argument(
+        "--bc2-joint", default="", help="BC2-joint policy checkpoint (bc2-joint)"
+    )
     p.add_argument("--out", default="", help="results directory")
     add_executor_arguments(p)
     p.add_argument(
@@ -117,6 +128,10 @@ def _evaluate(args: argparse.Namespace) -> int:
         pipeline.affordance = args.affordance
     if args.cvae:
         pipeline.cvae = args.cvae
+    if args.bc2_ee:
+        pipeline.bc2_ee = args.bc2_ee
+    if args.bc2_joint:
+        pipeline.bc2_joint = args.bc2_joint
     config = EvaluationConfig(
         task=args.task,
         methods=parse_methods(args.methods),

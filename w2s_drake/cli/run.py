@@ -6,6 +6,7 @@ start, reach it, run the unchanged skill) in a cluttered scene.
     w2s run --scene my_scene.yaml --method naive --privileged-geometry
     w2s run --meshcat               # watch (and replay) the episode in Meshcat
     w2s run --method cvae          # the generative baseline's start
+    w2s run --method bc2-ee        # a BC2 policy reaches a start, then the skill
 
 Exit status: 0 the episode succeeded, 1 it failed (the reason is printed), 2 bad
 input, 130 interrupted.
@@ -36,7 +37,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=(
             "Observes the scene, chooses the start with the affordance model and the "
             "start-configuration program (or --method naive: the sampler's start; "
-            "--method cvae: the generative baseline's), "
+            "--method cvae: the generative baseline's; --method bc2-ee / bc2-joint: "
+            "a BC2 policy reaches a start and hands over), "
             "plans the reach, runs the skill, and judges the episode "
             "(w2s_drake/pipeline.py)."
         ),
@@ -52,12 +54,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     # Your own target mesh in a generated scene: --target-mesh FILE and its options.
     add_mesh_arguments(p, roles=("target",))
     p.add_argument(
-        "--method", default="affordance", help="affordance (default), naive or cvae"
+        "--method",
+        default="affordance",
+        help="affordance (default), naive, cvae, bc2-ee or bc2-joint",
     )
     p.add_argument("--skill", default="", help="skill checkpoint directory")
     p.add_argument("--affordance", default="", help="affordance checkpoint directory")
     p.add_argument(
         "--cvae", default="", help="CVAE checkpoint directory (--method cvae)"
+    )
+    p.add_argument("--bc2-ee", default="", help="BC2-EE checkpoint (--method bc2-ee)")
+    p.add_argument(
+        "--bc2-joint", default="", help="BC2-joint checkpoint (--method bc2-joint)"
     )
     p.add_argument(
         "--privileged-geometry",
@@ -123,13 +131,19 @@ def run(args: argparse.Namespace) -> int:
         config.affordance = args.affordance
     if args.cvae:
         config.cvae = args.cvae
+    if args.bc2_ee:
+        config.bc2_ee = args.bc2_ee
+    if args.bc2_joint:
+        config.bc2_joint = args.bc2_joint
     needed = {
         "skill": (config.skill, "w2s train-skill"),
         "affordance": (config.affordance, "w2s train-affordance"),
         "cvae": (config.cvae, "w2s train-baseline --method cvae"),
+        "bc2-ee": (config.bc2_ee, "w2s train-baseline --method bc2-ee"),
+        "bc2-joint": (config.bc2_joint, "w2s train-baseline --method bc2-joint"),
     }
     for what, (path, train) in needed.items():
-        if what in ("affordance", "cvae") and config.chooser != what:
+        if what != "skill" and config.chooser != what:
             continue
         if not (Path(shipped_path(path)) / "config.yaml").is_file():
             raise ValueError(

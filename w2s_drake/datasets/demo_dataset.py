@@ -188,6 +188,7 @@ def _write_shard(path: Path, task: str, records: list[EpisodeRecord]) -> None:
             demo.attrs["task"] = r.spec.task
             demo.attrs["split"] = r.spec.split
             demo.attrs["approach_band"] = r.spec.approach_band
+            demo.attrs["source"] = r.spec.source
             demo.attrs["object_source"] = r.object_source
             demo.attrs["scene_yaml"] = r.scene_yaml
             demo.attrs["success"] = bool(r.success)
@@ -464,6 +465,7 @@ class DemoDataset:
                     seed=int(a["seed"]),
                     split=str(a["split"]),
                     approach_band=str(a.get("approach_band", "")),
+                    source=str(a.get("source", "")),
                 ),
                 scene_yaml=str(a["scene_yaml"]),
                 object_source=str(a["object_source"]),

@@ -17,6 +17,11 @@ that band, a place episode its start (and so its carry and release orientation)
 (oracles/approach_bands.py, place_episode.py). Empty: the open
 episodes' own choice, as every run before the bands.
 
+With ``rollouts`` (a BC2 run, baselines/bc2_demos.py), episode i instead
+demonstrates reaching the i-th successful start of that rollout dataset (scenes in
+index order, then their rollouts; the first ``rollout_scenes`` scenes, or all of a
+finished dataset), named in its EpisodeSpec's ``source``.
+
 Running the same config into the same directory again resumes it: episodes the
 manifest records (as demos or as failed attempts) are not run again; those of a shard
 that fails its check on resume (demo_dataset.py) are. A run that recorded nothing
@@ -62,9 +67,18 @@ DEFAULT_EPISODE_FN = "w2s_drake.oracles.oracle_episode:run_oracle_episode"
 MOVED_EPISODE_FNS = {
     "w2s_drake.skills.oracle_rollout:run_oracle_episode": DEFAULT_EPISODE_FN,
 }
+BC2_EPISODE_FN = "w2s_drake.baselines.bc2_demos:run_bc2_demo_episode"
 RUN_CONFIG = "run_config.yaml"
 # Fields that must agree for a directory to be resumed (the rest say how to run).
-IDENTITY = ("task", "seed", "split", "episode_fn", "approach_bands")
+IDENTITY = (
+    "task",
+    "seed",
+    "split",
+    "episode_fn",
+    "approach_bands",
+    "rollouts",
+    "rollout_scenes",
+)
 
 
 @dc.dataclass
@@ -91,6 +105,11 @@ class DemoRunConfig:
     # the run (any positive weights); empty: no bands (the open episodes' own
     # grasp choice and place starts).
     approach_bands: dict[str, float] = dc.field(default_factory=dict)
+    # A BC2 run: the rollout dataset whose successful starts are demonstrated
+    # ("": an oracle run), and how many of its first scenes (0: all; the dataset
+    # must then be finished, so the episodes' starts cannot change on resume).
+    rollouts: str = ""
+    rollout_scenes: int = 0
 
     def __post_init__(self):
         if self.task not in TASKS:
@@ -121,6 +140,17 @@ class DemoRunConfig:
             raise ValueError(
                 "DemoRunConfig.approach_bands: shares must be > 0, got "
                 f"{self.approach_bands}"
+            )
+        if not isinstance(self.rollout_scenes, int) or self.rollout_scenes < 0:
+            raise ValueError(
+                "DemoRunConfig.rollout_scenes: must be >= 0, got "
+                f"{self.rollout_scenes!r}"
+            )
+        if self.rollout_scenes and not self.rollouts:
+            raise ValueError("DemoRunConfig.rollout_scenes: needs rollouts")
+        if self.rollouts and self.approach_bands:
+            raise ValueError(
+                "DemoRunConfig: a BC2 run (rollouts) has no approach bands"
             )
         if self.episode_fn.count(":") != 1:
             raise ValueError(
@@ -187,8 +217,83 @@ def episode_band(mix: dict[str, float], index: int) -> str:
     return band_sequence(mix, index + 1)[index]
 
 
+def rollout_source(root: str | Path, scene: int, rollout: int) -> str:
+    """An EpisodeSpec's ``source``: rollout ``rollout`` of scene ``scene`` of the
+    rollout dataset at ``root``."""
+    return f"{root}|{int(scene)}|{int(rollout)}"
+
+
+def parse_rollout_source(source: str) -> tuple[Path, int, int]:
+    """(root, scene, rollout) of a ``rollout_source``; ValueError if malformed."""
+    root, _, rest = source.rpartition("|")
+    root, _, scene = root.rpartition("|")
+    try:
+        return Path(root), int(scene), int(rest)
+    except ValueError:
+        raise ValueError(
+            f"EpisodeSpec.source {source!r} is not ROLLOUT_DIR|scene|rollout"
+        ) from None
+
+
+def rollout_starts(
+    root: str | Path, *, task: str, max_scenes: int = 0
+) -> list[tuple[int, int]]:
+    """(scene, rollout) of every successful start (success without collision; the
+    camera-away negatives never are) of the rollout dataset at ``root``, in scene
+    then rollout order: of its first ``max_scenes`` scenes (all of them recorded),
+    or (0) of a finished dataset.
+
+    Raises:
+        ValueError: not a ``task`` rollout dataset, not finished, or a scene below
+            ``max_scenes`` not yet recorded.
+    """
+    from w2s_drake.datasets.rollout_dataset import RolloutDataset
+
+    ds = RolloutDataset(Path(root))
+    if ds.task != task:
+        raise ValueError(f"{root}: holds {ds.task} rollouts, not {task}")
+    manifest = ds.manifest
+    if max_scenes:
+        recorded = {s["index"] for s in manifest["scenes"]}
+        recorded |= {f["index"] for f in manifest["failed"]}
+        missing = sorted(set(range(max_scenes)) - recorded)
+        if missing:
+            raise ValueError(
+                f"{root}: scenes {missing[:5]}{'...' if len(missing) > 5 else ''} "
+                f"of the first {max_scenes} are not recorded yet"
+            )
+    elif not manifest.get("complete"):
+        raise ValueError(
+            f"{root}: the rollout run is not finished; name how many of its first "
+            "scenes to use (--rollout-scenes N)"
+        )
+    pairs = []
+    for entry in manifest["scenes"]:
+        if (max_scenes and entry["index"] >= max_scenes) or not entry["successes"]:
+            continue
+        record = ds.load(entry["index"])
+        ok = np.asarray(record.success, bool) & ~np.asarray(record.looking_away, bool)
+        pairs += [(record.index, int(k)) for k in np.flatnonzero(ok)]
+    return pairs
+
+
 def episode_specs(config: DemoRunConfig) -> list[EpisodeSpec]:
-    """The run's N episode specs, in index order."""
+    """The run's N episode specs, in index order.
+
+    Raises:
+        ValueError: a BC2 run asks for more episodes than its rollouts have
+            successful starts (or rollout_starts refuses the dataset).
+    """
+    sources = [""] * config.episodes
+    if config.rollouts:
+        root = Path(config.rollouts).expanduser().resolve()
+        pairs = rollout_starts(root, task=config.task, max_scenes=config.rollout_scenes)
+        if config.episodes > len(pairs):
+            raise ValueError(
+                f"--episodes {config.episodes}: {config.rollouts} has "
+                f"{len(pairs)} successful starts"
+            )
+        sources = [rollout_source(root, *pairs[i]) for i in range(config.episodes)]
     bands = band_sequence(config.approach_bands, config.episodes)
     return [
         EpisodeSpec(
@@ -197,6 +302,7 @@ def episode_specs(config: DemoRunConfig) -> list[EpisodeSpec]:
             seed=episode_seed(config.seed, i),
             split=config.split,
             approach_band=bands[i],
+            source=sources[i],
         )
         for i in range(config.episodes)
     ]
@@ -343,13 +449,14 @@ def run_demos(
         manifest = read_manifest(out)
     if manifest is not None:
         check_resumable(config, manifest)
+    specs = episode_specs(config)  # a BC2 run's rollouts checked before writing
     output_directory(out)
     with DemoWriter(
         out, task=config.task, shard_size=config.shard_size, config=dc.asdict(config)
     ) as writer:
         atomic_write_text(out / RUN_CONFIG, dump_config(config))
         recorded = writer.recorded
-        todo = [s for s in episode_specs(config) if s.index not in recorded]
+        todo = [s for s in specs if s.index not in recorded]
         ran, busy_s = 0, 0.0
         try:
             results = map_unordered(
@@ -396,8 +503,10 @@ def _check_identity(config: DemoRunConfig, old: dict) -> None:
     """Raises ValueError unless ``old`` (a config as a dict) is of the same run."""
     old = dict(old)
     old["episode_fn"] = current_episode_fn(old.get("episode_fn", ""))
-    # Runs from before the bands had none.
+    # Runs from before the bands had none, and from before BC2 no rollouts.
     old.setdefault("approach_bands", {})
+    old.setdefault("rollouts", "")
+    old.setdefault("rollout_scenes", 0)
     new = dc.asdict(config)
     diffs = [
         f"{key} {old.get(key)!r} -> {new[key]!r}"

@@ -47,6 +47,10 @@ class EpisodeSpec:
     # (grasps from above ranked from a nominal pose above the object; place
     # starts from START_ELEVATION).
     approach_band: str = ""
+    # A BC2 demonstration's start: "ROLLOUT_DIR|scene|rollout", the rollout
+    # dataset, scene index and rollout index of the successful start the episode
+    # reaches (datasets/demo_run.rollout_source); "" for every other episode.
+    source: str = ""
 
     def __post_init__(self):
         if self.task not in TASKS:

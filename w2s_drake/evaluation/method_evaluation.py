@@ -62,7 +62,22 @@ RESULTS = "results.jsonl"
 SCENES = "scenes"
 DEFAULT_METHODS = ("naive", "affordance", "affordance-privileged")
 # Pipeline fields each method sets itself (methods.Method.pipeline_config).
-PER_METHOD = ("chooser", "privileged_geometry", "skill", "affordance", "cvae")
+PER_METHOD = (
+    "chooser",
+    "privileged_geometry",
+    "skill",
+    "affordance",
+    "cvae",
+    "bc2_ee",
+    "bc2_joint",
+)
+# The digests of the weights a run evaluates besides the skill's (EvaluationConfig).
+MODEL_DIGESTS = (
+    "affordance_weights_sha256",
+    "cvae_weights_sha256",
+    "bc2_ee_weights_sha256",
+    "bc2_joint_weights_sha256",
+)
 KEY = re.compile(
     r"^(?P<method>[\w.-]+)/env(?P<env>\d+)/seed(?P<seed>\d+)/ep(?P<ep>\d+)$"
 )
@@ -92,8 +107,11 @@ class EvaluationConfig:
     # Set by the run: SHA-256 of the weights evaluated ("" for no affordance method).
     skill_weights_sha256: str = ""
     affordance_weights_sha256: str = ""
-    # ... and of the CVAE's ("" for no cvae method).
+    # ... and of the CVAE's ("" for no cvae method), the BC2 policies' ("" for
+    # no bc2-ee / bc2-joint method).
     cvae_weights_sha256: str = ""
+    bc2_ee_weights_sha256: str = ""
+    bc2_joint_weights_sha256: str = ""
     # "module:function" taking an EvaluationItem and returning a result row (tests
     # substitute synthetic episodes).
     worker_fn: str = WORKER_FN
@@ -219,6 +237,8 @@ def method_item(
     pipeline.skill = _absolute(pipeline.skill)
     pipeline.affordance = _absolute(pipeline.affordance)
     pipeline.cvae = _absolute(pipeline.cvae)
+    pipeline.bc2_ee = _absolute(pipeline.bc2_ee)
+    pipeline.bc2_joint = _absolute(pipeline.bc2_joint)
     return EvaluationItem(
         method=method,
         env_type=env_type,
@@ -412,12 +432,26 @@ def check_models(config: EvaluationConfig) -> EvaluationConfig:
         if model.task not in (None, config.task):
             raise ValueError(f"{path}: is a {model.task} CVAE, not {config.task}")
         cvae_sha = _sha256(path / ckpt.BEST_WEIGHTS)
+    bc2_sha = {}
+    for action in ("ee", "joint"):
+        if not any(get_method(m).needs_bc2 == action for m in config.methods):
+            continue
+        where = getattr(pipeline, f"bc2_{action}")
+        path = Path(where).expanduser()
+        if not (path / ckpt.CONFIG).is_file():
+            raise ValueError(
+                f"no BC2 policy at {where} for bc2-{action} (train one: w2s "
+                f"train-baseline --method bc2-{action})"
+            )
+        check_policy(path, task=config.task, role="bc2", action=action)
+        bc2_sha[f"bc2_{action}_weights_sha256"] = _sha256(path / ckpt.BEST_WEIGHTS)
     return dc.replace(
         config,
         pipeline=pipeline,
         skill_weights_sha256=_sha256(skill / ckpt.BEST_WEIGHTS),
         affordance_weights_sha256=affordance_sha,
         cvae_weights_sha256=cvae_sha,
+        **bc2_sha,
     )
 
 
@@ -439,7 +473,7 @@ def check_resumable(
         for name in ("task", "seed", "split", "skill_weights_sha256", "worker_fn")
         if getattr(old, name) != getattr(config, name)
     ]
-    for name in ("affordance_weights_sha256", "cvae_weights_sha256"):
+    for name in MODEL_DIGESTS:
         new_sha, old_sha = getattr(config, name), getattr(old, name)
         if new_sha and old_sha and new_sha != old_sha:
             diffs.append(f"{name} {old_sha!r} -> {new_sha!r}")
@@ -456,9 +490,7 @@ def check_resumable(
         )
     return dc.replace(
         config,
-        affordance_weights_sha256=config.affordance_weights_sha256
-        or old.affordance_weights_sha256,
-        cvae_weights_sha256=config.cvae_weights_sha256 or old.cvae_weights_sha256,
+        **{name: getattr(config, name) or getattr(old, name) for name in MODEL_DIGESTS},
     )
 
 

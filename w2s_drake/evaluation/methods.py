@@ -7,7 +7,8 @@ comparison says it should (shared/paper/ §4).
     config = method.pipeline_config(PipelineConfig(skill=..., affordance=...))
 
 A baseline that chooses a start its own way (the CVAE of issue 17: chooser
-``cvae``) is a ``chooser`` of the pipeline and one more entry here; an ablation is
+``cvae``; the BC2 policies, which reach a start themselves: ``bc2-ee``,
+``bc2-joint``) is a ``chooser`` of the pipeline and one more entry here; an ablation is
 the affordance chooser with another checkpoint (``affordance``). The methods of
 issue 17 that are not built yet are listed in ``NOT_BUILT`` with what they need, so
 asking for one says so in one line instead of "unknown method".
@@ -60,6 +61,12 @@ class Method:
         return self.chooser == "affordance"
 
     @property
+    def needs_bc2(self) -> str:
+        """The action space of the BC2 policy the method runs ("ee", "joint"), or
+        "" for none."""
+        return {"bc2-ee": "ee", "bc2-joint": "joint"}.get(self.chooser, "")
+
+    @property
     def needs_cvae(self) -> bool:
         """Whether the method samples starts from the generative baseline's CVAE."""
         return self.chooser == "cvae"
@@ -98,6 +105,23 @@ METHODS = {
             "geometry, likeliest first, reached by the planner, then the skill",
         ),
         Method(
+            name="bc2-ee",
+            label="BC2-EE",
+            chooser="bc2-ee",
+            figures=("fig3_baselines",),
+            description="BC2 in end-effector space: one behaviour-cloned policy "
+            "(end-effector pose deltas) brings the arm from its initial "
+            "configuration to a start and signals the hand-over, then the skill",
+        ),
+        Method(
+            name="bc2-joint",
+            label="BC2-joint",
+            chooser="bc2-joint",
+            figures=("fig3_baselines",),
+            description="BC2 in joint space: the same, the policy acting with "
+            "joint deltas",
+        ),
+        Method(
             name="affordance",
             label="ours (perceived geometry)",
             chooser="affordance",
@@ -120,8 +144,6 @@ METHODS = {
 
 # Methods of issue 17 not built yet: name -> what they need.
 NOT_BUILT = {
-    "bc2-ee": "BC2-EE (a policy reaching a start, then the skill) is not built yet",
-    "bc2-joint": "BC2-joint is not built yet",
     "bc-ee": "end-to-end BC-EE needs cluttered demonstrations (issue 17); not built",
     "bc-joint": "end-to-end BC-joint is not built yet",
     "ablations": "the affordance ablations need their variants' checkpoints "

@@ -3,7 +3,8 @@
 Each demo step becomes: the target cloud in E_t resampled to the network's N points by
 FPS (``step_cloud``: the same function the deployed policy uses), a "nothing seen"
 flag, the FPS / ball-query indices of both Set Abstraction layers (computed once here;
-they do not depend on the weights), the expert action a_t and the gripper label.
+they do not depend on the weights), the expert action a_t, its joint deltas
+(``joint_deltas``: what a joint-space policy learns) and the gripper label.
 
 Training is truncated back-propagation through time: a batch is B whole episodes,
 padded to the longest; ``Batch.chunks(L)`` cuts it into consecutive chunks of L steps
@@ -33,22 +34,51 @@ class ActionNormalisation:
 
     translation_mean: list[float] = dc.field(default_factory=lambda: [0.0] * 3)
     translation_std: list[float] = dc.field(default_factory=lambda: [1.0] * 3)
+    # Of the joint deltas, rad (a joint-space policy's; empty otherwise).
+    joint_mean: list[float] = dc.field(default_factory=list)
+    joint_std: list[float] = dc.field(default_factory=list)
 
     def __post_init__(self):
         if len(self.translation_mean) != 3 or len(self.translation_std) != 3:
             raise ValueError(f"ActionNormalisation needs 3 axes: {self}")
         if min(self.translation_std) <= 0:
             raise ValueError(f"ActionNormalisation: std must be > 0: {self}")
+        if len(self.joint_mean) not in (0, 7) or len(self.joint_std) != len(
+            self.joint_mean
+        ):
+            raise ValueError(f"ActionNormalisation needs 0 or 7 joints: {self}")
+        if self.joint_std and min(self.joint_std) <= 0:
+            raise ValueError(f"ActionNormalisation: joint std must be > 0: {self}")
 
     @staticmethod
-    def from_records(records: Sequence) -> "ActionNormalisation":
+    def from_records(
+        records: Sequence, *, joint: bool = False
+    ) -> "ActionNormalisation":
         """Statistics of every step's translation (a floor of 1 mm on the std), of
-        EpisodeRecords or EpisodeSamples (anything with (T, 4, 4) ``actions``)."""
+        EpisodeRecords or EpisodeSamples (anything with (T, 4, 4) ``actions``);
+        with ``joint`` also of EpisodeSamples' joint deltas (a floor of 1 mrad)."""
         t = np.concatenate([np.asarray(r.actions)[:, :3, 3] for r in records])
+        joints = {}
+        if joint:
+            dq = np.concatenate([np.asarray(r.joint_actions) for r in records])
+            joints = {
+                "joint_mean": [float(v) for v in dq.mean(0)],
+                "joint_std": [float(v) for v in np.maximum(dq.std(0), 1e-3)],
+            }
         return ActionNormalisation(
             translation_mean=[float(v) for v in t.mean(0)],
             translation_std=[float(v) for v in np.maximum(t.std(0), 1e-3)],
+            **joints,
         )
+
+    def denormalise_joints(self, joint_delta: torch.Tensor) -> torch.Tensor:
+        """Network units -> radians. Shapes: (..., 7) -> (..., 7)."""
+        if not self.joint_mean:
+            raise ValueError("ActionNormalisation: no joint statistics (an ee policy)")
+        like = {"dtype": joint_delta.dtype, "device": joint_delta.device}
+        mean = torch.tensor(self.joint_mean, **like)
+        std = torch.tensor(self.joint_std, **like)
+        return joint_delta * std + mean
 
     def denormalise(self, translation: torch.Tensor) -> torch.Tensor:
         """Network units -> metres. Shapes: (..., 3) -> (..., 3)."""
@@ -75,19 +105,32 @@ def step_cloud(
     return cloud_E[fps_indices(cloud_E, num_points)], False
 
 
+def joint_deltas(q: np.ndarray) -> np.ndarray:
+    """dq_t = q[t+1] - q[t] of (T, 7) joint angles, zero at the last step (rad):
+    the joint-space action of a demonstration, from its measured joint angles.
+
+    Shapes: (T, 7) -> (T, 7) float32."""
+    q = np.asarray(q, float).reshape(-1, 7)
+    out = np.zeros_like(q)
+    out[:-1] = q[1:] - q[:-1]
+    return out.astype(np.float32)
+
+
 @dc.dataclass
 class EpisodeSamples:
     """The cached network inputs and targets of one episode (T steps).
 
     Shapes:
         points: (T, N, 3) float32; empty: (T,) bool; sampling: int16 arrays with
-        leading axis T; actions: (T, 4, 4) float32; gripper: (T,) float32.
+        leading axis T; actions: (T, 4, 4) float32; joint_actions: (T, 7)
+        float32; gripper: (T,) float32.
     """
 
     points: np.ndarray
     empty: np.ndarray
     sampling: SamplingIndices
     actions: np.ndarray
+    joint_actions: np.ndarray
     gripper: np.ndarray
     # Which object the demo is of ("category/index"): for splitting by object.
     object_key: str = ""
@@ -119,6 +162,7 @@ class EpisodeSamples:
             empty=np.array(empty, dtype=bool),
             sampling=stacked,
             actions=np.asarray(record.actions, np.float32),
+            joint_actions=joint_deltas(record.q),
             gripper=np.asarray(record.gripper, np.float32),
             object_key=object_key(record.object_source),
         )
@@ -176,13 +220,14 @@ class Batch:
 
     Shapes:
         points: (B, T, N, 3); empty, mask: (B, T) bool; sampling: int64 with leading
-        (B, T); actions: (B, T, 4, 4); gripper: (B, T).
+        (B, T); actions: (B, T, 4, 4); joint_actions: (B, T, 7); gripper: (B, T).
     """
 
     points: torch.Tensor
     empty: torch.Tensor
     sampling: SamplingIndices
     actions: torch.Tensor
+    joint_actions: torch.Tensor
     gripper: torch.Tensor
     mask: torch.Tensor
 
@@ -212,6 +257,7 @@ class Batch:
                 )
             ),
             actions=actions,
+            joint_actions=pad(lambda e: e.joint_actions),
             gripper=pad(lambda e: e.gripper),
             mask=pad(lambda e: np.ones(e.num_steps, bool), False),
         )
@@ -223,6 +269,7 @@ class Batch:
             empty=self.empty.to(device),
             sampling=SamplingIndices(*(x.to(device) for x in self.sampling.fields())),
             actions=self.actions.to(device),
+            joint_actions=self.joint_actions.to(device),
             gripper=self.gripper.to(device),
             mask=self.mask.to(device),
         )
@@ -239,6 +286,7 @@ class Batch:
                     *(getattr(self.sampling, f)[:, sl] for f in SamplingIndices.FIELDS)
                 ),
                 actions=self.actions[:, sl],
+                joint_actions=self.joint_actions[:, sl],
                 gripper=self.gripper[:, sl],
                 mask=self.mask[:, sl],
             )

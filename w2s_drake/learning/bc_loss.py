@@ -4,6 +4,9 @@ Loss_BC = alpha * Loss_pose(a, a*) + beta * BCE(g, g*), with Loss_pose the mean 
 gripper points x of ||a(x) - a*(x)||_1 (metres): translation and rotation errors in one
 unit, a rotation error weighted by how far it moves the fingers. The BCE weighs the
 rare positive (the one step per episode where the gripper acts) by ``pos_weight``.
+
+A joint-space policy (BC2-joint) has Loss_pose replaced by the mean over the 7
+joints of |dq - dq*| (rad), its gripper label being the hand-over (``joint_bc_loss``).
 """
 
 import dataclasses as dc
@@ -103,3 +106,40 @@ def bc_loss(
     )
     bce = (bce_steps * weight).sum() / count
     return {"loss": config.alpha * pose + config.beta * bce, "pose": pose, "bce": bce}
+
+
+def joint_bc_loss(
+    dq_pred: torch.Tensor,
+    logit: torch.Tensor,
+    dq_expert: torch.Tensor,
+    label: torch.Tensor,
+    mask: torch.Tensor | None = None,
+    config: BCLossConfig | None = None,
+) -> dict[str, torch.Tensor]:
+    """Equation 2 of a joint-space policy: alpha * mean_j |dq_j - dq*_j| (rad) +
+    beta * BCE(logit, label), averaged over the (masked-in) steps.
+
+    Shapes:
+        dq_pred, dq_expert: (..., 7); logit, label, mask: (...)
+        -> {"loss", "joint", "bce"}: scalars (joint in rad).
+    """
+    config = config or BCLossConfig()
+    if mask is None:
+        mask = torch.ones_like(logit, dtype=torch.bool)
+    weight = mask.to(logit.dtype)
+    count = weight.sum().clamp_min(1.0)
+    joint = ((dq_pred - dq_expert).abs().mean(-1) * weight).sum() / count
+    bce_steps = functional.binary_cross_entropy_with_logits(
+        logit,
+        label.to(logit.dtype),
+        pos_weight=torch.tensor(
+            config.pos_weight, dtype=logit.dtype, device=logit.device
+        ),
+        reduction="none",
+    )
+    bce = (bce_steps * weight).sum() / count
+    return {
+        "loss": config.alpha * joint + config.beta * bce,
+        "joint": joint,
+        "bce": bce,
+    }

@@ -9,6 +9,10 @@ Determinism: on CPU, the same config (seed included) gives bit-identical weights
 a run resumed at an epoch boundary gives the same weights as one that never stopped:
 the initial weights come from the seed, and each epoch's episode order from
 (seed, epoch), never from a global generator's history.
+
+A network with ``action: joint`` (BC2-joint) is trained on the demos' joint deltas
+with bc_loss.joint_bc_loss; its metrics are ``*_joint_mrad`` (the mean absolute
+joint-delta error, mrad) in place of the pose, translation and rotation errors.
 """
 
 import dataclasses as dc
@@ -32,7 +36,12 @@ from w2s_drake.learning.bc_dataset import (
     episode_batches,
     split_by_object,
 )
-from w2s_drake.learning.bc_loss import BCLossConfig, bc_loss, point_matching_loss
+from w2s_drake.learning.bc_loss import (
+    BCLossConfig,
+    bc_loss,
+    joint_bc_loss,
+    point_matching_loss,
+)
 from w2s_drake.learning.policy_network import (
     PRESET_NAMES,
     PolicyNetwork,
@@ -42,12 +51,18 @@ from w2s_drake.learning.policy_network import (
 )
 from w2s_drake.learning.rotation import transform_from_translation_6d
 
+# What a trained policy is for (TrainConfig.role).
+ROLES = ("skill", "bc2")
+
 
 @dc.dataclass
 class TrainConfig:
     """One skill-training run. Round-trips through YAML (config.yaml)."""
 
     task: str = "grasp"
+    # What the policy is: "skill", or "bc2" (the BC2 baselines' reach to a start
+    # of the ``task`` skill; its gripper logit is the hand-over).
+    role: str = "skill"
     network: PolicyNetworkConfig = dc.field(default_factory=PolicyNetworkConfig)
     loss: BCLossConfig = dc.field(default_factory=BCLossConfig)
     # Passes over the training episodes.
@@ -74,6 +89,10 @@ class TrainConfig:
     def __post_init__(self):
         if self.task not in TASKS:
             raise ValueError(f"TrainConfig.task {self.task!r} not in {TASKS}")
+        if self.role not in ROLES:
+            raise ValueError(f"TrainConfig.role {self.role!r} not in {ROLES}")
+        if self.role == "skill" and self.network.action != "ee":
+            raise ValueError("TrainConfig: a skill acts in end-effector space (ee)")
         for name in ("epochs", "batch_episodes", "chunk_len"):
             if getattr(self, name) < 1:
                 raise ValueError(
@@ -170,21 +189,33 @@ def run_batch(
 ) -> dict:
     """Runs one batch chunk by chunk, carrying the LSTM state (one Adam step per
     chunk if ``optimiser``); returns metric sums over the real steps (``n``)."""
-    sums = {"loss": 0.0, "pose": 0.0, "bce": 0.0, "trans": 0.0, "rot": 0.0, "n": 0.0}
+    joint = config.network.action == "joint"
+    keys = ("loss", "joint", "bce") if joint else ("loss", "pose", "bce")
+    sums = dict.fromkeys((*keys, "n") if joint else (*keys, "trans", "rot", "n"), 0.0)
     state = None
     for chunk in batch.chunks(config.chunk_len):
         out, state = model(
             chunk.points, chunk.empty, chunk.sampling, state, valid=chunk.mask
         )
-        X_pred = predicted_transforms(out, norm)
-        losses = bc_loss(
-            X_pred,
-            out["gripper_logit"],
-            chunk.actions,
-            chunk.gripper,
-            chunk.mask,
-            config.loss,
-        )
+        if joint:
+            losses = joint_bc_loss(
+                norm.denormalise_joints(out["joint_delta"]),
+                out["gripper_logit"],
+                chunk.joint_actions,
+                chunk.gripper,
+                chunk.mask,
+                config.loss,
+            )
+        else:
+            X_pred = predicted_transforms(out, norm)
+            losses = bc_loss(
+                X_pred,
+                out["gripper_logit"],
+                chunk.actions,
+                chunk.gripper,
+                chunk.mask,
+                config.loss,
+            )
         if optimiser is not None:
             optimiser.zero_grad(set_to_none=True)
             losses["loss"].backward()
@@ -193,13 +224,15 @@ def run_batch(
         with torch.no_grad():
             n = float(chunk.mask.sum())
             m = chunk.mask
+            for key in keys:
+                sums[key] += float(losses[key]) * n
+            sums["n"] += n
+            if joint:
+                continue
             trans = (X_pred[..., :3, 3] - chunk.actions[..., :3, 3]).norm(dim=-1)
             R_err = X_pred[..., :3, :3].transpose(-1, -2) @ chunk.actions[..., :3, :3]
             sums["trans"] += float(trans[m].sum())
             sums["rot"] += float(_angle_deg(R_err)[m].sum())
-            for key in ("loss", "pose", "bce"):
-                sums[key] += float(losses[key]) * n
-            sums["n"] += n
     return sums
 
 
@@ -211,6 +244,12 @@ def _angle_deg(R: torch.Tensor) -> torch.Tensor:
 
 def _summarise(sums: dict, prefix: str) -> dict:
     n = max(sums["n"], 1.0)
+    if "joint" in sums:
+        return {
+            f"{prefix}_loss": sums["loss"] / n,
+            f"{prefix}_joint_mrad": 1e3 * sums["joint"] / n,
+            f"{prefix}_bce": sums["bce"] / n,
+        }
     return {
         f"{prefix}_loss": sums["loss"] / n,
         f"{prefix}_pose_mm": 1e3 * sums["pose"] / n,
@@ -244,6 +283,10 @@ def constant_baseline(samples: list[EpisodeSamples], norm) -> dict:
     it does says how much it learnt from the point clouds."""
     if not samples:
         return {}
+    if norm.joint_mean:
+        dq = torch.as_tensor(np.concatenate([s.joint_actions for s in samples]))
+        mean = torch.tensor(norm.joint_mean, dtype=dq.dtype)
+        return {"val_joint_mrad": 1e3 * float((dq - mean).abs().mean())}
     actions = torch.as_tensor(np.concatenate([s.actions for s in samples]))
     constant = torch.eye(4, dtype=actions.dtype).expand_as(actions).clone()
     constant[:, :3, 3] = torch.tensor(norm.translation_mean, dtype=actions.dtype)
@@ -324,7 +367,9 @@ def train_skill(
         train_idx, val_idx = split_by_object(samples, config.val_fraction, rng)
         train_samples = [samples[i] for i in train_idx]
         val_samples = [samples[i] for i in val_idx]
-    norm = ActionNormalisation.from_records(train_samples)
+    norm = ActionNormalisation.from_records(
+        train_samples, joint=config.network.action == "joint"
+    )
     prepare_s = time.perf_counter() - t0
 
     # 2. Model and optimiser, or the state to resume.
@@ -346,6 +391,7 @@ def train_skill(
         rng = np.random.default_rng([config.seed, epoch])
         batches = episode_batches(len(train_samples), config.batch_episodes, rng)
         sums: dict = {}
+        error = "joint" if config.network.action == "joint" else "pose"
         bar = tqdm(
             batches,
             desc=f"epoch {epoch}/{config.epochs}",
@@ -356,7 +402,7 @@ def train_skill(
         for idx in bar:
             batch = Batch.collate([train_samples[i] for i in idx]).to(config.device)
             sums = _add(sums, run_batch(model, batch, config, norm, optimiser))
-            bar.set_postfix(pose_mm=f"{1e3 * sums['pose'] / max(sums['n'], 1):.2f}")
+            bar.set_postfix({error: f"{1e3 * sums[error] / max(sums['n'], 1):.2f}"})
         train_s = time.perf_counter() - t_epoch
         row = {"epoch": epoch, **_summarise(sums, "train")}
         row.update(evaluate(model, val_samples, config, norm))
@@ -448,6 +494,18 @@ def ckpt_metrics(out_dir: Path) -> dict:
 
 
 def _epoch_line(row: dict) -> str:
+    if "train_joint_mrad" in row:
+        parts = [
+            f"epoch {row['epoch']}",
+            f"train joints {row['train_joint_mrad']:.2f} mrad",
+        ]
+        if "val_joint_mrad" in row:
+            parts.append(
+                f"val joints {row['val_joint_mrad']:.2f} mrad "
+                f"(bce {row['val_bce']:.3f})"
+            )
+        parts.append(f"{row['train_samples_per_s']:.0f} samples/s")
+        return ", ".join(parts)
     parts = [f"epoch {row['epoch']}", f"train pose {row['train_pose_mm']:.2f} mm"]
     if "val_pose_mm" in row:
         parts.append(

@@ -96,7 +96,8 @@ def load_config(out_dir: Path, schema):
 
 def load_normalisation(out_dir: Path) -> dict:
     """The checkpoint's NORMALISATION: translation_mean, translation_std (3 finite
-    values each, std > 0), checked."""
+    values each, std > 0), and where present joint_mean, joint_std (a joint-space
+    policy's: 7 finite values each, std > 0), checked."""
     path = Path(out_dir) / NORMALISATION
     if not path.is_file():
         raise CheckpointError(f"{path}: missing from the checkpoint")
@@ -116,6 +117,19 @@ def load_normalisation(out_dir: Path) -> dict:
         raise CheckpointError(f"{path}: need 3 finite numbers each, got {values}")
     if min(std) <= 0:
         raise CheckpointError(f"{path}: translation_std must be > 0, got {std}")
+    if norm.get("joint_mean") or norm.get("joint_std"):
+        try:
+            joints = {
+                k: [float(v) for v in norm[k]] for k in ("joint_mean", "joint_std")
+            }
+        except (KeyError, TypeError, ValueError):
+            raise CheckpointError(f"{path}: need joint_mean and joint_std") from None
+        flat = joints["joint_mean"] + joints["joint_std"]
+        if len(flat) != 14 or not all(map(math.isfinite, flat)):
+            raise CheckpointError(f"{path}: need 7 finite joint values each")
+        if min(joints["joint_std"]) <= 0:
+            raise CheckpointError(f"{path}: joint_std must be > 0")
+        values.update(joints)
     return values
 
 
@@ -255,12 +269,24 @@ def save_curves(
 
     epochs = [h["epoch"] for h in history]
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.5))
-    for ax, key, label in zip(
-        axes,
+    keys, labels = (
         ("loss", "pose_mm", "bce"),
-        ("loss (alpha pose + beta BCE)", "point-matching error, mm", "gripper BCE"),
-        strict=True,
-    ):
+        (
+            "loss (alpha pose + beta BCE)",
+            "point-matching error, mm",
+            "gripper BCE",
+        ),
+    )
+    if history and "train_joint_mrad" in history[0]:  # a joint-space policy
+        keys, labels = (
+            ("loss", "joint_mrad", "bce"),
+            (
+                "loss (alpha joints + beta BCE)",
+                "joint-delta error, mrad",
+                "hand-over BCE",
+            ),
+        )
+    for ax, key, label in zip(axes, keys, labels, strict=True):
         for split in ("train", "val"):
             ys = [h.get(f"{split}_{key}") for h in history]
             if any(y is not None for y in ys):

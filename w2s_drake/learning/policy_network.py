@@ -7,6 +7,11 @@ flag saying the camera saw nothing. When the flag is set the encoder's output is
 replaced by a learnt "nothing seen" vector, so the LSTM still steps. Outputs: the
 translation of a_t = X_EtEt+1 in normalised units (``ActionNormalisation`` turns it
 into metres), a 6-D rotation (rotation.py) and the gripper logit.
+
+With ``action: joint`` (the BC2-joint baseline, baselines/bc2_policy.py) the
+translation and rotation heads are replaced by one head of 7 joint deltas in
+normalised units (``ActionNormalisation`` turns them into radians); the gripper
+head is then the hand-over logit.
 """
 
 import dataclasses as dc
@@ -22,6 +27,9 @@ from w2s_drake.learning.pointnet2 import (
 from w2s_drake.learning.rotation import IDENTITY_6D
 
 PRESET_NAMES = ("cpu", "paper")
+# What the network's action is: the end-effector pose delta a_t = X_EtEt+1, or the
+# arm's joint deltas (rad).
+ACTIONS = ("ee", "joint")
 
 
 @dc.dataclass
@@ -46,8 +54,15 @@ class PolicyNetworkConfig:
     hidden: int = 128
     # Positions are divided by this before the network, m.
     position_scale_m: float = 0.1
+    # The action head: "ee" (translation and 6-D rotation of a_t) or "joint" (7
+    # joint deltas).
+    action: str = "ee"
 
     def __post_init__(self):
+        if self.action not in ACTIONS:
+            raise ValueError(
+                f"PolicyNetworkConfig.action {self.action!r} not in {ACTIONS}"
+            )
         if self.preset not in (*PRESET_NAMES, "custom"):
             raise ValueError(f"PolicyNetworkConfig.preset {self.preset!r} unknown")
         if self.sa1.centres > self.num_points:
@@ -110,7 +125,8 @@ class PolicyNetwork(nn.Module):
         points: (B, L, N, 3) metres in E_t; empty: (B, L) bool; sampling: indices
         with leading axes (B, L); state: ((B, H), (B, H)) or None (zeros)
         -> {"translation": (B, L, 3) normalised, "rotation_6d": (B, L, 6),
-        "gripper_logit": (B, L)}, state.
+        "gripper_logit": (B, L)}, state; with ``action: joint``
+        {"joint_delta": (B, L, 7) normalised, "gripper_logit": (B, L)}, state.
     """
 
     def __init__(self, config: PolicyNetworkConfig):
@@ -125,13 +141,16 @@ class PolicyNetwork(nn.Module):
         )
         self.empty_feature = nn.Parameter(torch.zeros(config.feature_dim))
         self.lstm = nn.LSTMCell(config.feature_dim, config.hidden)
-        self.translation_head = nn.Linear(config.hidden, 3)
-        self.rotation_head = nn.Linear(config.hidden, 6)
+        if config.action == "joint":
+            self.joint_head = nn.Linear(config.hidden, 7)
+        else:
+            self.translation_head = nn.Linear(config.hidden, 3)
+            self.rotation_head = nn.Linear(config.hidden, 6)
+            # Start near the identity rotation: small weights, identity bias.
+            with torch.no_grad():
+                self.rotation_head.weight.mul_(0.1)
+                self.rotation_head.bias.copy_(torch.tensor(IDENTITY_6D))
         self.gripper_head = nn.Linear(config.hidden, 1)
-        # Start near the identity rotation: small weights, identity bias.
-        with torch.no_grad():
-            self.rotation_head.weight.mul_(0.1)
-            self.rotation_head.bias.copy_(torch.tensor(IDENTITY_6D))
 
     def initial_state(self, batch: int) -> tuple[torch.Tensor, torch.Tensor]:
         """Zero LSTM state on the network's device: ((B, H), (B, H))."""
@@ -166,8 +185,11 @@ class PolicyNetwork(nn.Module):
             h, c = self.lstm(features[:, t], (h, c))
             hidden.append(h)
         out = torch.stack(hidden, dim=1)
+        logit = self.gripper_head(out).squeeze(-1)
+        if self.config.action == "joint":
+            return {"joint_delta": self.joint_head(out), "gripper_logit": logit}, (h, c)
         return {
             "translation": self.translation_head(out),
             "rotation_6d": self.rotation_head(out),
-            "gripper_logit": self.gripper_head(out).squeeze(-1),
+            "gripper_logit": logit,
         }, (h, c)

@@ -13,6 +13,9 @@ logit come from the memory of what was seen before.
 
 The memory is the LSTM state as a pair of (1, H) float32 numpy arrays; nothing about
 an episode is kept on the policy, so the executor's Context owns it.
+
+A joint-space network (``action: joint``, the BC2-joint baseline) acts with a (7,)
+array of joint deltas, rad, instead of a_t; its logit is the hand-over.
 """
 
 from pathlib import Path
@@ -53,6 +56,7 @@ class BCSkillPolicy:
         self.checkpoint_dir = Path(checkpoint_dir)
         self.train_config = ckpt.load_config(self.checkpoint_dir, TrainConfig)
         self.task = self.train_config.task
+        self.role = self.train_config.role
         self.normalisation = ActionNormalisation(
             **ckpt.load_normalisation(self.checkpoint_dir)
         )
@@ -71,6 +75,13 @@ class BCSkillPolicy:
         self.network.eval()
         self._mean = np.array(self.normalisation.translation_mean)
         self._std = np.array(self.normalisation.translation_std)
+        self._joint_mean = np.array(self.normalisation.joint_mean)
+        self._joint_std = np.array(self.normalisation.joint_std)
+        if self.config.action == "joint" and len(self._joint_std) != 7:
+            raise ckpt.CheckpointError(
+                f"{checkpoint_dir}: a joint-space policy without joint statistics in "
+                f"{ckpt.NORMALISATION}"
+            )
         if num_threads is not None:
             torch.set_num_threads(num_threads)
 
@@ -86,7 +97,8 @@ class BCSkillPolicy:
     def act(
         self, obs: Observation, memory: tuple[np.ndarray, np.ndarray]
     ) -> tuple[RigidTransform, float, tuple[np.ndarray, np.ndarray]]:
-        """One step: (a_t = X_EtEt+1, gripper logit, next LSTM state)."""
+        """One step: (a_t = X_EtEt+1, gripper logit, next LSTM state); a
+        joint-space network's a_t is a (7,) array of joint deltas, rad."""
         points, empty = step_cloud(
             obs.target_cloud_E, obs.target_raw_count, self.config.num_points
         )
@@ -102,13 +114,16 @@ class BCSkillPolicy:
                 sampling,
                 state,
             )
+        logit = float(out["gripper_logit"][0, 0]) - self.gripper_logit_offset
+        memory = (h.numpy().copy(), c.numpy().copy())
+        if self.config.action == "joint":
+            dq = out["joint_delta"][0, 0].numpy().astype(float)
+            return self._joint_mean + self._joint_std * dq, logit, memory
         # float64 numpy from here: the same maps as denormalise and
         # rotation_6d_to_matrix, without their per-call tensor overhead.
         t = self._mean + self._std * out["translation"][0, 0].numpy().astype(float)
         R = rotation_matrix_from_6d(out["rotation_6d"][0, 0].numpy().astype(float))
-        a = RigidTransform(RotationMatrix(R), t)
-        logit = float(out["gripper_logit"][0, 0]) - self.gripper_logit_offset
-        return a, logit, (h.numpy().copy(), c.numpy().copy())
+        return RigidTransform(RotationMatrix(R), t), logit, memory
 
 
 def check_policy(
@@ -117,6 +132,8 @@ def check_policy(
     task: str | None,
     weights: str = "best",
     gripper_logit_offset: float | None = None,
+    role: str = "skill",
+    action: str | None = None,
 ) -> BCSkillPolicy:
     """Loads the checkpoint as a policy and checks it can act as a ``task`` skill
     (None: as the skill its config.yaml names).
@@ -140,6 +157,16 @@ def check_policy(
         raise ckpt.CheckpointError(
             f"{checkpoint_dir}: is a {policy.task} skill (config.yaml task), not {task}"
         )
+    if policy.role != role:
+        raise ckpt.CheckpointError(
+            f"{checkpoint_dir}: is a {policy.role} policy (config.yaml role), "
+            f"not {role}"
+        )
+    if action is not None and policy.config.action != action:
+        raise ckpt.CheckpointError(
+            f"{checkpoint_dir}: acts in {policy.config.action} space (config.yaml "
+            f"network.action), not {action}"
+        )
     obs = Observation(
         target_cloud_E=np.zeros((0, 3), np.float32),
         target_raw_count=0,
@@ -147,7 +174,9 @@ def check_policy(
         step=0,
     )
     action, logit, _ = policy.act(obs, policy.initial_memory())
-    if not (np.isfinite(action.GetAsMatrix4()).all() and np.isfinite(logit)):
+    if isinstance(action, RigidTransform):
+        action = action.GetAsMatrix4()
+    if not (np.isfinite(action).all() and np.isfinite(logit)):
         raise ckpt.CheckpointError(
             f"{checkpoint_dir}: the {weights} weights give a non-finite action "
             "(NaN or infinite weights?)"

@@ -134,6 +134,7 @@ class SkillEpisodeRunner:
         )
         self._body = self.station.plant.get_body(bodies.target)
         self._scene_yaml = sp.scene_to_yaml(scene)
+        self.final_memory = None
         self.build_s = time.perf_counter() - t0
 
     def _start(self, q0: np.ndarray, seed: int, reach):
@@ -243,6 +244,9 @@ class SkillEpisodeRunner:
         if self._meshcat is not None:
             self._meshcat.StopRecording()
             self._meshcat.PublishRecording()
+        # The policy's memory at the end (a sink, like the executor's log): where
+        # a two-stage policy handed over, say.
+        self.final_memory = executor.memory(executor_context)
         if self._scorer is not None:
             timings["start_score"] = self.supervisor.start_score(
                 self.supervisor.GetMyContextFromRoot(context)

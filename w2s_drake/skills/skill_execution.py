@@ -9,6 +9,12 @@ the Panda's joint position and velocity limits) on the commanded joint positions
 When the gripper logit says so, the skill ends: the gripper closes (grasp) or opens
 (place), then the arm lifts (grasp) or retreats (place) 10 cm and holds still, and
 the episode is over.
+
+A policy may instead act in joint space (the BC2-joint baseline, the planner's path
+followed as a demonstration): its a_t is then a (7,) array of joint deltas, rad,
+added to the commanded joint positions within the same velocity and position limits.
+A policy with a ``finished(memory) -> str`` method ends the episode when it returns
+a reason (e.g. "handover", "no hand-over"; baselines/bc2_policy.py).
 """
 
 import dataclasses as dc
@@ -56,7 +62,8 @@ class SkillPolicy(Protocol):
         """Memory at the start of an episode."""
 
     def act(self, obs: Observation, memory: Any) -> tuple[RigidTransform, float, Any]:
-        """Returns (a_t = X_EtEt+1, gripper logit, next memory)."""
+        """Returns (a_t = X_EtEt+1, gripper logit, next memory); a_t may instead be
+        a (7,) array of joint deltas, rad (a joint-space policy)."""
 
 
 @dc.dataclass
@@ -110,7 +117,8 @@ class StepRecord:
     target_cloud_E: np.ndarray
     target_raw_count: int
     X_WE: np.ndarray  # 4x4
-    action: np.ndarray  # 4x4, a_t
+    # 4x4, a_t (of a joint-space action: the commanded X_EtEt+1 it makes).
+    action: np.ndarray
     gripper: int
     q: np.ndarray  # 7
 
@@ -182,6 +190,15 @@ class TcpDiffIk:
         if result.status == DifferentialInverseKinematicsStatus.kNoSolutionFound:
             return np.zeros(7)
         return result.joint_velocities
+
+    def joint_velocities(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Joint velocities that move q by the joint deltas dq (rad) in one step,
+        within the velocity limits and without leaving the position limits."""
+        dq = np.asarray(dq, float).reshape(7)
+        v_max = self._params.get_joint_velocity_limits()[1]
+        v = np.clip(dq / self.dt, -v_max, v_max)
+        q_next = np.clip(q + self.dt * v, panda.Q_LOWER, panda.Q_UPPER)
+        return (q_next - q) / self.dt
 
 
 def kinematic_dry_run(
@@ -290,6 +307,11 @@ class SkillExecutor(LeafSystem):
     def end_reason(self, context) -> str:
         return context.get_abstract_state(self._exec).get_value().end_reason
 
+    def memory(self, context) -> Any:
+        """The policy's memory after the latest step (e.g. where a two-stage
+        policy handed over)."""
+        return context.get_abstract_state(self._exec).get_value().memory
+
     # --- outputs ----------------------------------------------------------------------
     def _calc_q(self, context, output):
         output.SetFromVector(context.get_discrete_state(self._q_cmd).value()[:7])
@@ -326,13 +348,26 @@ class SkillExecutor(LeafSystem):
             )
             a, logit, exe.memory = self._policy.act(obs, exe.memory)
             grip = int(logit > config.gripper_logit_threshold)
+            finished = getattr(self._policy, "finished", None)
+            why = finished(exe.memory) if finished is not None else ""
+            if grip or why:
+                action = np.eye(4)
+            elif isinstance(a, RigidTransform):
+                V_WE = twist_from_relative(X_WE, a, self._dt)
+                v_next = self._ik.velocities(q_cmd, cmd[7:14], V_WE)
+                action = a.GetAsMatrix4()
+            else:
+                v_next = self._ik.joint_velocities(q_cmd, a)
+                X_cmd = self.tcp_pose(q_cmd)
+                X_next = self.tcp_pose(q_cmd + self._dt * v_next)
+                action = (X_cmd.inverse() @ X_next).GetAsMatrix4()
             self.log.append(
                 StepRecord(
                     t=t,
                     target_cloud_E=obs.target_cloud_E,
                     target_raw_count=obs.target_raw_count,
                     X_WE=X_WE.GetAsMatrix4(),
-                    action=np.eye(4) if grip else a.GetAsMatrix4(),
+                    action=action,
                     gripper=grip,
                     q=q_meas.copy(),
                 )
@@ -340,11 +375,11 @@ class SkillExecutor(LeafSystem):
             exe.step += 1
             if grip:
                 exe.phase, exe.phase_start, exe.end_reason = "gripper", t, "gripper"
+            elif why:
+                exe.phase, exe.end_reason = "done", why
             elif exe.step >= config.max_steps:
                 exe.phase, exe.end_reason = "done", "timeout"
-            else:
-                V_WE = twist_from_relative(X_WE, a, self._dt)
-                v_next = self._ik.velocities(q_cmd, cmd[7:14], V_WE)
+                v_next = np.zeros(7)
         elif exe.phase == "gripper":
             # The fingers move at a bounded speed, as a real hand's do.
             goal = 0.0 if config.task == "grasp" else config.open_width
