@@ -2,6 +2,7 @@
 demonstrations' run from rollouts, the joint-delta network and its training, the
 pipeline's BC2 episode, and the method registry and CLI entries."""
 
+import dataclasses as dc
 from pathlib import Path
 
 import numpy as np
@@ -34,9 +35,14 @@ from w2s_drake.datasets.rollout_dataset import (
 )
 from w2s_drake.evaluation.methods import get_method
 from w2s_drake.learning import checkpoint as ckpt
-from w2s_drake.learning.bc_dataset import joint_deltas
-from w2s_drake.learning.bc_training import train_preset, train_skill
-from w2s_drake.learning.policy_network import PolicyNetwork
+from w2s_drake.learning.bc_dataset import ActionNormalisation, joint_deltas
+from w2s_drake.learning.bc_training import (
+    train_preset,
+    train_skill,
+    write_initial_checkpoint,
+)
+from w2s_drake.learning.pointnet2 import SetAbstractionConfig
+from w2s_drake.learning.policy_network import PolicyNetwork, PolicyNetworkConfig
 from w2s_drake.scenes import spec as sp
 from w2s_drake.skills.bc_policy import BCSkillPolicy, check_policy
 from w2s_drake.skills.benchmarks import synthetic_approach_episode
@@ -56,6 +62,18 @@ class Scripted:
     def act(self, obs, memory):
         logit = 1.0 if obs.step >= self.fire_at else -1.0
         return self.name, logit, [*memory, obs.step]
+
+
+class GripNow:
+    """A fake skill closing the gripper at once."""
+
+    task = "grasp"
+
+    def initial_memory(self):
+        return None
+
+    def act(self, obs, memory):
+        return RigidTransform(), 1.0, memory
 
 
 def _obs(step):
@@ -208,11 +226,30 @@ def test_joint_deltas_are_the_next_steps_difference():
 
 def _demos(n=3, steps=6):
     rng = np.random.default_rng(0)
-    return [synthetic_approach_episode(rng, steps=steps, index=i) for i in range(n)]
+    return [
+        synthetic_approach_episode(rng, steps=steps, points=64, index=i)
+        for i in range(n)
+    ]
+
+
+# A network small enough for a training test to take seconds.
+TINY = PolicyNetworkConfig(
+    preset="custom",
+    num_points=32,
+    sa1=SetAbstractionConfig(16, 0.03, 8, [8, 8]),
+    sa2=SetAbstractionConfig(8, 0.08, 8, [8, 16]),
+    global_widths=[16, 32],
+    hidden=16,
+)
+
+
+def _tiny(config, action):
+    return dc.replace(config, network=dc.replace(TINY, action=action))
 
 
 def test_the_joint_network_and_a_bc2_checkpoint_act_in_joint_space(tmp_path):
-    config = bc2_preset("cpu", "bc2-joint", epochs=2, val_fraction=0.0)
+    config = _tiny(bc2_preset("cpu", "bc2-joint", epochs=2, lr=1e-2), "joint")
+    config.val_fraction = 0.0
     net = PolicyNetwork(config.network)
     assert not hasattr(net, "translation_head") and net.joint_head.out_features == 7
     metrics = train_skill(config, tmp_path / "j", records=_demos(), progress=False)
@@ -227,11 +264,8 @@ def test_the_joint_network_and_a_bc2_checkpoint_act_in_joint_space(tmp_path):
     with pytest.raises(ckpt.CheckpointError, match="not ee"):
         check_policy(tmp_path / "j", task="grasp", role="bc2", action="ee")
     # A skill is not a BC2 policy either.
-    train_skill(
-        train_preset("cpu", epochs=1, val_fraction=0.0),
-        tmp_path / "s",
-        records=_demos(2, 4),
-        progress=False,
+    write_initial_checkpoint(
+        _tiny(train_preset("cpu"), "ee"), tmp_path / "s", ActionNormalisation()
     )
     with pytest.raises(ckpt.CheckpointError, match="not bc2"):
         check_policy(tmp_path / "s", task="grasp", role="bc2")
@@ -331,9 +365,56 @@ def test_a_bc2_episode_without_a_handover_fails_in_the_reach():
 
 
 def test_bc2_policy_loads_both_heads_through_bcskillpolicy(tmp_path):
-    config = bc2_preset("cpu", "bc2-ee", epochs=1, val_fraction=0.0)
+    config = _tiny(bc2_preset("cpu", "bc2-ee", epochs=1, val_fraction=0.0), "ee")
     train_skill(config, tmp_path / "e", records=_demos(2, 4), progress=False)
     policy = BCSkillPolicy(tmp_path / "e")
     a, _, _ = policy.act(_obs(0), policy.initial_memory())
     assert isinstance(a, RigidTransform) and policy.role == "bc2"
     assert torch.isfinite(torch.as_tensor(a.GetAsMatrix4())).all()
+
+
+@pytest.mark.slow
+def test_rollouts_to_demos_to_a_trained_policy_to_an_evaluated_episode(tmp_path):
+    """The whole chain at toy size: a rollout dataset with one successful start,
+    its BC2 demonstration run (resumed: nothing run twice), a BC2-EE policy trained
+    on it, and a bc2-ee episode of the pipeline with that policy."""
+    from w2s_drake.datasets.demo_dataset import DemoDataset
+    from w2s_drake.datasets.demo_run import run_demos
+    from w2s_drake.pipeline import PipelineConfig, run_pipeline_episode
+
+    scene = _clutter()
+    record = _scene_rollouts(0)
+    record.scene_yaml = sp.scene_to_yaml(scene)
+    record.q[:] = _start(scene)
+    record.success[:] = np.arange(8) == 0
+    with RolloutWriter(tmp_path / "r", task="grasp", config={}) as w:
+        w.add(record)
+        w.finish(complete=True)
+    config = DemoRunConfig(
+        episodes=1,
+        rollouts=str(tmp_path / "r"),
+        episode_fn=BC2_EPISODE_FN,
+        out=str(tmp_path / "d"),
+    )
+    summary = run_demos(config)
+    assert summary["succeeded"] == 1, summary
+    assert run_demos(config)["ran"] == 0
+    demo = next(iter(DemoDataset(tmp_path / "d")))
+    assert parse_rollout_source(demo.spec.source)[1:] == (0, 0)
+    assert demo.gripper[-1] == 1
+    train = _tiny(
+        bc2_preset("cpu", "bc2-ee", data=[config.out], epochs=1, val_fraction=0.0),
+        "ee",
+    )
+    train_bc2(train, tmp_path / "bc2", progress=False)
+    policy = check_policy(tmp_path / "bc2", task="grasp", role="bc2", action="ee")
+    result = run_pipeline_episode(
+        scene=scene,
+        config=PipelineConfig(chooser="bc2-ee", bc2_max_steps=10),
+        policy=GripNow(),
+        bc2=policy,
+    )
+    # An untrained policy: whatever it does is an outcome with a stage.
+    assert result.stage in ("", "reach", "skill")
+    assert result.success == (result.stage == "") and result.sim_s > 0
+    assert (result.reach_steps >= 0) == (result.q_start is not None)

@@ -262,13 +262,15 @@ def test_the_registry_maps_a_name_to_a_start_chooser_and_config():
     assert cvae.needs_cvae and not cvae.needs_affordance
     assert cvae.pipeline_config(base).chooser == "cvae"
     assert parse_methods("naive,cvae") == ["naive", "cvae"]
-    with pytest.raises(ValueError, match="'bc2-ee': BC2-EE"):
-        parse_methods("naive,bc2-ee")
+    with pytest.raises(ValueError, match="'bc-ee': end-to-end BC-EE"):
+        parse_methods("naive,bc-ee")
+    assert parse_methods("bc2-ee,bc2-joint") == ["bc2-ee", "bc2-joint"]
+    assert get_method("bc2-joint").pipeline_config(base).chooser == "bc2-joint"
     with pytest.raises(ValueError, match="unknown method 'best'"):
         get_method("best")
     assert parse_methods("naive, naive,affordance") == ["naive", "affordance"]
-    assert set(NOT_BUILT) >= {"bc2-ee", "bc2-joint", "bc-ee", "bc-joint"}
-    assert "cvae" not in NOT_BUILT
+    assert set(NOT_BUILT) >= {"bc-ee", "bc-joint"}
+    assert not {"cvae", "bc2-ee", "bc2-joint"} & set(NOT_BUILT)
 
 
 @pytest.mark.parametrize(
@@ -279,6 +281,10 @@ def test_the_registry_maps_a_name_to_a_start_chooser_and_config():
         (["--seeds", "a-b"], "--seeds 'a-b'"),
         (["--task", "place"], "only grasp is deployed"),
         (["--affordance", "/nonexistent"], "no affordance model at /nonexistent"),
+        (
+            ["--methods", "bc2-joint", "--bc2-joint", "/nonexistent"],
+            "no BC2 policy at /nonexistent for bc2-joint",
+        ),
         (["--replay", "x"], "--replay needs --key and --video"),
     ],
 )
