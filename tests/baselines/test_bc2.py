@@ -196,7 +196,13 @@ def test_a_bc2_run_demonstrates_the_rollouts_successful_starts_in_order(tmp_path
     assert [(s, k) for _, s, k in got] == pairs
     assert all(r == root.resolve() for r, _, _ in got)
     with pytest.raises(ValueError, match="successful starts"):
-        episode_specs(DemoRunConfig(episodes=len(pairs) + 1, rollouts=str(root)))
+        episode_specs(
+            DemoRunConfig(
+                episodes=len(pairs) + 1, rollouts=str(root), episode_fn=BC2_EPISODE_FN
+            )
+        )
+    with pytest.raises(ValueError, match="not the oracle's"):
+        DemoRunConfig(rollouts=str(root))
     with pytest.raises(ValueError, match="not grasp|holds grasp"):
         rollout_starts(root, task="place")
     # An unfinished run is used only up to a number of scenes, all recorded.
@@ -349,7 +355,6 @@ def test_a_bc2_demo_reaches_a_start_and_labels_the_handover(tmp_path):
     assert np.linalg.norm(X[:3, 3] - p_moved[:3, 3]) < 0.02
 
 
-@pytest.mark.slow
 def test_a_bc2_episode_without_a_handover_fails_in_the_reach():
     from w2s_drake.pipeline import PipelineConfig, run_pipeline_episode
 
@@ -418,3 +423,19 @@ def test_rollouts_to_demos_to_a_trained_policy_to_an_evaluated_episode(tmp_path)
     assert result.stage in ("", "reach", "skill")
     assert result.success == (result.stage == "") and result.sim_s > 0
     assert (result.reach_steps >= 0) == (result.q_start is not None)
+
+
+def test_joint_deltas_are_applied_within_the_velocity_and_position_limits():
+    from w2s_drake.robot import panda
+    from w2s_drake.skills.skill_execution import TcpDiffIk
+    from w2s_drake.station.station import MakeRobotDiagram
+
+    robot, model = MakeRobotDiagram(scene=None)
+    ik = TcpDiffIk(plant=robot.plant(), model=model, dt=1 / 30, velocity_scale=0.5)
+    q = np.array(panda.Q_HOME, float)
+    small = np.full(7, 1e-3)
+    np.testing.assert_allclose(ik.joint_velocities(q, small), small * 30)
+    v = ik.joint_velocities(q, np.full(7, 1.0))
+    np.testing.assert_allclose(v, 0.5 * np.asarray(panda.V_MAX))
+    at_limit = np.array(panda.Q_UPPER, float)
+    assert np.all(ik.joint_velocities(at_limit, small) <= 1e-12)

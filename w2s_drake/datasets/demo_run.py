@@ -152,6 +152,11 @@ class DemoRunConfig:
             raise ValueError(
                 "DemoRunConfig: a BC2 run (rollouts) has no approach bands"
             )
+        if self.rollouts and current_episode_fn(self.episode_fn) == DEFAULT_EPISODE_FN:
+            raise ValueError(
+                "DemoRunConfig: a BC2 run (rollouts) records with the BC2 episode "
+                f"function ({BC2_EPISODE_FN}), not the oracle's"
+            )
         if self.episode_fn.count(":") != 1:
             raise ValueError(
                 f"DemoRunConfig.episode_fn: {self.episode_fn!r} is not "
