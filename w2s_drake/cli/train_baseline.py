@@ -8,8 +8,15 @@
 ``cvae``: the generative baseline, a conditional VAE over the rollouts' successful
 starts (w2s_drake/baselines/cvae.py). Writes a checkpoint directory (config.yaml,
 weights, best weights by validation negative ELBO, the training state, metrics.json,
-curves.png) after every epoch; ``--resume`` continues one. Exit status: 0 done,
-2 bad input, 130 interrupted.
+curves.png) after every epoch; ``--resume`` continues one.
+
+    w2s train-baseline --method bc2-ee --task grasp --data out/demos/bc2_grasp \
+        --out out/baselines/bc2_ee_grasp_cpu --preset cpu --epochs 12 --seed 0
+
+``bc2-ee`` / ``bc2-joint``: the BC2 baselines' policy (w2s_drake/baselines/
+bc2_training.py), behaviour-cloned like the skills on BC2 demonstrations
+(``w2s demos --task bc2``): the skills' checkpoint directory, with the joint-delta
+head for bc2-joint. Exit status: 0 done, 2 bad input, 130 interrupted.
 """
 
 import argparse
@@ -20,18 +27,26 @@ from w2s_drake.cli.training_options import (
     print_summary,
 )
 
-METHODS = ("cvae",)
+METHODS = ("cvae", "bc2-ee", "bc2-joint")
+# The CVAE's defaults; the BC2 policies take their preset's.
+CVAE_EPOCHS, CVAE_LR = 150, 1e-3
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "train-baseline",
-        help="train a baseline (cvae: the generative one; checkpoint directory)",
-        description="Trains a baseline of the seed's comparison on w2s rollouts.",
+        help="train a baseline (cvae: the generative one; bc2-ee, bc2-joint: the BC2 "
+        "policies; checkpoint directory)",
+        description="Trains a baseline of the seed's comparison on w2s rollouts "
+        "(cvae) or BC2 demonstrations (bc2-ee, bc2-joint).",
     )
     p.add_argument("--method", required=True, choices=METHODS)
     add_training_arguments(
-        p, data_help="rollout datasets", epochs=150, lr=1e-3, batch=("scenes", 8)
+        p,
+        data_help="rollout datasets (cvae) or BC2 demonstration datasets (bc2-*)",
+        epochs=None,
+        lr=None,
+        batch=("scenes", 8),
     )
     p.add_argument("--beta", type=float, default=1.0, help="the KL weight")
     p.add_argument(
@@ -53,17 +68,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.method != "cvae":
+        return _bc2(args)
     import dataclasses as dc
 
     from w2s_drake.baselines.cvae_training import train_cvae, train_cvae_preset
 
+    overrides = {"epochs": CVAE_EPOCHS, "lr": CVAE_LR} | config_overrides(args)
     config = train_cvae_preset(
         args.preset,
         beta=args.beta,
         max_scenes=args.max_scenes,
         sa_init=args.sa_init,
         freeze_sa=not args.train_sa,
-        **config_overrides(args),
+        **overrides,
     )
     network = {"prior": args.prior} | ({"latent": args.latent} if args.latent else {})
     config.network = dc.replace(config.network, **network)
@@ -82,6 +100,27 @@ def run(args: argparse.Namespace) -> int:
         f"epochs on {metrics['train_starts']} successful starts of "
         f"{metrics['train_scenes']} scenes; best epoch {metrics['best']['epoch']} "
         f"({metrics['best']['key']} {metrics['best']['value']:.3f}){coverage}, "
+        f"{metrics['train_s']:.0f} s; checkpoint: {args.out}"
+    )
+    print_summary(line, metrics, args, last=False)
+    return 0
+
+
+def _bc2(args: argparse.Namespace) -> int:
+    from w2s_drake.baselines.bc2_training import bc2_preset, train_bc2
+
+    # The BC2 policy batches episodes, as the skills do (the preset's batch size).
+    overrides = config_overrides(args)
+    overrides.pop("batch_scenes", None)
+    config = bc2_preset(args.preset, args.method, **overrides)
+    metrics = train_bc2(
+        config, args.out, resume=args.resume, progress=not args.no_progress
+    )
+    best = metrics["best"]
+    line = (
+        f"{config.task} {args.method} ({metrics['parameters']} params): "
+        f"{metrics['epochs']} epochs on {metrics['train_episodes']} demonstrations; "
+        f"best epoch {best['epoch']} ({best['key']} {best['value']:.4f}), "
         f"{metrics['train_s']:.0f} s; checkpoint: {args.out}"
     )
     print_summary(line, metrics, args, last=False)

@@ -11,6 +11,10 @@ Determinism: on CPU, the same config (seed included) gives bit-identical weights
 a run resumed at an epoch boundary gives the same weights as one that never stopped:
 the initial weights come from the seed, and each epoch's episode order from
 (seed, epoch), never from a global generator's history.
+
+A network with ``action: joint`` (BC2-joint) is trained on the demos' joint deltas
+with bc_loss.joint_bc_loss; its metrics are ``*_joint_mrad`` (the mean absolute
+joint-delta error, mrad) in place of the pose, translation and rotation errors.
 """
 
 import dataclasses as dc
@@ -31,7 +35,12 @@ from w2s_drake.learning.bc_dataset import (
     build_samples,
     split_by_object,
 )
-from w2s_drake.learning.bc_loss import BCLossConfig, bc_loss, point_matching_loss
+from w2s_drake.learning.bc_loss import (
+    BCLossConfig,
+    bc_loss,
+    joint_bc_loss,
+    point_matching_loss,
+)
 from w2s_drake.learning.policy_network import (
     PRESET_NAMES,
     PolicyNetwork,
@@ -42,12 +51,18 @@ from w2s_drake.learning.policy_network import (
 from w2s_drake.learning.rotation import transform_from_translation_6d
 from w2s_drake.learning.trainer import Panel, Trainer, check_config, save_curves
 
+# What a trained policy is for (TrainConfig.role).
+ROLES = ("skill", "bc2")
+
 
 @dc.dataclass
 class TrainConfig:
     """One skill-training run. Round-trips through YAML (config.yaml)."""
 
     task: str = "grasp"
+    # What the policy is: "skill", or "bc2" (the BC2 baselines' reach to a start
+    # of the ``task`` skill; its gripper logit is the hand-over).
+    role: str = "skill"
     network: PolicyNetworkConfig = dc.field(default_factory=PolicyNetworkConfig)
     loss: BCLossConfig = dc.field(default_factory=BCLossConfig)
     # Passes over the training episodes.
@@ -73,6 +88,10 @@ class TrainConfig:
 
     def __post_init__(self):
         check_config(self, counts=("epochs", "batch_episodes", "chunk_len"))
+        if self.role not in ROLES:
+            raise ValueError(f"TrainConfig.role {self.role!r} not in {ROLES}")
+        if self.role == "skill" and self.network.action != "ee":
+            raise ValueError("TrainConfig: a skill acts in end-effector space (ee)")
 
 
 # TrainConfig fields a resumed run may change.
@@ -156,21 +175,33 @@ def run_batch(
 ) -> dict:
     """Runs one batch chunk by chunk, carrying the LSTM state (one Adam step per
     chunk if ``optimiser``); returns metric sums over the real steps (``n``)."""
-    sums = {"loss": 0.0, "pose": 0.0, "bce": 0.0, "trans": 0.0, "rot": 0.0, "n": 0.0}
+    joint = config.network.action == "joint"
+    keys = ("loss", "joint", "bce") if joint else ("loss", "pose", "bce")
+    sums = dict.fromkeys((*keys, "n") if joint else (*keys, "trans", "rot", "n"), 0.0)
     state = None
     for chunk in batch.chunks(config.chunk_len):
         out, state = model(
             chunk.points, chunk.empty, chunk.sampling, state, valid=chunk.mask
         )
-        X_pred = predicted_transforms(out, norm)
-        losses = bc_loss(
-            X_pred,
-            out["gripper_logit"],
-            chunk.actions,
-            chunk.gripper,
-            chunk.mask,
-            config.loss,
-        )
+        if joint:
+            losses = joint_bc_loss(
+                norm.denormalise_joints(out["joint_delta"]),
+                out["gripper_logit"],
+                chunk.joint_actions,
+                chunk.gripper,
+                chunk.mask,
+                config.loss,
+            )
+        else:
+            X_pred = predicted_transforms(out, norm)
+            losses = bc_loss(
+                X_pred,
+                out["gripper_logit"],
+                chunk.actions,
+                chunk.gripper,
+                chunk.mask,
+                config.loss,
+            )
         if optimiser is not None:
             optimiser.zero_grad(set_to_none=True)
             losses["loss"].backward()
@@ -179,13 +210,15 @@ def run_batch(
         with torch.no_grad():
             n = float(chunk.mask.sum())
             m = chunk.mask
+            for key in keys:
+                sums[key] += float(losses[key]) * n
+            sums["n"] += n
+            if joint:
+                continue
             trans = (X_pred[..., :3, 3] - chunk.actions[..., :3, 3]).norm(dim=-1)
             R_err = X_pred[..., :3, :3].transpose(-1, -2) @ chunk.actions[..., :3, :3]
             sums["trans"] += float(trans[m].sum())
             sums["rot"] += float(_angle_deg(R_err)[m].sum())
-            for key in ("loss", "pose", "bce"):
-                sums[key] += float(losses[key]) * n
-            sums["n"] += n
     return sums
 
 
@@ -197,6 +230,12 @@ def _angle_deg(R: torch.Tensor) -> torch.Tensor:
 
 def _summarise(sums: dict, prefix: str) -> dict:
     n = max(sums["n"], 1.0)
+    if "joint" in sums:
+        return {
+            f"{prefix}_loss": sums["loss"] / n,
+            f"{prefix}_joint_mrad": 1e3 * sums["joint"] / n,
+            f"{prefix}_bce": sums["bce"] / n,
+        }
     return {
         f"{prefix}_loss": sums["loss"] / n,
         f"{prefix}_pose_mm": 1e3 * sums["pose"] / n,
@@ -230,6 +269,10 @@ def constant_baseline(samples: list[EpisodeSamples], norm) -> dict:
     it does says how much it learnt from the point clouds."""
     if not samples:
         return {}
+    if norm.joint_mean:
+        dq = torch.as_tensor(np.concatenate([s.joint_actions for s in samples]))
+        mean = torch.tensor(norm.joint_mean, dtype=dq.dtype)
+        return {"val_joint_mrad": 1e3 * float((dq - mean).abs().mean())}
     actions = torch.as_tensor(np.concatenate([s.actions for s in samples]))
     constant = torch.eye(4, dtype=actions.dtype).expand_as(actions).clone()
     constant[:, :3, 3] = torch.tensor(norm.translation_mean, dtype=actions.dtype)
@@ -305,7 +348,9 @@ def train_skill(
         train_idx, val_idx = split_by_object(samples, config.val_fraction, rng)
         train_samples = [samples[i] for i in train_idx]
         val_samples = [samples[i] for i in val_idx]
-    norm = ActionNormalisation.from_records(train_samples)
+    norm = ActionNormalisation.from_records(
+        train_samples, joint=config.network.action == "joint"
+    )
     prepare_s = time.perf_counter() - t0
 
     # 2. Model and optimiser, or the state to resume.
@@ -320,6 +365,7 @@ def train_skill(
     # 3. Epochs: train on shuffled episode batches, validate, checkpoint.
     steps_per_epoch = sum(s.num_steps for s in train_samples)
     baseline = constant_baseline(val_samples, norm)
+    error = "joint" if config.network.action == "joint" else "pose"
 
     def train_batch(idx: np.ndarray, _generator) -> dict:
         batch = Batch.collate([train_samples[i] for i in idx]).to(config.device)
@@ -353,21 +399,36 @@ def train_skill(
         evaluate=lambda: evaluate(model, val_samples, config, norm),
         describe=describe,
         curves=lambda history: save_curves(
-            out_dir, history, _curves(baseline), panel_width=4, dpi=90
+            out_dir,
+            history,
+            _curves(baseline, joint=config.network.action == "joint"),
+            panel_width=4,
+            dpi=90,
         ),
         summarise=summarise,
         normalisation=dc.asdict(norm),
-        postfix=lambda sums: {
-            "pose_mm": f"{1e3 * sums['pose'] / max(sums['n'], 1):.2f}"
-        },
+        postfix=lambda sums: {error: f"{1e3 * sums[error] / max(sums['n'], 1):.2f}"},
         report=_epoch_line,
     )
 
 
-def _curves(baseline: dict) -> list[Panel]:
-    """curves.png: loss and pose-error curves per epoch (training and validation),
-    with the validation error of an input-blind constant policy (``baseline``)
-    dashed."""
+def _curves(baseline: dict, *, joint: bool = False) -> list[Panel]:
+    """curves.png: loss and pose-error (a joint-space policy: joint-delta error)
+    curves per epoch (training and validation), with the validation error of an
+    input-blind constant policy (``baseline``) dashed."""
+    panels = (
+        (
+            ("loss", "loss (alpha joints + beta BCE)"),
+            ("joint_mrad", "joint-delta error, mrad"),
+            ("bce", "hand-over BCE"),
+        )
+        if joint
+        else (
+            ("loss", "loss (alpha pose + beta BCE)"),
+            ("pose_mm", "point-matching error, mm"),
+            ("bce", "gripper BCE"),
+        )
+    )
     return [
         Panel(
             "",
@@ -378,15 +439,23 @@ def _curves(baseline: dict) -> list[Panel]:
             title=title,
             log=True,
         )
-        for key, title in (
-            ("loss", "loss (alpha pose + beta BCE)"),
-            ("pose_mm", "point-matching error, mm"),
-            ("bce", "gripper BCE"),
-        )
+        for key, title in panels
     ]
 
 
 def _epoch_line(row: dict) -> str:
+    if "train_joint_mrad" in row:
+        parts = [
+            f"epoch {row['epoch']}",
+            f"train joints {row['train_joint_mrad']:.2f} mrad",
+        ]
+        if "val_joint_mrad" in row:
+            parts.append(
+                f"val joints {row['val_joint_mrad']:.2f} mrad "
+                f"(bce {row['val_bce']:.3f})"
+            )
+        parts.append(f"{row['train_samples_per_s']:.0f} samples/s")
+        return ", ".join(parts)
     parts = [f"epoch {row['epoch']}", f"train pose {row['train_pose_mm']:.2f} mm"]
     if "val_pose_mm" in row:
         parts.append(

@@ -96,7 +96,8 @@ def load_config(out_dir: Path, schema):
 
 def load_normalisation(out_dir: Path) -> dict:
     """The checkpoint's NORMALISATION: translation_mean, translation_std (3 finite
-    values each, std > 0), checked."""
+    values each, std > 0), and where present joint_mean, joint_std (a joint-space
+    policy's: 7 finite values each, std > 0), checked."""
     path = Path(out_dir) / NORMALISATION
     if not path.is_file():
         raise CheckpointError(f"{path}: missing from the checkpoint")
@@ -116,6 +117,19 @@ def load_normalisation(out_dir: Path) -> dict:
         raise CheckpointError(f"{path}: need 3 finite numbers each, got {values}")
     if min(std) <= 0:
         raise CheckpointError(f"{path}: translation_std must be > 0, got {std}")
+    if norm.get("joint_mean") or norm.get("joint_std"):
+        try:
+            joints = {
+                k: [float(v) for v in norm[k]] for k in ("joint_mean", "joint_std")
+            }
+        except (KeyError, TypeError, ValueError):
+            raise CheckpointError(f"{path}: need joint_mean and joint_std") from None
+        flat = joints["joint_mean"] + joints["joint_std"]
+        if len(flat) != 14 or not all(map(math.isfinite, flat)):
+            raise CheckpointError(f"{path}: need 7 finite joint values each")
+        if min(joints["joint_std"]) <= 0:
+            raise CheckpointError(f"{path}: joint_std must be > 0")
+        values.update(joints)
     return values
 
 
