@@ -108,3 +108,25 @@ def test_mismatched_images_are_rejected():
             sizes=CloudSizes(),
             rng=np.random.default_rng(0),
         )
+
+
+def test_the_target_cloud_is_the_same_when_only_it_is_asked_for():
+    depth, labels = _scene_images()
+    # Small sizes, so every role is presampled (random draws before the target's FPS).
+    kw = dict(
+        depth=depth,
+        labels=labels,
+        label_roles={1: "table", 7: "target", 9: "obstacle"},
+        rays_C=INTRINSICS.rays_C(),
+        X_WC=RigidTransform([0.1, 0.0, 0.9]),
+        X_WE=RigidTransform([0.4, 0.0, 0.5]),
+        sizes=CloudSizes(target=50, obstacles=16, table=32),
+    )
+    full = segment_clouds(**kw, rng=np.random.default_rng(3))
+    target_only = segment_clouds(**kw, rng=np.random.default_rng(3), roles=("target",))
+    np.testing.assert_array_equal(target_only.target_E.points, full.target_E.points)
+    np.testing.assert_array_equal(target_only.target_W.points, full.target_W.points)
+    assert target_only.obstacles_W is None and target_only.table_W is None
+    assert full.obstacles_W.points.shape == (16, 3)
+    with pytest.raises(ValueError, match="must name the target"):
+        segment_clouds(**kw, rng=np.random.default_rng(3), roles=("obstacle",))

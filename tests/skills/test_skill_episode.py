@@ -89,3 +89,30 @@ def test_a_reach_runs_before_the_skill_and_must_end_at_its_start(box_grasp):
     plain = SkillEpisodeRunner(scene=scene, policy=policy, task="grasp")
     with pytest.raises(ValueError, match="reach=True"):
         plain.run(spec=spec, q0=q_a, object_source="box", reach=reach)
+
+
+@pytest.mark.slow
+def test_a_failed_grasp_stops_early_with_the_verdict_of_the_whole_episode(box_grasp):
+    scene, _, (q_a, _) = box_grasp
+    # The oracle closes the hand 12 cm above the box: the lift holds nothing.
+    p_WO = scene.target.X_WO.GetDeterministicValue().translation()
+    R_WG = RotationMatrix(np.array([[0, 1, 0], [1, 0, 0], [0, 0, -1.0]]))
+    miss = WaypointOracle(
+        grasp_waypoints(RigidTransform(R_WG, p_WO + [0, 0, 0.15]), 0.08),
+        OracleConfig(),
+    )
+    spec = EpisodeSpec(task="grasp", index=0, seed=5)
+    records = [
+        SkillEpisodeRunner(
+            scene=scene, policy=miss, task="grasp", stop_at_failure=stop
+        ).run(spec=spec, q0=q_a, object_source="box")
+        for stop in (True, False)
+    ]
+    stopped, whole = records
+    assert (
+        not whole.success and whole.failure_reason == "object not held after the lift"
+    )
+    assert (stopped.success, stopped.failure_reason) == (False, whole.failure_reason)
+    np.testing.assert_array_equal(stopped.q, whole.q)  # the same skill steps
+    # Stopped at the hold's first height, not a second later.
+    assert stopped.timings["sim_s"] < whole.timings["sim_s"] - 0.8

@@ -1,5 +1,7 @@
 """Skill execution: twists from relative transforms, the executor in the station."""
 
+import copy
+
 import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
@@ -7,11 +9,13 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from w2s_drake.datasets.episode import relative_actions
 from w2s_drake.skills.skill_execution import (
     ExecutionConfig,
+    _ExecState,
     step_towards,
     twist_from_relative,
 )
 from w2s_drake.station.outcome import (
     ContainerGeometry,
+    grasp_failed,
     grasp_succeeded,
     placed_in_container,
 )
@@ -70,6 +74,37 @@ def test_success_rules():
     assert not ok and "rim" in why
     ok, why = placed_in_container(np.array([0.0, 0.0, 0.04]), 0.012, box, speed=0.3)
     assert not ok and "moving" in why
+
+
+def test_a_grasp_failed_early_never_succeeds_later():
+    # grasp_failed on any prefix of the hold's heights implies that the whole hold
+    # fails grasp_succeeded (the rule that stops a failed episode early), and a
+    # hold that succeeds never failed on a prefix.
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        z = 0.1 + rng.uniform(0.02, 0.09, size=rng.integers(1, 12))
+        for k in range(1, len(z) + 1):
+            if grasp_failed(z[:k], 0.1):
+                assert not grasp_succeeded(z, 0.1)
+        if grasp_succeeded(z, 0.1):
+            assert not any(grasp_failed(z[:k], 0.1) for k in range(1, len(z) + 1))
+    assert not grasp_failed(np.array([]), 0.1)
+    assert grasp_failed(np.array([0.16, 0.149]), 0.1)
+
+
+def test_the_executor_state_copies_deeply_without_sharing_memory():
+    state = _ExecState(
+        phase="skill", phase_start=0.5, step=3, memory=[np.zeros(2)], end_reason="x"
+    )
+    clone = copy.deepcopy(state)
+    assert (clone.phase, clone.phase_start, clone.step, clone.end_reason) == (
+        "skill",
+        0.5,
+        3,
+        "x",
+    )
+    clone.memory[0][0] = 1.0
+    assert state.memory[0][0] == 0.0  # the policy's memory is not shared
 
 
 def test_bad_execution_config_is_rejected():

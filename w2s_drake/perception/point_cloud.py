@@ -74,12 +74,13 @@ class Cloud:
 
 @dc.dataclass
 class SegmentedClouds:
-    """The clouds of one wrist-camera frame."""
+    """The clouds of one wrist-camera frame. The obstacle and table clouds are None
+    where they were not asked for (segment_clouds' ``roles``)."""
 
     target_W: Cloud
     target_E: Cloud
-    obstacles_W: Cloud
-    table_W: Cloud
+    obstacles_W: Cloud | None
+    table_W: Cloud | None
 
 
 def farthest_point_sample(
@@ -158,6 +159,7 @@ def segment_clouds(
     X_WE: RigidTransform,
     sizes: CloudSizes,
     rng: np.random.Generator,
+    roles: tuple[str, ...] = ROLES,
 ) -> SegmentedClouds:
     """Back-projects valid depth pixels and splits them by label role.
 
@@ -171,7 +173,14 @@ def segment_clouds(
         X_WE: the end-effector pose in the world.
         sizes: fixed output sizes.
         rng: generator for FPS starts and repeats.
+        roles: the clouds to resample; always the target, whose cloud is the same
+            whatever else is asked for (the random draws before its resampling
+            are made for every role). The others are None when left out: a skill
+            policy sees the target only, and the obstacles' FPS to 2048 points
+            was most of this function's time.
     """
+    if "target" not in roles or not set(roles) <= set(ROLES):
+        raise ValueError(f"roles {roles} must name the target and only {ROLES}")
     if depth.shape != labels.shape or depth.shape != rays_C.shape[:2]:
         raise ValueError(
             f"depth {depth.shape}, labels {labels.shape} and rays {rays_C.shape[:2]}"
@@ -192,6 +201,8 @@ def segment_clouds(
         raw_count = int(len(index))
         if raw_count > PRESAMPLE * n:
             index = rng.choice(index, size=PRESAMPLE * n, replace=False)
+        if role not in roles:
+            continue
         p_C = rays_C.reshape(-1, 3)[index] * depth.reshape(-1)[index][:, None]
         clouds[role] = (transform_points(X_WC, p_C), raw_count)
     target_W = resample(
@@ -201,16 +212,16 @@ def segment_clouds(
         points=transform_points(X_WE.inverse(), target_W.points),
         raw_count=target_W.raw_count,
     )
+    others = {}
+    for role, n in (("obstacle", sizes.obstacles), ("table", sizes.table)):
+        others[role] = (
+            resample(clouds[role][0], n, rng=rng, raw_count=clouds[role][1])
+            if role in roles
+            else None
+        )
     return SegmentedClouds(
         target_W=target_W,
         target_E=target_E,
-        obstacles_W=resample(
-            clouds["obstacle"][0],
-            sizes.obstacles,
-            rng=rng,
-            raw_count=clouds["obstacle"][1],
-        ),
-        table_W=resample(
-            clouds["table"][0], sizes.table, rng=rng, raw_count=clouds["table"][1]
-        ),
+        obstacles_W=others["obstacle"],
+        table_W=others["table"],
     )

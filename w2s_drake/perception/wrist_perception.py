@@ -17,6 +17,7 @@ from w2s_drake.perception.noise import (
     sample_extrinsic_error,
 )
 from w2s_drake.perception.point_cloud import (
+    ROLES,
     CameraIntrinsics,
     CloudSizes,
     SegmentedClouds,
@@ -38,6 +39,15 @@ class PerceptionConfig:
     target_points: int = 512
     obstacle_points: int = 2048
     table_points: int = 256
+    # The clouds resampled each frame (point_cloud.ROLES; the target always): a
+    # skill's station asks for the target only, the others are then None.
+    clouds: list[str] = dc.field(default_factory=lambda: list(ROLES))
+
+    def __post_init__(self):
+        if "target" not in self.clouds or not set(self.clouds) <= set(ROLES):
+            raise ValueError(
+                f"PerceptionConfig.clouds {self.clouds}: the target and only {ROLES}"
+            )
 
     @staticmethod
     def noiseless(**kwargs) -> "PerceptionConfig":
@@ -89,6 +99,7 @@ def perceive(
         X_WE=X_WE,
         sizes=config.sizes(),
         rng=rng,
+        roles=tuple(config.clouds),
     )
 
 

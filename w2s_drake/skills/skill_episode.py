@@ -9,6 +9,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
+from w2s_drake.perception.wrist_perception import PerceptionConfig
 from w2s_drake.robot import panda
 from w2s_drake.scenes import spec as sp
 from w2s_drake.skills.pipeline_supervisor import HoldTrajectory, PipelineSupervisor
@@ -17,7 +18,7 @@ from w2s_drake.skills.skill_execution import (
     SkillExecutor,
 )
 from w2s_drake.station.diagrams import MakeSkillDiagram
-from w2s_drake.station.outcome import ContactMonitor, grasp_succeeded
+from w2s_drake.station.outcome import ContactMonitor, grasp_failed, grasp_succeeded
 from w2s_drake.station.station import (
     MakeRobotDiagram,
     MakeStation,
@@ -65,6 +66,12 @@ class SkillEpisodeRunner:
             "front", or "robot" for scenes whose structure hides the front).
         meshcat: a pydrake Meshcat: every episode ``run`` is drawn there and, when
             it ends, published as a recording the viewer can replay.
+        stop_at_failure: stop an episode as soon as it has certainly failed: at
+            its first collision, or (grasp) at the first height sampled over the
+            hold below the success height (grasp_failed). The verdict is the one
+            the whole episode would get, but for a collision that would have come
+            after the stop; the record's steps and timings end there. False runs
+            every episode to its end.
     """
 
     def __init__(
@@ -82,8 +89,10 @@ class SkillEpisodeRunner:
         scorer=None,
         video_side: str = "front",
         meshcat=None,
+        stop_at_failure: bool = True,
     ):
         t0 = time.perf_counter()
+        self.stop_at_failure = stop_at_failure
         if task == "place" and judge is None:
             raise ValueError("a place episode needs a judge of the placement")
         self.scene, self.task, self._judge = scene, task, judge
@@ -92,6 +101,8 @@ class SkillEpisodeRunner:
         station_config = StationConfig(
             **({} if q_build is None else {"q0": list(q_build)}),
             gripper_width0=self._width0,
+            # The skill sees the target cloud only: no obstacle or table FPS.
+            perception=PerceptionConfig(clouds=["target"]),
             scene_cameras=(
                 [action_video_camera(_action_point(scene), side=video_side)]
                 if video
@@ -223,8 +234,12 @@ class SkillEpisodeRunner:
             simulator.AdvanceTo(context.get_time() + dt)
             if executor.phase(executor_context) in ("hold", "done"):
                 z_hold.append(body.EvalPoseInWorld(plant_context).translation()[2])
-            if monitor.collision(monitor_context):
-                break  # the episode has failed: no need to simulate the rest
+            # The episode has failed: no need to simulate the rest.
+            if self.stop_at_failure and (
+                monitor.collision(monitor_context)
+                or (self.task == "grasp" and grasp_failed(z_hold, z0))
+            ):
+                break
         rest_speed = np.inf
         if self.task == "place" and not monitor.collision(monitor_context):
             # "Comes to rest": give a rocking or rolling object up to REST_WAIT_S more.

@@ -11,6 +11,7 @@ When the gripper logit says so, the skill ends: the gripper closes (grasp) or op
 the episode is over.
 """
 
+import copy
 import dataclasses as dc
 from typing import Any, Protocol
 
@@ -24,7 +25,7 @@ from pydrake.multibody.inverse_kinematics import (
     DoDifferentialInverseKinematics,
 )
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+from pydrake.systems.framework import EventStatus, LeafSystem
 
 from w2s_drake.datasets.episode import TASKS
 from w2s_drake.perception.point_cloud import SegmentedClouds
@@ -123,6 +124,18 @@ class _ExecState:
     memory: Any = None
     # "" while running; why the skill ended otherwise ("gripper", "timeout", ...).
     end_reason: str = ""
+
+    def __deepcopy__(self, memo):
+        # Drake clones abstract state by deepcopy at every update (30 Hz); the
+        # generic dataclass path took 7 % of a rollout's CPU time (profiled). The
+        # fields are immutable but the policy's memory, which is deep-copied.
+        return _ExecState(
+            phase=self.phase,
+            phase_start=self.phase_start,
+            step=self.step,
+            memory=copy.deepcopy(self.memory, memo),
+            end_reason=self.end_reason,
+        )
 
 
 def twist_from_relative(
@@ -258,14 +271,17 @@ class SkillExecutor(LeafSystem):
         self._clouds_port = self.DeclareAbstractInputPort(
             "segmented_clouds", Value(SegmentedClouds(*[None] * 4))
         )
-        self._q_cmd = self.DeclareDiscreteState(np.r_[panda.Q_HOME, np.zeros(7), 0.0])
+        # The commands are three discrete state groups, each its own output port:
+        # state output ports are evaluated in C++, so the plant's every step
+        # (2 ms) calls no Python (profiled: 4 % of a rollout's CPU time before).
+        self._q_cmd = self.DeclareDiscreteState(panda.Q_HOME)
+        self._v_cmd = self.DeclareDiscreteState(np.zeros(7))
+        self._width_cmd = self.DeclareDiscreteState(np.zeros(1))
         self._exec = self.DeclareAbstractState(Value(_ExecState()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(self._dt, 0.0, self._update)
-        self.DeclareVectorOutputPort("panda_q_desired", BasicVector(7), self._calc_q)
-        self.DeclareVectorOutputPort("panda_v_desired", BasicVector(7), self._calc_v)
-        self.DeclareVectorOutputPort(
-            "gripper_width_desired", BasicVector(1), self._calc_width
-        )
+        self.DeclareStateOutputPort("panda_q_desired", self._q_cmd)
+        self.DeclareStateOutputPort("panda_v_desired", self._v_cmd)
+        self.DeclareStateOutputPort("gripper_width_desired", self._width_cmd)
 
     # --- context set-up -------------------------------------------------------------
     def initialize(
@@ -276,8 +292,11 @@ class SkillExecutor(LeafSystem):
         The skill waits until ``start_time`` (default: the context's time) plus the
         config's ``settle_s``, holding q0: in the pipeline, the reach to q0 ends at
         ``start_time`` and the supervisor hands the station over then."""
-        state = context.get_mutable_discrete_state(self._q_cmd)
-        state.SetFromVector(np.r_[q0, np.zeros(7), self._skill_width])
+        context.get_mutable_discrete_state(self._q_cmd).SetFromVector(q0)
+        context.get_mutable_discrete_state(self._v_cmd).SetFromVector(np.zeros(7))
+        context.get_mutable_discrete_state(self._width_cmd).SetFromVector(
+            [self._skill_width]
+        )
         t0 = context.get_time() if start_time is None else float(start_time)
         context.get_mutable_abstract_state(self._exec).set_value(
             _ExecState(memory=self._policy.initial_memory(), phase_start=t0)
@@ -290,16 +309,6 @@ class SkillExecutor(LeafSystem):
     def end_reason(self, context) -> str:
         return context.get_abstract_state(self._exec).get_value().end_reason
 
-    # --- outputs ----------------------------------------------------------------------
-    def _calc_q(self, context, output):
-        output.SetFromVector(context.get_discrete_state(self._q_cmd).value()[:7])
-
-    def _calc_v(self, context, output):
-        output.SetFromVector(context.get_discrete_state(self._q_cmd).value()[7:14])
-
-    def _calc_width(self, context, output):
-        output.SetFromVector(context.get_discrete_state(self._q_cmd).value()[14:])
-
     def tcp_pose(self, q: np.ndarray) -> RigidTransform:
         """X_WE for arm joints q."""
         return self._ik.tcp_pose(q)
@@ -309,8 +318,9 @@ class SkillExecutor(LeafSystem):
         config = self._config
         t = context.get_time()
         exe = dc.replace(context.get_abstract_state(self._exec).get_value())
-        cmd = context.get_discrete_state(self._q_cmd).value().copy()
-        q_cmd, width = cmd[:7], cmd[14]
+        q_cmd = context.get_discrete_state(self._q_cmd).value().copy()
+        v_cmd = context.get_discrete_state(self._v_cmd).value().copy()
+        width = float(context.get_discrete_state(self._width_cmd).value()[0])
         v_next = np.zeros(7)
         if exe.phase == "wait" and t - exe.phase_start >= config.settle_s - 1e-9:
             exe.phase = "skill"
@@ -344,7 +354,7 @@ class SkillExecutor(LeafSystem):
                 exe.phase, exe.end_reason = "done", "timeout"
             else:
                 V_WE = twist_from_relative(X_WE, a, self._dt)
-                v_next = self._ik.velocities(q_cmd, cmd[7:14], V_WE)
+                v_next = self._ik.velocities(q_cmd, v_cmd, V_WE)
         elif exe.phase == "gripper":
             # The fingers move at a bounded speed, as a real hand's do.
             goal = 0.0 if config.task == "grasp" else config.open_width
@@ -357,14 +367,14 @@ class SkillExecutor(LeafSystem):
                 exe.phase, exe.phase_start = "hold", t
             else:
                 up = config.post_distance / config.post_s
-                v_next = self._ik.velocities(q_cmd, cmd[7:14], np.r_[0, 0, 0, 0, 0, up])
+                v_next = self._ik.velocities(q_cmd, v_cmd, np.r_[0, 0, 0, 0, 0, up])
         elif exe.phase == "hold":
             if t - exe.phase_start >= config.hold_s - 1e-9:
                 exe.phase = "done"
         q_next = q_cmd + self._dt * v_next
-        state.get_mutable_discrete_state(self._q_cmd).SetFromVector(
-            np.r_[q_next, v_next, width]
-        )
+        state.get_mutable_discrete_state(self._q_cmd).SetFromVector(q_next)
+        state.get_mutable_discrete_state(self._v_cmd).SetFromVector(v_next)
+        state.get_mutable_discrete_state(self._width_cmd).SetFromVector([width])
         state.get_mutable_abstract_state(self._exec).set_value(exe)
         return EventStatus.Succeeded()
 

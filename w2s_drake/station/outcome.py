@@ -23,6 +23,13 @@ class _Contacts:
     first_collision: str = ""
     first_collision_time: float = -1.0
 
+    def __deepcopy__(self, memo):
+        # Drake clones abstract state by deepcopy at every update (100 Hz): both
+        # fields are immutable, so a shallow copy is a deep one, without the
+        # generic dataclass path (profiled: most of 7 % of a rollout's CPU time,
+        # with the executor's state).
+        return _Contacts(self.first_collision, self.first_collision_time)
+
 
 class ContactMonitor(LeafSystem):
     """Watches the plant's contacts and remembers the first forbidden robot contact.
@@ -92,11 +99,24 @@ class ContactMonitor(LeafSystem):
         return context.get_abstract_state(self._verdict).get_value().first_collision
 
 
+# A grasped object must stay this much above its start height over the hold, m.
+GRASP_MIN_LIFT = 0.05
+
+
 def grasp_succeeded(
-    z_hold: np.ndarray, z_start: float, *, min_lift: float = 0.05
+    z_hold: np.ndarray, z_start: float, *, min_lift: float = GRASP_MIN_LIFT
 ) -> bool:
     """True iff every object height sampled over the hold is >= z_start + min_lift."""
     return bool(len(z_hold) > 0 and np.all(np.asarray(z_hold) >= z_start + min_lift))
+
+
+def grasp_failed(
+    z_hold: np.ndarray, z_start: float, *, min_lift: float = GRASP_MIN_LIFT
+) -> bool:
+    """True once a height sampled so far over the hold is below z_start + min_lift:
+    grasp_succeeded can then no longer be true, whatever the rest of the hold does,
+    so an episode may stop there (its verdict is the same)."""
+    return bool(np.any(np.asarray(z_hold) < z_start + min_lift))
 
 
 @dc.dataclass(frozen=True)
