@@ -21,7 +21,9 @@ SKILL = MODELS_DIR / "skills" / "grasp_cpu"
 
 
 def run(quick: bool) -> dict:
-    """``rollouts_per_min_2workers`` and ``rollout_stage_<stage>_s`` (per scene).
+    """``rollouts_per_min_2workers``, ``rollout_stage_<stage>_s`` (per scene, wall
+    and, for generation and the rollouts, the worker's CPU seconds) and
+    ``rollout_cpu_s_per_rollout``.
 
     Args:
         quick: 2 scenes of 4 starts instead of 6 scenes of 10.
@@ -46,8 +48,17 @@ def run(quick: bool) -> dict:
         "rollouts_bench_success_rate": round(summary["success_rate"], 3),
     }
     stages = ("generate_s", "observe_s", "sample_s", "build_s", "rollouts_s")
+    stages += ("generate_cpu_s", "rollouts_cpu_s")
     for stage in stages:
         values = [r.timings[stage] for r in records if stage in r.timings]
         if values:
             out[f"rollout_stage_{stage}"] = round(float(np.mean(values)), 2)
+    # CPU seconds per simulated rollout (a worker's own time: on a loaded machine
+    # it compares where the wall-clock rate does not).
+    cpu = [
+        r.timings["rollouts_cpu_s"] for r in records if "rollouts_cpu_s" in r.timings
+    ]
+    simulated = sum(int((~r.looking_away).sum()) for r in records)
+    if cpu and simulated:
+        out["rollout_cpu_s_per_rollout"] = round(float(np.sum(cpu)) / simulated, 2)
     return out

@@ -122,14 +122,17 @@ def run_rollout_scene(spec: RolloutSceneSpec) -> SceneRollouts:
         TargetNotVisibleError: the observation did not see the target.
         NoStartError: not one start could be sampled.
     """
+    # Wall seconds per stage, and the worker's CPU seconds for the two big ones
+    # (generation, rollouts): on a shared machine CPU time is what compares.
     timings: dict[str, float] = {}
-    t = time.perf_counter()
+    t, cpu = time.perf_counter(), time.process_time()
     policy = _skill(spec.skill, spec.gripper_logit_offset)
     if policy.task != spec.task:
         raise ValueError(f"{spec.skill} is a {policy.task} skill, not {spec.task}")
     domain = StartDomain.load(Path(spec.skill))
     scene = validated_scene(spec)
     timings["generate_s"] = time.perf_counter() - t
+    timings["generate_cpu_s"] = time.process_time() - cpu
 
     t = time.perf_counter()
     sampler = StartSampler(scene=scene, domain=domain, config=spec.sampler)
@@ -150,7 +153,7 @@ def run_rollout_scene(spec: RolloutSceneSpec) -> SceneRollouts:
     t = time.perf_counter()
     runner = SkillEpisodeRunner(scene=scene, policy=policy, task=spec.task)
     timings["build_s"] = time.perf_counter() - t
-    t = time.perf_counter()
+    t, cpu = time.perf_counter(), time.process_time()
     records: list[EpisodeRecord] = []
     for k, start in enumerate(starts):
         episode = EpisodeSpec(
@@ -160,6 +163,7 @@ def run_rollout_scene(spec: RolloutSceneSpec) -> SceneRollouts:
             runner.run(spec=episode, q0=start.q, object_source=scene.target.source)
         )
     timings["rollouts_s"] = time.perf_counter() - t
+    timings["rollouts_cpu_s"] = time.process_time() - cpu
 
     everything = starts + away
     n_away = len(away)

@@ -67,11 +67,12 @@ class SkillEpisodeRunner:
         meshcat: a pydrake Meshcat: every episode ``run`` is drawn there and, when
             it ends, published as a recording the viewer can replay.
         stop_at_failure: stop an episode as soon as it has certainly failed: at
-            its first collision, or (grasp) at the first height sampled over the
-            hold below the success height (grasp_failed). The verdict is the one
-            the whole episode would get, but for a collision that would have come
-            after the stop; the record's steps and timings end there. False runs
-            every episode to its end.
+            its first collision (within the contact monitor's 10 ms), or (grasp)
+            at the first height sampled over the hold below the success height
+            (grasp_failed). The verdict is the one the whole episode would get,
+            but for a collision that would have come after a failed hold; the
+            record's steps and timings end there. False runs every episode to
+            its end.
     """
 
     def __init__(
@@ -126,6 +127,7 @@ class SkillEpisodeRunner:
             allowed_bodies={bodies.target},
             table_body=bodies.bodies.get("table"),
             fingers_may_touch_table=task == "grasp",
+            terminate=stop_at_failure,
         )
         self._scorer = scorer
         self.supervisor = (

@@ -42,7 +42,9 @@ class ContactMonitor(LeafSystem):
 
     Allowed: robot-robot (filtered anyway), robot-``allowed`` bodies, and finger-table
     contact when ``fingers_may_touch_table``. The verdict is abstract state, so a new
-    context starts clean.
+    context starts clean. With ``terminate`` the update that finds the first
+    forbidden contact ends the simulation there (a Simulator's AdvanceTo returns),
+    so an episode stops within ``period_s`` of its first collision.
     """
 
     def __init__(
@@ -54,8 +56,10 @@ class ContactMonitor(LeafSystem):
         table_body,
         fingers_may_touch_table: bool,
         period_s: float = 0.01,
+        terminate: bool = False,
     ):
         super().__init__()
+        self._terminate = terminate
         self._plant = plant
         robot = set(plant.GetBodyIndices(robot_instance))
         self._robot = robot
@@ -91,6 +95,8 @@ class ContactMonitor(LeafSystem):
                 state.get_mutable_abstract_state(self._verdict).set_value(
                     _Contacts("/".join(names), context.get_time())
                 )
+                if self._terminate:
+                    return EventStatus.ReachedTermination(self, "a collision")
                 break
         return EventStatus.Succeeded()
 
