@@ -59,9 +59,14 @@ class RolloutRunConfig:
     # The learnt skill's checkpoint directory (with start_domain.json).
     skill: str = "models/skills/grasp_cpu"
     # Scenes (indices 0..scenes-1), simulated starts and camera-away negatives each.
+    # 20 starts (was 10) amortise a scene's generation, oracle check and
+    # observation (measured: 8-24 CPU s a scene against 4.8 a rollout, so about
+    # 14 % more rollouts per CPU second than at 10) and give a scene about 2.6
+    # successes instead of 1.3 at the skill's 13 %, for half as many scenes per
+    # rollout (docs/affordance.md, "Rollout speed"); 4 negatives keep their share.
     scenes: int = 12
-    starts_per_scene: int = 10
-    away_per_scene: int = 2
+    starts_per_scene: int = 20
+    away_per_scene: int = 4
     env_types: list[int] = dc.field(default_factory=lambda: list(sp.ENV_TYPES))
     split: str = "train"
     seed: int = 0

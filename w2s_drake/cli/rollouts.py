@@ -31,8 +31,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--task", required=True, help="grasp or place")
     p.add_argument("--skill", required=True, help="the skill's checkpoint directory")
     p.add_argument("--scenes", required=True, type=int, help="scenes (work items)")
-    p.add_argument("--starts-per-scene", type=int, default=10)
-    p.add_argument("--away-per-scene", type=int, default=2)
+    p.add_argument(
+        "--starts-per-scene", type=int, default=20, help="simulated (default 20)"
+    )
+    p.add_argument(
+        "--away-per-scene", type=int, default=4, help="camera-away (default 4)"
+    )
     p.add_argument("--env-types", default="1-6", help="e.g. 1-6 or 1,3,5")
     p.add_argument("--split", default="train", help="object split (default train)")
     p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
