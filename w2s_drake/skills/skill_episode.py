@@ -9,6 +9,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
+from w2s_drake.perception.wrist_perception import PerceptionConfig
 from w2s_drake.robot import panda
 from w2s_drake.scenes import spec as sp
 from w2s_drake.skills.pipeline_supervisor import HoldTrajectory, PipelineSupervisor
@@ -17,7 +18,7 @@ from w2s_drake.skills.skill_execution import (
     SkillExecutor,
 )
 from w2s_drake.station.diagrams import MakeSkillDiagram
-from w2s_drake.station.outcome import ContactMonitor, grasp_succeeded
+from w2s_drake.station.outcome import ContactMonitor, grasp_failed, grasp_succeeded
 from w2s_drake.station.reach_camera import ReachFraming
 from w2s_drake.station.station import (
     MakeRobotDiagram,
@@ -70,6 +71,13 @@ class SkillEpisodeRunner:
             it ends, published as a recording the viewer can replay.
         decomposition: the coacd settings and cache of the scene's meshes (default
             DecompositionConfig()).
+        stop_at_failure: stop an episode as soon as it has certainly failed: at
+            its first collision (within the contact monitor's 10 ms), or (grasp)
+            at the first height sampled over the hold below the success height
+            (grasp_failed). The verdict is the one the whole episode would get,
+            but for a collision that would have come after a failed hold; the
+            record's steps and timings end there. False runs every episode to
+            its end.
     """
 
     def __init__(
@@ -88,8 +96,10 @@ class SkillEpisodeRunner:
         video_side: str = "front",
         meshcat=None,
         decomposition=None,
+        stop_at_failure: bool = True,
     ):
         t0 = time.perf_counter()
+        self.stop_at_failure = stop_at_failure
         if task == "place" and judge is None:
             raise ValueError("a place episode needs a judge of the placement")
         self.scene, self.task, self._judge = scene, task, judge
@@ -106,6 +116,8 @@ class SkillEpisodeRunner:
             **({} if q_build is None else {"q0": list(q_build)}),
             gripper_width0=self._width0,
             scene_cameras=[camera] if camera is not None and not reach else [],
+            # The skill sees the target cloud only: no obstacle or table FPS.
+            perception=PerceptionConfig(clouds=["target"]),
         )
         scene.require_target("a skill episode")
         self.station = MakeStation(
@@ -126,6 +138,7 @@ class SkillEpisodeRunner:
             allowed_bodies={bodies.target},
             table_body=bodies.bodies.get("table"),
             fingers_may_touch_table=task == "grasp",
+            terminate=stop_at_failure,
         )
         self._scorer = scorer
         self.supervisor = (
@@ -243,8 +256,12 @@ class SkillEpisodeRunner:
             simulator.AdvanceTo(context.get_time() + dt)
             if executor.phase(executor_context) in ("hold", "done"):
                 z_hold.append(body.EvalPoseInWorld(plant_context).translation()[2])
-            if monitor.collision(monitor_context):
-                break  # the episode has failed: no need to simulate the rest
+            # The episode has failed: no need to simulate the rest.
+            if self.stop_at_failure and (
+                monitor.collision(monitor_context)
+                or (self.task == "grasp" and grasp_failed(z_hold, z0))
+            ):
+                break
         rest_speed = np.inf
         if self.task == "place" and not monitor.collision(monitor_context):
             # "Comes to rest": give a rocking or rolling object up to REST_WAIT_S more.
