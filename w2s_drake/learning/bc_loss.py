@@ -91,20 +91,9 @@ def bc_loss(
         -> {"loss", "pose", "bce"}: scalars (pose in metres).
     """
     config = config or BCLossConfig()
-    if mask is None:
-        mask = torch.ones_like(gripper_logit, dtype=torch.bool)
-    weight = mask.to(gripper_logit.dtype)
-    count = weight.sum().clamp_min(1.0)
+    weight, count = _step_weights(gripper_logit, mask)
     pose = (point_matching_loss(X_pred, X_expert) * weight).sum() / count
-    bce_steps = functional.binary_cross_entropy_with_logits(
-        gripper_logit,
-        gripper_label.to(gripper_logit.dtype),
-        pos_weight=torch.tensor(
-            config.pos_weight, dtype=gripper_logit.dtype, device=gripper_logit.device
-        ),
-        reduction="none",
-    )
-    bce = (bce_steps * weight).sum() / count
+    bce = _masked_bce(gripper_logit, gripper_label, weight, count, config)
     return {"loss": config.alpha * pose + config.beta * bce, "pose": pose, "bce": bce}
 
 
@@ -124,11 +113,35 @@ def joint_bc_loss(
         -> {"loss", "joint", "bce"}: scalars (joint in rad).
     """
     config = config or BCLossConfig()
+    weight, count = _step_weights(logit, mask)
+    joint = ((dq_pred - dq_expert).abs().mean(-1) * weight).sum() / count
+    bce = _masked_bce(logit, label, weight, count, config)
+    return {
+        "loss": config.alpha * joint + config.beta * bce,
+        "joint": joint,
+        "bce": bce,
+    }
+
+
+def _step_weights(
+    logit: torch.Tensor, mask: torch.Tensor | None
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """The steps' 0/1 weights (all steps without a mask) and their count (>= 1)."""
     if mask is None:
         mask = torch.ones_like(logit, dtype=torch.bool)
     weight = mask.to(logit.dtype)
-    count = weight.sum().clamp_min(1.0)
-    joint = ((dq_pred - dq_expert).abs().mean(-1) * weight).sum() / count
+    return weight, weight.sum().clamp_min(1.0)
+
+
+def _masked_bce(
+    logit: torch.Tensor,
+    label: torch.Tensor,
+    weight: torch.Tensor,
+    count: torch.Tensor,
+    config: BCLossConfig,
+) -> torch.Tensor:
+    """The gripper (or hand-over) BCE with the positive steps weighted
+    ``config.pos_weight`` times, averaged over the weighted steps."""
     bce_steps = functional.binary_cross_entropy_with_logits(
         logit,
         label.to(logit.dtype),
@@ -137,9 +150,4 @@ def joint_bc_loss(
         ),
         reduction="none",
     )
-    bce = (bce_steps * weight).sum() / count
-    return {
-        "loss": config.alpha * joint + config.beta * bce,
-        "joint": joint,
-        "bce": bce,
-    }
+    return (bce_steps * weight).sum() / count
