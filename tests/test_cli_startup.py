@@ -74,3 +74,22 @@ def test_the_parsers_constants_are_the_librarys():
     assert plan.MAX_FINGER_WIDTH == 2 * FINGER_MAX
     assert training_options.PRESET_NAMES == PRESET_NAMES
     assert tasks.TASKS == TASKS == episode.TASKS
+
+
+def test_the_api_loads_its_torch_names_on_first_use():
+    # `w2s scene` imports w2s_drake.api: the scene, station and oracle names need
+    # no torch; the learnt models' and the pipeline's load it when first used.
+    code = (
+        "import sys\n"
+        "import w2s_drake.api as api\n"
+        "before = 'torch' in sys.modules\n"
+        "model = api.AffordanceModel\n"
+        "print(before, 'torch' in sys.modules, model.__module__)\n"
+    )
+    out, _ = _python(code)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == [
+        "False",
+        "True",
+        "w2s_drake.affordance.affordance_model",
+    ]

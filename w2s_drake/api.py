@@ -27,30 +27,18 @@ import collections
 import dataclasses as dc
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from w2s_drake.affordance.affordance_model import AffordanceModel
 from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
 from w2s_drake.fileio import load_yaml_typed
-from w2s_drake.optimisation.start_configuration import (
-    SolveStartConfiguration,
-    StartOptimiserConfig,
-)
 from w2s_drake.oracles.episode_setup import RolloutConfig
 from w2s_drake.oracles.grasp_episode import grasp_oracle_start
 from w2s_drake.oracles.oracle_episode import scene_oracle
 from w2s_drake.oracles.oracle_start import HeldInHand, OracleStart
 from w2s_drake.oracles.place_episode import execute_place_episode
 from w2s_drake.oracles.place_scene_check import place_oracle_start
-from w2s_drake.pipeline import (
-    PipelineConfig,
-    PipelineResult,
-    PipelineScenario,
-    load_scenario,
-    run_pipeline_episode,
-    scenario_scene,
-)
 from w2s_drake.robot.panda import Q_HOME
 from w2s_drake.scenes import generator
 from w2s_drake.scenes.decomposition import DecompositionConfig
@@ -72,7 +60,6 @@ from w2s_drake.scenes.spec import (
     save_scene,
 )
 from w2s_drake.scenes.user_object import UserObject
-from w2s_drake.skills.bc_policy import BCSkillPolicy, check_policy
 from w2s_drake.skills.kinematic_view import KinematicView
 from w2s_drake.skills.scene_observation import SceneObservation, observe_scene
 from w2s_drake.skills.skill_episode import SkillEpisodeRunner, execute_skill_episode
@@ -85,6 +72,47 @@ from w2s_drake.skills.start_sampler import (
     StartSamplerConfig,
 )
 from w2s_drake.station.station import MakeStation, Station, StationConfig
+
+if TYPE_CHECKING:  # loaded lazily below
+    from w2s_drake.affordance.affordance_model import AffordanceModel
+    from w2s_drake.optimisation.start_configuration import (
+        SolveStartConfiguration,
+        StartOptimiserConfig,
+    )
+    from w2s_drake.pipeline import (
+        PipelineConfig,
+        PipelineResult,
+        PipelineScenario,
+        load_scenario,
+        run_pipeline_episode,
+        scenario_scene,
+    )
+    from w2s_drake.skills.bc_policy import BCSkillPolicy
+
+# The names whose modules import torch (and torch_geometric, whose import pulls in
+# torch._dynamo): loaded on first use (PEP 562), so that the verbs that need none of
+# them (``w2s scene``) start without torch.
+_LAZY = {
+    "AffordanceModel": "w2s_drake.affordance.affordance_model",
+    "SolveStartConfiguration": "w2s_drake.optimisation.start_configuration",
+    "StartOptimiserConfig": "w2s_drake.optimisation.start_configuration",
+    "PipelineConfig": "w2s_drake.pipeline",
+    "PipelineResult": "w2s_drake.pipeline",
+    "PipelineScenario": "w2s_drake.pipeline",
+    "load_scenario": "w2s_drake.pipeline",
+    "run_pipeline_episode": "w2s_drake.pipeline",
+    "scenario_scene": "w2s_drake.pipeline",
+    "BCSkillPolicy": "w2s_drake.skills.bc_policy",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'w2s_drake.api' has no attribute {name!r}")
+
 
 __all__ = [
     # scenes
@@ -269,7 +297,7 @@ def load_policy(
     task: str | None = None,
     weights: str = "best",
     gripper_logit_offset: float | None = None,
-) -> BCSkillPolicy:
+) -> "BCSkillPolicy":
     """A learnt skill from its checkpoint directory (``w2s train-skill --out``, or a
     shipped one under models/skills/), checked before use (skills.bc_policy
     .check_policy: files, weights, one finite step, and the task if given).
@@ -282,6 +310,8 @@ def load_policy(
         skill = load_policy("models/skills/grasp_cpu", task="grasp")
         record = run_episode(scene, skill, q0)
     """
+    from w2s_drake.skills.bc_policy import check_policy
+
     return check_policy(
         Path(checkpoint),
         task=task,
