@@ -9,6 +9,7 @@ from w2s_test_episodes import synthetic_episode
 
 from w2s_drake.datasets.demo_dataset import (
     ARRAYS,
+    CLOUD_DECIMALS,
     DatasetLayoutError,
     DemoDataset,
     DemoWriter,
@@ -40,7 +41,14 @@ def assert_same_record(a, b):
     assert a.failure_reason == b.failure_reason
     for _, (field, dtype, _) in ARRAYS.items():
         x, y = getattr(a, field), getattr(b, field)
-        assert x.dtype == dtype and np.array_equal(x, np.asarray(y, dtype)), field
+        assert x.dtype == dtype and x.shape == np.shape(y), field
+        if field == "target_cloud_E":
+            # Stored to CLOUD_DECIMALS decimals: within one unit of the last.
+            bound = 10.0**-CLOUD_DECIMALS + 1e-6
+            assert np.abs(x - y).max(initial=0.0) <= bound, field
+            assert not np.array_equal(x, y) or x.size == 0, "quantised"
+        else:
+            assert np.array_equal(x, np.asarray(y, dtype)), field
 
 
 def test_round_trip_and_documented_layout(tmp_path):

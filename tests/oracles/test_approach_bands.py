@@ -112,3 +112,66 @@ def test_a_horizontal_band_episode_grasps_from_the_side():
     # Where the gripper closed, the hand approached 60-100 degrees from down.
     X_WE = RigidTransform(record.X_WE[-1])
     assert 60.0 - 3.0 <= ab.approach_angle(X_WE) < 100.0
+
+
+class _RecordingCache:
+    def __init__(self, verdicts):
+        self.verdicts, self.calls = dict(verdicts), []
+
+    def get(self, key):
+        self.calls.append(("get", key))
+        return self.verdicts.get(key)
+
+    def put(self, key, *verdict):
+        self.calls.append(("put", key))
+
+
+def test_unvalidated_grasps_skip_the_physics_and_the_cache(monkeypatch):
+    from w2s_drake.oracles import grasp_validation as gv
+
+    def no_physics(*args, **kwargs):
+        raise AssertionError("validated in physics although validation is off")
+
+    monkeypatch.setattr(gv, "validate_grasp_in_station", no_physics)
+    candidates = [(0, "X0"), (1, "X1"), (2, "X2")]
+    cache = _RecordingCache({1: (False, "dropped")})
+    kept = list(
+        gv.iter_valid_grasps(
+            iter(candidates),
+            scene=None,
+            widths=[0.05] * 3,
+            cache=cache,
+            max_validations=0,
+            validate=False,
+        )
+    )
+    # Every candidate, the cached failure included, in order; the cache untouched.
+    assert kept == candidates and cache.calls == []
+    # Validated (the default), the cached failure is skipped and, with no
+    # validations allowed, the search stops at the first unknown grasp.
+    cache = _RecordingCache({0: (True, ""), 1: (False, "dropped")})
+    kept = list(
+        gv.iter_valid_grasps(
+            iter(candidates),
+            scene=None,
+            widths=[0.05] * 3,
+            cache=cache,
+            max_validations=0,
+        )
+    )
+    assert kept == [(0, "X0")]
+
+
+@pytest.mark.slow
+def test_an_unvalidated_banded_episode_runs_without_validation(monkeypatch):
+    from w2s_drake.oracles import oracle_episode
+
+    def no_physics(*args, **kwargs):
+        raise AssertionError("validated in physics although validation is off")
+
+    monkeypatch.setattr(ab, "validate_grasp_in_station", no_physics)
+    spec = EpisodeSpec(task="grasp", index=0, seed=1, approach_band="horizontal")
+    record = oracle_episode.run_unvalidated_oracle_episode(spec)
+    # Its first grasp with a start succeeds in the episode itself, from the side.
+    assert record.success, record.failure_reason
+    assert 60.0 - 3.0 <= ab.approach_angle(RigidTransform(record.X_WE[-1])) < 100.0

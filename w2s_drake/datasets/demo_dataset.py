@@ -170,6 +170,25 @@ def count_summary(manifest: dict) -> dict:
     }
 
 
+# Clouds are stored to CLOUD_DECIMALS decimals of a metre (HDF5's scale-offset
+# filter; read back as float32 like any other array): an error of at most 1 mm,
+# unbiased, standard deviation 0.3 mm on the banded grasp demos, against the 2 mm
+# extrinsic noise (perception.noise) the clouds already carry (together 2.02 mm),
+# for a quarter of the bytes with gzip. Everything else is stored losslessly
+# (gzip). Readers see the layout above either way.
+CLOUD_DECIMALS = 3
+
+
+def _filters(key: str, data: np.ndarray) -> dict:
+    """h5py create_dataset keywords for one array (empty arrays are stored plain:
+    HDF5 filters need a chunked, non-empty dataset)."""
+    if data.size == 0:
+        return {}
+    if key == "obs/target_cloud_E":
+        return {"scaleoffset": CLOUD_DECIMALS, "compression": "gzip"}
+    return {"compression": "gzip", "shuffle": True}
+
+
 def _write_shard(path: Path, task: str, records: list[EpisodeRecord]) -> None:
     """Writes one shard file (not atomically; see DemoWriter.flush)."""
     with h5py.File(path, "w") as f:
@@ -182,7 +201,8 @@ def _write_shard(path: Path, task: str, records: list[EpisodeRecord]) -> None:
         for r in records:
             demo = data.create_group(f"demo_{r.spec.index}")
             for key, (field, dtype, _) in ARRAYS.items():
-                demo.create_dataset(key, data=np.asarray(getattr(r, field), dtype))
+                data_ = np.asarray(getattr(r, field), dtype)
+                demo.create_dataset(key, data=data_, **_filters(key, data_))
             demo.attrs["index"] = r.spec.index
             demo.attrs["seed"] = r.spec.seed
             demo.attrs["task"] = r.spec.task

@@ -216,7 +216,7 @@ def _band_grasp_and_start(rng, scene, inside, mesh, points, validity, config, ch
     for grasp in ordered:
         if searched >= check.max_grasps:
             break
-        known = validity.get(grasp.key)
+        known = validity.get(grasp.key) if config.validate_grasps else None
         if known is not None and not known[0]:
             continue
         q0, tried = scene_start(
@@ -235,6 +235,8 @@ def _band_grasp_and_start(rng, scene, inside, mesh, points, validity, config, ch
         searched += tried
         if q0 is None:
             continue
+        if not config.validate_grasps:
+            return grasp.X_WG, q0
         if known is None:
             if validations >= config.max_grasp_validations:
                 return None

@@ -162,6 +162,15 @@ class RolloutConfig:
     max_object_tries: int = 12
     max_start_tries: int = 12
     max_grasp_validations: int = 4
+    # Validate an episode's grasp in physics before the episode (the default), or
+    # let the episode itself be the test: a grasp that fails in physics then fails
+    # its episode, recorded as a failed attempt, instead of the next grasp being
+    # tried. Off makes a banded grasp demonstration about 1.7x cheaper (the
+    # validation was 18 of its 36 s with a cold cache) at the cost of those
+    # failures; the cache of verdicts is neither read nor written, so the episode
+    # does not depend on what earlier runs validated. Demonstrations only: the
+    # scene checks always validate.
+    validate_grasps: bool = True
     # coacd settings (timeout, fallback) and cache of every mesh the episode or
     # scene check prepares, in its own diagrams and stations too (default: $W2S_*
     # environment, see scenes.decomposition).

@@ -127,6 +127,7 @@ def _grasp_and_start(rng, scene, candidates, grasps, mesh, validity, config):
         cache=validity,
         max_validations=config.max_grasp_validations,
         decomposition=config.decomposition,
+        validate=config.validate_grasps,
     ):
         q0 = _approach_start(rng, robot, model, X_WG, p_WCom, diff_ik, config)
         if q0 is not None:

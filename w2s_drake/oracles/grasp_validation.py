@@ -152,10 +152,15 @@ def iter_valid_grasps(
     cache: GraspValidityCache,
     max_validations: int,
     decomposition: DecompositionConfig | None = None,
+    validate: bool = True,
 ):
     """Yields the (index, X_WG) candidates that are physically valid, in order:
     cached verdicts are reused, unknown ones validated in the station (at most
-    ``max_validations`` of them, then the search stops)."""
+    ``max_validations`` of them, then the search stops). ``validate`` off yields
+    every candidate, the cache untouched (RolloutConfig.validate_grasps)."""
+    if not validate:
+        yield from candidates
+        return
     validations = 0
     for index, X_WG in candidates:
         known = cache.get(index)

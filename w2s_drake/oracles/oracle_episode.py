@@ -39,6 +39,14 @@ def run_oracle_episode(
     return run(spec, config, video_path=video_path, policy=policy)
 
 
+def run_unvalidated_oracle_episode(spec: EpisodeSpec) -> EpisodeRecord:
+    """run_oracle_episode without the physics validation of the episode's grasp
+    (RolloutConfig.validate_grasps off): for ``w2s demos --episode-fn
+    w2s_drake.oracles.oracle_episode:run_unvalidated_oracle_episode``, where a
+    failed episode costs less than validating every grasp before its episode."""
+    return run_oracle_episode(spec, RolloutConfig(validate_grasps=False))
+
+
 def scene_oracle(task: str, config: RolloutConfig | None = None):
     """The generator's oracle check of a ``task`` scene (``generate_scene(...,
     oracle=scene_oracle(task, config))``): grasp_oracle_completes or

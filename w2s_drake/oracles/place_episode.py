@@ -148,6 +148,7 @@ def held_grasp(rng, split, decomposition, config, user=None):
             cache=validity,
             max_validations=config.max_grasp_validations,
             decomposition=decomposition,
+            validate=config.validate_grasps,
         ):
             return instance, scene.target, X_WO.inverse() @ X_WG, grasps[index].width
     return None
