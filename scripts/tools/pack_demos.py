@@ -1,7 +1,7 @@
 """Packs a demo dataset (datasets/demo_pack.py) and prints the sizes as JSON.
 
-    python scripts/tools/pack_demos.py ~/w2s_data/grasp_train_bands_v1 \
-        data/demos/grasp_train_bands_v1
+    python scripts/tools/pack_demos.py ~/w2s_data/grasp_train_bands_v2 \
+        data/demos/grasp_train_bands_v2
 """
 
 import argparse
