@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Issue 21's long job (docs/skills.md, "To be run"), every step resumable: restore the
+# committed datasets from data/ into $W2S_DATA, record the banded demonstrations,
+# train the grasp skill, sweep its gripper offset on validation. After each step what
+# it finished is copied back into data/ (scripts/tools/job_data.py), to be committed
+# before the session ends. Rerun it as it is to go on where it stopped.
+#
+#   W2S_DATA=~/w2s_data WORKERS=2 scripts/tools/skills_bands_job.sh [grasp|place]
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/../.." && pwd)
+D=${W2S_DATA:-$HOME/w2s_data}
+W2S=${W2S:-w2s}
+PY=${PYTHON:-python}
+TASK=${1:-grasp}
+FN=w2s_drake.oracles.oracle_episode:run_unvalidated_oracle_episode
+BANDS=top=1,oblique=1,horizontal=1
+RAY=(--backend ray --workers "${WORKERS:-2}")
+mkdir -p "$D" "$ROOT/data/demos"
+
+"$PY" "$ROOT/scripts/tools/job_data.py" restore "$ROOT/data/demos" --to "$D"
+# Checkpoints and evaluations resume from their own files: copied back as they are
+# where this machine has none.
+for kind in skills eval; do
+  mkdir -p "$ROOT/data/$kind" "$D/$kind"
+  for dir in "$ROOT/data/$kind"/*/; do
+    [ -d "$dir" ] && [ ! -e "$D/$kind/$(basename "$dir")" ] && cp -r "$dir" "$D/$kind/"
+  done
+done
+
+demos() {  # episodes split seed name
+  "$W2S" demos --task "$TASK" --episodes "$1" --split "$2" --seed "$3" \
+    --episode-fn "$FN" --approach-bands "$BANDS" --out "$D/$4" "${RAY[@]}" \
+    --json --no-progress
+  "$PY" "$ROOT/scripts/tools/job_data.py" save "$D/$4" --to "$ROOT/data/demos"
+}
+demos 200 val 4 "oracle_val_${TASK}_bands_v2"
+demos 1000 train 3 "${TASK}_train_bands_v2"
+
+SKILL="$D/skills/${TASK}_cpu_bands_v2"
+"$W2S" train-skill --task "$TASK" --data "$D/${TASK}_train_bands_v2" \
+  --val-data "$D/oracle_val_${TASK}_bands_v2" --out "$SKILL" --preset cpu \
+  --epochs 12 --seed 0 --threads 2 --resume --no-progress --json
+mkdir -p "$ROOT/data/skills/${TASK}_cpu_bands_v2"
+cp -r "$SKILL/." "$ROOT/data/skills/${TASK}_cpu_bands_v2/"
+
+if [ "$TASK" = grasp ]; then
+  for x in 0 0.5 1 1.5 2; do
+    "$W2S" eval-skill --task grasp --checkpoint "$SKILL" --episodes 50 --split val \
+      --seed 1 --no-oracle --approach-band all --gripper-logit-offset "$x" \
+      --out "$D/eval/grasp_bands_v2_val_off$x" "${RAY[@]}" --json
+    cp -r "$D/eval/grasp_bands_v2_val_off$x" "$ROOT/data/eval/"
+  done
+fi

@@ -1,0 +1,95 @@
+"""scripts/tools/job_data.py: a dataset saved while its job runs, and restored."""
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+from w2s_test_episodes import synthetic_episode
+
+from w2s_drake.datasets.demo_dataset import DemoDataset, DemoWriter
+from w2s_drake.datasets.episode import EpisodeSpec
+
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "tools" / "job_data.py"
+spec = importlib.util.spec_from_file_location("job_data", SCRIPT)
+job_data = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(job_data)
+
+
+def add(writer, indices):
+    for i in indices:
+        writer.add(synthetic_episode(EpisodeSpec(task="grasp", index=i, seed=7 + i)))
+
+
+def test_save_copies_only_what_the_manifest_lists_then_restores(tmp_path):
+    src = tmp_path / "work" / "demos_a"
+    writer = DemoWriter(src, task="grasp", shard_size=2, config={})
+    add(writer, range(6))
+    # A job's debris and a shard written but not yet listed stay behind.
+    (src / "shard_00099.hdf5").write_bytes(b"not listed")
+    saved = tmp_path / "repo" / "data"
+    assert job_data.copy_dataset(src, saved / "demos_a") > 0
+    names = sorted(p.name for p in (saved / "demos_a").iterdir())
+    assert "shard_00099.hdf5" not in names and ".writer.lock" not in names
+    assert len(DemoDataset(saved / "demos_a")) == len(DemoDataset(src))
+    # The job goes on; saving again copies the new shards only.
+    add(writer, range(6, 10))
+    writer.flush(complete=True)
+    writer.close()
+    before = len(DemoDataset(saved / "demos_a").manifest["shards"])
+    copied = job_data.copy_dataset(src, saved / "demos_a")
+    after = DemoDataset(saved / "demos_a")
+    assert copied == len(after.manifest["shards"]) - before > 0
+    after.verify()
+    # Restored into a fresh working directory, it resumes as the original.
+    out = subprocess.run(
+        [
+            sys.executable,
+            str(SCRIPT),
+            "restore",
+            str(saved),
+            "--to",
+            str(tmp_path / "fresh"),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert out.returncode == 0, out.stderr
+    restored = DemoDataset(tmp_path / "fresh" / "demos_a")
+    restored.verify()
+    assert restored.indices == DemoDataset(src).indices
+    resumed = DemoWriter(
+        tmp_path / "fresh" / "demos_a", task="grasp", shard_size=2, config={}
+    )
+    assert resumed.dropped == [] and resumed.recorded == set(range(10))
+    resumed.close()
+    # A second restore keeps what is there (a job may be ahead of data/).
+    out = subprocess.run(
+        [
+            sys.executable,
+            str(SCRIPT),
+            "restore",
+            str(saved),
+            "--to",
+            str(tmp_path / "fresh"),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert out.returncode == 0 and "kept" in out.stdout
+
+
+def test_save_refuses_a_folder_that_is_not_a_dataset(tmp_path):
+    out = subprocess.run(
+        [
+            sys.executable,
+            str(SCRIPT),
+            "save",
+            str(tmp_path),
+            "--to",
+            str(tmp_path / "x"),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert out.returncode == 2 and "not a dataset directory" in out.stderr
