@@ -139,7 +139,7 @@ def test_w2s_run_refuses_bad_input_in_one_line(tmp_path, capsys):
 
 
 def test_perceived_boxes_inside_the_arm_at_its_initial_configuration_are_dropped():
-    from w2s_drake.pipeline import _clear_of_robot
+    from w2s_drake.pipeline.pipeline_episode import _clear_of_robot
     from w2s_drake.planning.planner import MakePandaCollisionChecker
     from w2s_drake.planning.planner_config import PlannerConfig
     from w2s_drake.robot import panda

@@ -23,7 +23,8 @@ from w2s_drake.optimisation.start_configuration import (
     SolveStartConfiguration,
 )
 from w2s_drake.oracles.grasp_episode import grasp_oracle_completes
-from w2s_drake.pipeline import PipelineConfig, _affordance, known_scene
+from w2s_drake.pipeline import PipelineConfig, known_scene
+from w2s_drake.pipeline.episode_diagram import _affordance
 from w2s_drake.scenes.generator import GeneratorConfig, generate_scene
 from w2s_drake.skills.kinematic_view import KinematicView
 from w2s_drake.skills.scene_observation import TargetNotVisibleError, observe_scene
