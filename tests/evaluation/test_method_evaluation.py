@@ -262,21 +262,26 @@ def test_the_registry_maps_a_name_to_a_start_chooser_and_config():
     assert cvae.needs_cvae and not cvae.needs_affordance
     assert cvae.pipeline_config(base).chooser == "cvae"
     assert parse_methods("naive,cvae") == ["naive", "cvae"]
-    with pytest.raises(ValueError, match="'bc-ee': end-to-end BC-EE"):
-        parse_methods("naive,bc-ee")
+    assert parse_methods("naive,bc-ee,bc-joint") == ["naive", "bc-ee", "bc-joint"]
+    assert get_method("bc-joint").pipeline_config(base).chooser == "bc-joint"
+    assert get_method("bc-ee").figures == ("fig2_end_to_end",)
+    with pytest.raises(ValueError, match="'ablations': the affordance ablations"):
+        parse_methods("naive,ablations")
     assert parse_methods("bc2-ee,bc2-joint") == ["bc2-ee", "bc2-joint"]
     assert get_method("bc2-joint").pipeline_config(base).chooser == "bc2-joint"
     with pytest.raises(ValueError, match="unknown method 'best'"):
         get_method("best")
     assert parse_methods("naive, naive,affordance") == ["naive", "affordance"]
-    assert set(NOT_BUILT) >= {"bc-ee", "bc-joint"}
-    assert not {"cvae", "bc2-ee", "bc2-joint"} & set(NOT_BUILT)
+    assert not {"cvae", "bc2-ee", "bc2-joint", "bc-ee", "bc-joint"} & set(NOT_BUILT)
 
 
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["--methods", "bc-ee"], "end-to-end BC-EE"),
+        (
+            ["--methods", "bc-ee", "--bc-ee", "/nonexistent"],
+            "no end-to-end policy at /nonexistent for bc-ee",
+        ),
         (["--env-types", "7"], "env_types: [7]"),
         (["--seeds", "a-b"], "--seeds 'a-b'"),
         (["--task", "place"], "only grasp is deployed"),

@@ -58,7 +58,8 @@ def demo_planner_config(execution: ExecutionConfig) -> PlannerConfig:
     return PlannerConfig(velocity_scale=0.9 * execution.velocity_scale)
 
 
-def _failure(spec, scene_yaml, source, reason, timings, collision=False):
+def failed_record(spec, scene_yaml, source, reason, timings, collision=False):
+    """A failed attempt's record: no steps, the reason."""
     empty = np.zeros((0, 4, 4))
     return EpisodeRecord(
         spec=spec,
@@ -77,6 +78,40 @@ def _failure(spec, scene_yaml, source, reason, timings, collision=False):
     )
 
 
+def plan_reach(
+    *,
+    scene: sp.SceneSpec,
+    q_from: np.ndarray,
+    q_to: np.ndarray,
+    planner: PlannerConfig,
+    seed: int,
+    timings: dict[str, float],
+) -> tuple[PlanFollower | None, str]:
+    """The demonstrated reach: the planner's path from ``q_from`` to ``q_to``
+    against the scene's own geometry (``timings["plan_s"]``), as a PlanFollower
+    that holds its end for SETTLE_STEPS; (None, why) if there is no plan or it
+    is longer than MAX_REACH_STEPS."""
+    t = time.perf_counter()
+    checker = MakePandaCollisionChecker(
+        scene=without_held_object(scene), config=planner
+    )
+    planned = plan(
+        checker=checker,
+        q_start=np.asarray(q_from, float),
+        q_goal=np.asarray(q_to, float),
+        config=planner,
+        rng=np.random.default_rng([seed, 0xBC2]),
+    )
+    timings["plan_s"] = time.perf_counter() - t
+    if not planned.success:
+        return None, f"no plan: {planned.failure_reason} ({planned.message})"
+    follower = PlanFollower(planned.trajectory, settle_steps=SETTLE_STEPS)
+    if follower.handover_step >= MAX_REACH_STEPS:
+        steps = follower.handover_step
+        return None, f"path too long: {steps} steps (limit {MAX_REACH_STEPS})"
+    return follower, ""
+
+
 def record_bc2_demo(
     *,
     spec: EpisodeSpec,
@@ -92,27 +127,16 @@ def record_bc2_demo(
     execution = ExecutionConfig(task=scene.task)
     planner = planner or demo_planner_config(execution)
     scene_yaml = sp.scene_to_yaml(scene)
-    t = time.perf_counter()
-    checker = MakePandaCollisionChecker(
-        scene=without_held_object(scene), config=planner
+    follower, why = plan_reach(
+        scene=scene,
+        q_from=q_initial,
+        q_to=q_start,
+        planner=planner,
+        seed=spec.seed,
+        timings=timings,
     )
-    planned = plan(
-        checker=checker,
-        q_start=np.asarray(q_initial, float),
-        q_goal=np.asarray(q_start, float),
-        config=planner,
-        rng=np.random.default_rng([spec.seed, 0xBC2]),
-    )
-    timings["plan_s"] = time.perf_counter() - t
-    if not planned.success:
-        reason = f"no plan: {planned.failure_reason} ({planned.message})"
-        return _failure(spec, scene_yaml, object_source, reason, timings)
-    follower = PlanFollower(planned.trajectory, settle_steps=SETTLE_STEPS)
-    if follower.handover_step >= MAX_REACH_STEPS:
-        reason = (
-            f"path too long: {follower.handover_step} steps (limit {MAX_REACH_STEPS})"
-        )
-        return _failure(spec, scene_yaml, object_source, reason, timings)
+    if follower is None:
+        return failed_record(spec, scene_yaml, object_source, why, timings)
     policy = HandoverPolicy(reach=follower, max_reach_steps=MAX_REACH_STEPS)
     runner = SkillEpisodeRunner(
         scene=scene,

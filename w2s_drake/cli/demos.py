@@ -15,6 +15,14 @@ records BC2 demonstrations instead (docs/baselines.md): episode i is the planner
 path from the initial configuration to the i-th successful start of the rollouts
 (the task is theirs), executed in the station; --episodes defaults to all of them.
 
+    w2s demos --task e2e-grasp --env-types 1-6 --episodes 1000 \
+        --out out/demos/e2e_grasp
+
+records end-to-end demonstrations (docs/baselines.md): episode i generates an
+oracle-validated cluttered scene of env type i mod the env types and demonstrates
+the whole episode there: the planner's path from the initial configuration to the
+oracle's start, then the oracle's grasp.
+
 A directory with shards but no manifest.json is refused; ``--rebuild-manifest``
 makes one from the shards, then resumes. Exit status: 0 done, 2 bad input, 130
 interrupted.
@@ -30,6 +38,10 @@ from pathlib import Path
 from w2s_drake.cli.tasks import TASKS
 from w2s_drake.executor import ExecutorConfig, add_executor_arguments
 
+# The end-to-end demonstration tasks: "e2e-" and the skill's task (grasp only so
+# far: the place pipeline waits for issue 21).
+E2E_TASKS = ("e2e-grasp",)
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
@@ -44,7 +56,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--task",
         required=True,
-        help=f"one of {', '.join(TASKS)}, or bc2 (reaching the starts of --rollouts)",
+        help=f"one of {', '.join(TASKS)}, bc2 (reaching the starts of --rollouts) "
+        f"or {', '.join(E2E_TASKS)} (whole episodes in generated clutter)",
     )
     p.add_argument(
         "--episodes",
@@ -62,6 +75,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=int,
         default=0,
         help="bc2: use its first N scenes (default 0: all of a finished dataset)",
+    )
+    p.add_argument(
+        "--env-types",
+        default="1-6",
+        help="e2e-*: the env types of the scenes, episode i's the i-th mod their "
+        "number (default 1-6)",
     )
     p.add_argument("--out", required=True, help="dataset directory")
     p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
@@ -93,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
     from w2s_drake.datasets.demo_run import (
         BC2_EPISODE_FN,
         DEFAULT_EPISODE_FN,
+        E2E_EPISODE_FN,
         DemoRunConfig,
         parse_band_mix,
         rollout_starts,
@@ -101,6 +121,17 @@ def run(args: argparse.Namespace) -> int:
     from w2s_drake.datasets.rollout_dataset import RolloutDataset
 
     task, episodes, episode_fn = args.task, args.episodes, DEFAULT_EPISODE_FN
+    env_types = []
+    if task == "e2e-place":
+        raise ValueError(
+            "--task e2e-place: end-to-end place demonstrations wait for the place "
+            "pipeline (issue 21); only e2e-grasp so far"
+        )
+    if task in E2E_TASKS:
+        from w2s_drake.affordance.rollout_run import parse_env_types
+
+        task, episode_fn = task.removeprefix("e2e-"), E2E_EPISODE_FN
+        env_types = parse_env_types(args.env_types)
     if (task == "bc2") != bool(args.rollouts):
         raise ValueError("--task bc2 and --rollouts go together")
     if task == "bc2":
@@ -113,6 +144,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--episodes: required (except with --task bc2)")
     config = DemoRunConfig(
         task=task,
+        env_types=env_types,
         episodes=episodes,
         rollouts=args.rollouts,
         rollout_scenes=args.rollout_scenes,
@@ -137,8 +169,9 @@ def run(args: argparse.Namespace) -> int:
     for band, c in summary.get("per_band", {}).items():
         print(f"{band}: {c['succeeded']}/{c['attempted']} episodes succeeded")
     reasons = ", ".join(f"{k} {v}" for k, v in summary["failure_reasons"].items())
+    kind = "e2e-" if env_types else ""
     print(
-        f"{config.task}: {summary['succeeded']}/{summary['attempted']} episodes "
+        f"{kind}{config.task}: {summary['succeeded']}/{summary['attempted']} episodes "
         f"succeeded ({100 * summary['success_rate']:.1f}%)"
         + (f"; failures: {reasons}" if reasons else "")
         + f"; ran {summary['ran']} in {summary['wall_s']:.1f} s "

@@ -31,6 +31,8 @@ METHOD_NAMES = (
     "cvae",
     "bc2-ee",
     "bc2-joint",
+    "bc-ee",
+    "bc-joint",
     "affordance",
     "affordance-privileged",
 )
@@ -72,6 +74,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--bc2-ee", default="", help="BC2-EE policy checkpoint (bc2-ee)")
     p.add_argument(
         "--bc2-joint", default="", help="BC2-joint policy checkpoint (bc2-joint)"
+    )
+    p.add_argument("--bc-ee", default="", help="end-to-end BC-EE checkpoint (bc-ee)")
+    p.add_argument(
+        "--bc-joint", default="", help="end-to-end BC-joint checkpoint (bc-joint)"
     )
     p.add_argument("--out", default="", help="results directory")
     add_executor_arguments(p)
@@ -132,6 +138,10 @@ def _evaluate(args: argparse.Namespace) -> int:
         pipeline.bc2_ee = args.bc2_ee
     if args.bc2_joint:
         pipeline.bc2_joint = args.bc2_joint
+    if args.bc_ee:
+        pipeline.bc_ee = args.bc_ee
+    if args.bc_joint:
+        pipeline.bc_joint = args.bc_joint
     config = EvaluationConfig(
         task=args.task,
         methods=parse_methods(args.methods),

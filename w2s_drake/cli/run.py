@@ -7,6 +7,7 @@ start, reach it, run the unchanged skill) in a cluttered scene.
     w2s run --meshcat               # watch (and replay) the episode in Meshcat
     w2s run --method cvae          # the generative baseline's start
     w2s run --method bc2-ee        # a BC2 policy reaches a start, then the skill
+    w2s run --method bc-joint      # an end-to-end policy runs the whole episode
 
 Exit status: 0 the episode succeeded, 1 it failed (the reason is printed), 2 bad
 input, 130 interrupted.
@@ -38,9 +39,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "Observes the scene, chooses the start with the affordance model and the "
             "start-configuration program (or --method naive: the sampler's start; "
             "--method cvae: the generative baseline's; --method bc2-ee / bc2-joint: "
-            "a BC2 policy reaches a start and hands over), "
+            "a BC2 policy reaches a start and hands over; --method bc-ee / "
+            "bc-joint: an end-to-end policy runs the whole episode), "
             "plans the reach, runs the skill, and judges the episode "
-            "(w2s_drake/pipeline.py)."
+            "(w2s_drake/pipeline/)."
         ),
     )
     p.add_argument("--task", default="grasp", help="grasp (place: not yet)")
@@ -56,7 +58,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--method",
         default="affordance",
-        help="affordance (default), naive, cvae, bc2-ee or bc2-joint",
+        help="affordance (default), naive, cvae, bc2-ee, bc2-joint, bc-ee or bc-joint",
     )
     p.add_argument("--skill", default="", help="skill checkpoint directory")
     p.add_argument("--affordance", default="", help="affordance checkpoint directory")
@@ -66,6 +68,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--bc2-ee", default="", help="BC2-EE checkpoint (--method bc2-ee)")
     p.add_argument(
         "--bc2-joint", default="", help="BC2-joint checkpoint (--method bc2-joint)"
+    )
+    p.add_argument("--bc-ee", default="", help="BC-EE checkpoint (--method bc-ee)")
+    p.add_argument(
+        "--bc-joint", default="", help="BC-joint checkpoint (--method bc-joint)"
     )
     p.add_argument(
         "--privileged-geometry",
@@ -130,15 +136,23 @@ def run(args: argparse.Namespace) -> int:
         config.bc2_ee = args.bc2_ee
     if args.bc2_joint:
         config.bc2_joint = args.bc2_joint
+    if args.bc_ee:
+        config.bc_ee = args.bc_ee
+    if args.bc_joint:
+        config.bc_joint = args.bc_joint
     needed = {
         "skill": (config.skill, "w2s train-skill"),
         "affordance": (config.affordance, "w2s train-affordance"),
         "cvae": (config.cvae, "w2s train-baseline --method cvae"),
         "bc2-ee": (config.bc2_ee, "w2s train-baseline --method bc2-ee"),
         "bc2-joint": (config.bc2_joint, "w2s train-baseline --method bc2-joint"),
+        "bc-ee": (config.bc_ee, "w2s train-baseline --method bc-ee"),
+        "bc-joint": (config.bc_joint, "w2s train-baseline --method bc-joint"),
     }
+    # The end-to-end policies run without the skill.
+    end_to_end = config.chooser in ("bc-ee", "bc-joint")
     for what, (path, train) in needed.items():
-        if what != "skill" and config.chooser != what:
+        if config.chooser != what and (what != "skill" or end_to_end):
             continue
         if not (Path(shipped_path(path)) / "config.yaml").is_file():
             raise ValueError(

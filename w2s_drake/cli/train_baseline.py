@@ -16,7 +16,15 @@ curves.png) after every epoch; ``--resume`` continues one.
 ``bc2-ee`` / ``bc2-joint``: the BC2 baselines' policy (w2s_drake/baselines/
 bc2_training.py), behaviour-cloned like the skills on BC2 demonstrations
 (``w2s demos --task bc2``): the skills' checkpoint directory, with the joint-delta
-head for bc2-joint. Exit status: 0 done, 2 bad input, 130 interrupted.
+head for bc2-joint.
+
+    w2s train-baseline --method bc-ee --task grasp --data out/demos/e2e_grasp \
+        --out out/baselines/bc_ee_grasp_cpu --preset cpu --epochs 12 --seed 0
+
+``bc-ee`` / ``bc-joint``: the end-to-end baselines' policy (w2s_drake/baselines/
+e2e_training.py), the same behaviour cloning on end-to-end demonstrations
+(``w2s demos --task e2e-grasp``). Exit status: 0 done, 2 bad input, 130
+interrupted.
 """
 
 import argparse
@@ -27,7 +35,7 @@ from w2s_drake.cli.training_options import (
     print_summary,
 )
 
-METHODS = ("cvae", "bc2-ee", "bc2-joint")
+METHODS = ("cvae", "bc2-ee", "bc2-joint", "bc-ee", "bc-joint")
 # The CVAE's defaults; the BC2 policies take their preset's.
 CVAE_EPOCHS, CVAE_LR = 150, 1e-3
 
@@ -36,14 +44,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "train-baseline",
         help="train a baseline (cvae: the generative one; bc2-ee, bc2-joint: the BC2 "
-        "policies; checkpoint directory)",
+        "policies; bc-ee, bc-joint: the end-to-end ones; checkpoint directory)",
         description="Trains a baseline of the seed's comparison on w2s rollouts "
-        "(cvae) or BC2 demonstrations (bc2-ee, bc2-joint).",
+        "(cvae), BC2 demonstrations (bc2-ee, bc2-joint) or end-to-end "
+        "demonstrations (bc-ee, bc-joint).",
     )
     p.add_argument("--method", required=True, choices=METHODS)
     add_training_arguments(
         p,
-        data_help="rollout datasets (cvae) or BC2 demonstration datasets (bc2-*)",
+        data_help="rollout datasets (cvae), BC2 demonstration datasets (bc2-*) or "
+        "end-to-end ones (bc-*)",
         epochs=None,
         lr=None,
         batch=("scenes", 8),
@@ -107,15 +117,18 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _bc2(args: argparse.Namespace) -> int:
+    """A BC2 (bc2-*) or end-to-end (bc-*) policy: the skills' behaviour cloning."""
     from w2s_drake.baselines.bc2_training import bc2_preset, train_bc2
+    from w2s_drake.baselines.e2e_training import e2e_preset, train_e2e
 
-    # The BC2 policy batches episodes, as the skills do (the preset's batch size).
+    preset, train = bc2_preset, train_bc2
+    if args.method.startswith("bc-"):
+        preset, train = e2e_preset, train_e2e
+    # The policy batches episodes, as the skills do (the preset's batch size).
     overrides = config_overrides(args)
     overrides.pop("batch_scenes", None)
-    config = bc2_preset(args.preset, args.method, **overrides)
-    metrics = train_bc2(
-        config, args.out, resume=args.resume, progress=not args.no_progress
-    )
+    config = preset(args.preset, args.method, **overrides)
+    metrics = train(config, args.out, resume=args.resume, progress=not args.no_progress)
     best = metrics["best"]
     line = (
         f"{config.task} {args.method} ({metrics['parameters']} params): "

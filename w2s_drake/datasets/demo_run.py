@@ -20,7 +20,10 @@ episodes' own choice, as every run before the bands.
 With ``rollouts`` (a BC2 run, baselines/bc2_demos.py), episode i instead
 demonstrates reaching the i-th successful start of that rollout dataset (scenes in
 index order, then their rollouts; the first ``rollout_scenes`` scenes, or all of a
-finished dataset), named in its EpisodeSpec's ``source``.
+finished dataset), named in its EpisodeSpec's ``source``. With ``env_types`` (an
+end-to-end run, baselines/e2e_demos.py), episode i generates an oracle-validated
+scene of env type ``env_types[i % len(env_types)]`` from its seed (the type named
+in its ``source``: scene_source) and demonstrates the whole episode there.
 
 Running the same config into the same directory again resumes it: episodes the
 manifest records (as demos or as failed attempts) are not run again; those of a shard
@@ -60,6 +63,7 @@ from w2s_drake.fileio import (
     load_yaml_typed,
     output_directory,
 )
+from w2s_drake.scenes.spec import ENV_TYPES
 
 DEFAULT_EPISODE_FN = "w2s_drake.oracles.oracle_episode:run_oracle_episode"
 # Episode functions recorded under a module path that has since moved (the layout of
@@ -68,6 +72,7 @@ MOVED_EPISODE_FNS = {
     "w2s_drake.skills.oracle_rollout:run_oracle_episode": DEFAULT_EPISODE_FN,
 }
 BC2_EPISODE_FN = "w2s_drake.baselines.bc2_demos:run_bc2_demo_episode"
+E2E_EPISODE_FN = "w2s_drake.baselines.e2e_demos:run_e2e_demo_episode"
 RUN_CONFIG = "run_config.yaml"
 # Fields that must agree for a directory to be resumed (the rest say how to run).
 IDENTITY = (
@@ -78,6 +83,7 @@ IDENTITY = (
     "approach_bands",
     "rollouts",
     "rollout_scenes",
+    "env_types",
 )
 
 
@@ -110,6 +116,9 @@ class DemoRunConfig:
     # must then be finished, so the episodes' starts cannot change on resume).
     rollouts: str = ""
     rollout_scenes: int = 0
+    # An end-to-end run: the env types of its generated scenes, episode i's
+    # env_types[i % len] (empty: not one).
+    env_types: list[int] = dc.field(default_factory=list)
 
     def __post_init__(self):
         if self.task not in TASKS:
@@ -156,6 +165,21 @@ class DemoRunConfig:
             raise ValueError(
                 "DemoRunConfig: a BC2 run (rollouts) records with the BC2 episode "
                 f"function ({BC2_EPISODE_FN}), not the oracle's"
+            )
+        bad = [e for e in self.env_types if e not in ENV_TYPES]
+        if bad:
+            raise ValueError(
+                f"DemoRunConfig.env_types: {bad} not among {list(ENV_TYPES)}"
+            )
+        if self.env_types and (self.rollouts or self.approach_bands):
+            raise ValueError(
+                "DemoRunConfig: an end-to-end run (env_types) has no rollouts and "
+                "no approach bands"
+            )
+        if self.env_types and current_episode_fn(self.episode_fn) == DEFAULT_EPISODE_FN:
+            raise ValueError(
+                "DemoRunConfig: an end-to-end run (env_types) records with the "
+                f"end-to-end episode function ({E2E_EPISODE_FN}), not the oracle's"
             )
         if self.episode_fn.count(":") != 1:
             raise ValueError(
@@ -240,6 +264,18 @@ def parse_rollout_source(source: str) -> tuple[Path, int, int]:
         ) from None
 
 
+def scene_source(env_type: int) -> str:
+    """An end-to-end EpisodeSpec's ``source``: the env type of its scene."""
+    return f"env{int(env_type)}"
+
+
+def parse_scene_source(source: str) -> int:
+    """The env type of a ``scene_source``; ValueError if malformed."""
+    if not (source.startswith("env") and source[3:].isdigit()):
+        raise ValueError(f"EpisodeSpec.source {source!r} is not env<type> (env3)")
+    return int(source[3:])
+
+
 def rollout_starts(
     root: str | Path, *, task: str, max_scenes: int = 0
 ) -> list[tuple[int, int]]:
@@ -299,6 +335,9 @@ def episode_specs(config: DemoRunConfig) -> list[EpisodeSpec]:
                 f"{len(pairs)} successful starts"
             )
         sources = [rollout_source(root, *pairs[i]) for i in range(config.episodes)]
+    if config.env_types:
+        types = config.env_types
+        sources = [scene_source(types[i % len(types)]) for i in range(config.episodes)]
     bands = band_sequence(config.approach_bands, config.episodes)
     return [
         EpisodeSpec(
@@ -508,10 +547,12 @@ def _check_identity(config: DemoRunConfig, old: dict) -> None:
     """Raises ValueError unless ``old`` (a config as a dict) is of the same run."""
     old = dict(old)
     old["episode_fn"] = current_episode_fn(old.get("episode_fn", ""))
-    # Runs from before the bands had none, and from before BC2 no rollouts.
+    # Runs from before the bands had none, from before BC2 no rollouts, and from
+    # before the end-to-end runs no env types.
     old.setdefault("approach_bands", {})
     old.setdefault("rollouts", "")
     old.setdefault("rollout_scenes", 0)
+    old.setdefault("env_types", [])
     new = dc.asdict(config)
     diffs = [
         f"{key} {old.get(key)!r} -> {new[key]!r}"

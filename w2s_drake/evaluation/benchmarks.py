@@ -1,6 +1,6 @@
 """Pipeline benchmarks: the start optimisation's time for all three starts (one
 torch thread, the cpu preset) with its number of cost evaluations, and one deployed
-episode's wall time by stage (w2s_drake/pipeline.py), on seeded generated scenes of
+episode's wall time by stage (w2s_drake/pipeline/), on seeded generated scenes of
 env types 1-6 with the shipped grasp skill and affordance model.
 """
 

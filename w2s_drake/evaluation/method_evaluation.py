@@ -51,7 +51,12 @@ from w2s_drake.fileio import (
     one_line,
     output_directory,
 )
-from w2s_drake.pipeline import PipelineConfig, PipelineScenario, scenario_scene
+from w2s_drake.pipeline import (
+    POLICY_CHECKPOINTS,
+    PipelineConfig,
+    PipelineScenario,
+    scenario_scene,
+)
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.generator import GenerationError
 from w2s_drake.scenes.scene_file import load_scene
@@ -70,6 +75,8 @@ PER_METHOD = (
     "cvae",
     "bc2_ee",
     "bc2_joint",
+    "bc_ee",
+    "bc_joint",
 )
 # The digests of the weights a run evaluates besides the skill's (EvaluationConfig).
 MODEL_DIGESTS = (
@@ -77,7 +84,11 @@ MODEL_DIGESTS = (
     "cvae_weights_sha256",
     "bc2_ee_weights_sha256",
     "bc2_joint_weights_sha256",
+    "bc_ee_weights_sha256",
+    "bc_joint_weights_sha256",
 )
+# The policy checkpoints' roles (POLICY_CHECKPOINTS) as the messages name them.
+ROLE_NAMES = {"bc2": "BC2", "e2e": "end-to-end"}
 KEY = re.compile(
     r"^(?P<method>[\w.-]+)/env(?P<env>\d+)/seed(?P<seed>\d+)/ep(?P<ep>\d+)$"
 )
@@ -107,11 +118,13 @@ class EvaluationConfig:
     # Set by the run: SHA-256 of the weights evaluated ("" for no affordance method).
     skill_weights_sha256: str = ""
     affordance_weights_sha256: str = ""
-    # ... and of the CVAE's ("" for no cvae method), the BC2 policies' ("" for
-    # no bc2-ee / bc2-joint method).
+    # ... and of the CVAE's ("" for no cvae method), the BC2 and end-to-end
+    # policies' ("" for no bc2-ee, bc2-joint, bc-ee, bc-joint method).
     cvae_weights_sha256: str = ""
     bc2_ee_weights_sha256: str = ""
     bc2_joint_weights_sha256: str = ""
+    bc_ee_weights_sha256: str = ""
+    bc_joint_weights_sha256: str = ""
     # "module:function" taking an EvaluationItem and returning a result row (tests
     # substitute synthetic episodes).
     worker_fn: str = WORKER_FN
@@ -237,8 +250,8 @@ def method_item(
     pipeline.skill = _absolute(pipeline.skill)
     pipeline.affordance = _absolute(pipeline.affordance)
     pipeline.cvae = _absolute(pipeline.cvae)
-    pipeline.bc2_ee = _absolute(pipeline.bc2_ee)
-    pipeline.bc2_joint = _absolute(pipeline.bc2_joint)
+    for field, _, _ in POLICY_CHECKPOINTS.values():
+        setattr(pipeline, field, _absolute(getattr(pipeline, field)))
     return EvaluationItem(
         method=method,
         env_type=env_type,
@@ -432,26 +445,26 @@ def check_models(config: EvaluationConfig) -> EvaluationConfig:
         if model.task not in (None, config.task):
             raise ValueError(f"{path}: is a {model.task} CVAE, not {config.task}")
         cvae_sha = _sha256(path / ckpt.BEST_WEIGHTS)
-    bc2_sha = {}
-    for action in ("ee", "joint"):
-        if not any(get_method(m).needs_bc2 == action for m in config.methods):
+    policy_sha = {}
+    for chooser, (field, role, action) in POLICY_CHECKPOINTS.items():
+        if not any(get_method(m).chooser == chooser for m in config.methods):
             continue
-        where = getattr(pipeline, f"bc2_{action}")
+        where = getattr(pipeline, field)
         path = Path(where).expanduser()
         if not (path / ckpt.CONFIG).is_file():
             raise ValueError(
-                f"no BC2 policy at {where} for bc2-{action} (train one: w2s "
-                f"train-baseline --method bc2-{action})"
+                f"no {ROLE_NAMES[role]} policy at {where} for {chooser} (train "
+                f"one: w2s train-baseline --method {chooser})"
             )
-        check_policy(path, task=config.task, role="bc2", action=action)
-        bc2_sha[f"bc2_{action}_weights_sha256"] = _sha256(path / ckpt.BEST_WEIGHTS)
+        check_policy(path, task=config.task, role=role, action=action)
+        policy_sha[f"{field}_weights_sha256"] = _sha256(path / ckpt.BEST_WEIGHTS)
     return dc.replace(
         config,
         pipeline=pipeline,
         skill_weights_sha256=_sha256(skill / ckpt.BEST_WEIGHTS),
         affordance_weights_sha256=affordance_sha,
         cvae_weights_sha256=cvae_sha,
-        **bc2_sha,
+        **policy_sha,
     )
 
 

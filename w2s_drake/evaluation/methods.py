@@ -1,5 +1,5 @@
 """The methods ``w2s evaluate`` compares, by name: each is a start chooser plus the
-pipeline settings it changes (w2s_drake/pipeline.py), so every method runs the same
+pipeline settings it changes (w2s_drake/pipeline/), so every method runs the same
 scenes, initial configuration, skill and judge, and differs only where the seed's
 comparison says it should (shared/paper/ §4).
 
@@ -8,7 +8,8 @@ comparison says it should (shared/paper/ §4).
 
 A baseline that chooses a start its own way (the CVAE of issue 17: chooser
 ``cvae``; the BC2 policies, which reach a start themselves: ``bc2-ee``,
-``bc2-joint``) is a ``chooser`` of the pipeline and one more entry here; an ablation is
+``bc2-joint``; the end-to-end policies, which run the whole episode: ``bc-ee``,
+``bc-joint``) is a ``chooser`` of the pipeline and one more entry here; an ablation is
 the affordance chooser with another checkpoint (``affordance``). The methods of
 issue 17 that are not built yet are listed in ``NOT_BUILT`` with what they need, so
 asking for one says so in one line instead of "unknown method".
@@ -67,6 +68,12 @@ class Method:
         return {"bc2-ee": "ee", "bc2-joint": "joint"}.get(self.chooser, "")
 
     @property
+    def needs_e2e(self) -> str:
+        """The action space of the end-to-end policy the method runs ("ee",
+        "joint"), or "" for none."""
+        return {"bc-ee": "ee", "bc-joint": "joint"}.get(self.chooser, "")
+
+    @property
     def needs_cvae(self) -> bool:
         """Whether the method samples starts from the generative baseline's CVAE."""
         return self.chooser == "cvae"
@@ -122,6 +129,24 @@ METHODS = {
             "joint deltas",
         ),
         Method(
+            name="bc-ee",
+            label="BC-EE (end-to-end)",
+            chooser="bc-ee",
+            figures=("fig2_end_to_end",),
+            description="end-to-end BC in end-effector space: one behaviour-cloned "
+            "policy (end-effector pose deltas), trained on demonstrations in "
+            "clutter, runs the whole episode from the initial configuration: "
+            "reach and grasp, no start, planner or skill",
+        ),
+        Method(
+            name="bc-joint",
+            label="BC-joint (end-to-end)",
+            chooser="bc-joint",
+            figures=("fig2_end_to_end",),
+            description="end-to-end BC in joint space: the same, the policy "
+            "acting with joint deltas",
+        ),
+        Method(
             name="affordance",
             label="ours (perceived geometry)",
             chooser="affordance",
@@ -144,8 +169,6 @@ METHODS = {
 
 # Methods of issue 17 not built yet: name -> what they need.
 NOT_BUILT = {
-    "bc-ee": "end-to-end BC-EE needs cluttered demonstrations (issue 17); not built",
-    "bc-joint": "end-to-end BC-joint is not built yet",
     "ablations": "the affordance ablations need their variants' checkpoints "
     "(docs/affordance.md); none is trained yet",
 }

@@ -52,7 +52,7 @@ from w2s_drake.learning.rotation import transform_from_translation_6d
 from w2s_drake.learning.trainer import Panel, Trainer, check_config, save_curves
 
 # What a trained policy is for (TrainConfig.role).
-ROLES = ("skill", "bc2")
+ROLES = ("skill", "bc2", "e2e")
 
 
 @dc.dataclass
@@ -60,8 +60,9 @@ class TrainConfig:
     """One skill-training run. Round-trips through YAML (config.yaml)."""
 
     task: str = "grasp"
-    # What the policy is: "skill", or "bc2" (the BC2 baselines' reach to a start
-    # of the ``task`` skill; its gripper logit is the hand-over).
+    # What the policy is: "skill", "bc2" (the BC2 baselines' reach to a start
+    # of the ``task`` skill; its gripper logit is the hand-over), or "e2e" (the
+    # end-to-end baselines' policy of the whole ``task`` episode in clutter).
     role: str = "skill"
     network: PolicyNetworkConfig = dc.field(default_factory=PolicyNetworkConfig)
     loss: BCLossConfig = dc.field(default_factory=BCLossConfig)

@@ -1,7 +1,7 @@
 """PipelineSupervisor: the stage machine of a deployed episode (reach -> skill).
 
 Before the simulation starts, the pipeline observes the scene and chooses the start
-(w2s_drake/pipeline.py; the arm is still at its initial configuration and those
+(w2s_drake/pipeline/; the arm is still at its initial configuration and those
 stages take wall time, not simulated time). In the simulation the supervisor drives
 the station along the planned reach to the chosen start, then hands the station's
 command ports to the skill's SkillExecutor, which was initialised to start from the

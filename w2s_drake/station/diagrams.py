@@ -1,7 +1,7 @@
 """The diagrams that drive the station: a joint trajectory, or a skill's SkillExecutor
 (skills/skill_execution.py) with a ContactMonitor and an optional video recorder, and,
 for the deployed pipeline, a PipelineSupervisor that runs the reach to the chosen
-start before the skill (w2s_drake/pipeline.py observes the scene and chooses the
+start before the skill (w2s_drake/pipeline/ observes the scene and chooses the
 start; the diagram is wired here).
 """
 
