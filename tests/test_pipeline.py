@@ -130,6 +130,10 @@ def test_w2s_run_refuses_bad_input_in_one_line(tmp_path, capsys):
         (["--video", "x.avi"], "--video must be an .mp4"),
         (["--method", "best"], "chooser"),
         (["--affordance", str(tmp_path)], "no affordance checkpoint"),
+        (
+            ["--method", "bc-ee", "--bc-ee", str(tmp_path)],
+            "no bc-ee checkpoint at",
+        ),
         (["--scene", str(scene), "--target-mesh", str(mesh)], "generated scene only"),
     ]
     for extra, message in cases:
