@@ -3,7 +3,7 @@ import pytest
 from pydrake.common.schema import Transform
 
 from w2s_drake.planning.collision_checker import MakePlanningDiagram
-from w2s_drake.planning.edge_certificate import _bisection_order
+from w2s_drake.planning.edge_certificate import StraightMotion, _bisection_order
 from w2s_drake.planning.planner import MakePandaCollisionChecker
 from w2s_drake.planning.planner_config import PlannerConfig
 from w2s_drake.robot.panda import Q_HOME
@@ -225,12 +225,22 @@ def test_configurations_checked_are_counted(wall_scene, q_left):
         )
     )
     # A straight edge is sampled on distances, 2 x margin_horizon of travel apart
-    # (halved only near obstacles): far fewer samples than the screen's n + 1.
+    # (halved only near obstacles): far fewer samples than the screen's n + 1;
+    # travel is bounded from the ends' link geometry (local_reach.py), tighter
+    # than the configuration-independent bound.
     wall_checker.reset_counters()
     assert wall_checker.check_edge(q_left, q_goal)
     gap = 2 * wall_checker.margin_horizon
     n_far = int(np.ceil(wall_checker.displacement_bound(q_goal - q_left) / gap))
-    assert wall_checker.configurations_checked >= n_far + 1
+    motion = StraightMotion(
+        q_left,
+        q_goal,
+        wall_checker.bounds.joint_reach,
+        wall_checker.reach_at(np.stack([q_left, q_goal])),
+    )
+    n_local = int(np.ceil(motion.travel(np.zeros(1), np.ones(1))[0] / gap))
+    assert n_local < n_far
+    assert wall_checker.configurations_checked >= n_local + 1
     assert wall_checker.configurations_checked < n + 1
     assert wall_checker.distance_queries <= wall_checker.configurations_checked
     wall_checker.reset_counters()

@@ -55,6 +55,7 @@ from w2s_drake.planning.edge_certificate import (
     StraightMotion,
     certify,
 )
+from w2s_drake.planning.local_reach import LocalReach
 from w2s_drake.planning.planner_config import PlannerConfig
 from w2s_drake.planning.sphere_model import SphereBound
 from w2s_drake.robot.panda import (
@@ -174,12 +175,26 @@ class PandaCollisionChecker:
                 )
             except ValueError:
                 self.sphere_bound = None
+        # Configuration-dependent reach bounds for straight edges (local_reach.py).
+        self.local_reach = None
+        if config.local_reach:
+            try:
+                self.local_reach = LocalReach(
+                    checker=self.checker, instance=panda.instance, q_template=q
+                )
+            except ValueError:  # A robot shape the sphere cover cannot cover.
+                self.local_reach = None
+        self._reach_cache: dict[bytes, np.ndarray] = {}
         self.reset_counters()
 
     # --- adapter -----------------------------------------------------------------
     def full_q(self, q: np.ndarray) -> np.ndarray:
         """The plant's full q for arm joints q: (7,) -> (nq,), (N, 7) -> (N, nq)."""
         q = np.asarray(q, dtype=float)
+        if q.ndim == 1:  # The common case, without broadcast_to's cost.
+            out = self._q_template.copy()
+            out[self._arm] = q
+            return out
         out = np.broadcast_to(self._q_template, q.shape[:-1] + self._q_template.shape)
         out = out.copy()
         out[..., self._arm] = q
@@ -295,11 +310,26 @@ class PandaCollisionChecker:
         self.edge_checks += 1
         q1, q2 = np.asarray(q1, dtype=float), np.asarray(q2, dtype=float)
         certified, _ = certify(
-            StraightMotion(q1, q2, self.bounds.joint_reach),
+            StraightMotion(
+                q1, q2, self.bounds.joint_reach, self.reach_at(np.stack([q1, q2]))
+            ),
             self.distance_margins,
             gap=2 * self.margin_horizon,
         )
         return certified
+
+    def reach_at(self, Q: np.ndarray) -> tuple[np.ndarray, ...] | None:
+        """LocalReach of the rows of Q (one batch for the uncached), or None (off)."""
+        if self.local_reach is None:
+            return None
+        keys = [q.tobytes() for q in Q]
+        todo = [k for k, key in enumerate(keys) if key not in self._reach_cache]
+        if todo:
+            if len(self._reach_cache) > 4096:
+                self._reach_cache.clear()
+            for k, r in zip(todo, self.local_reach(Q[todo]), strict=True):
+                self._reach_cache[keys[k]] = r
+        return tuple(self._reach_cache[key] for key in keys)
 
     def check_edges(self, Q1: np.ndarray, Q2: np.ndarray) -> np.ndarray:
         """Edges Q1[k] -> Q2[k] (each as check_edge): a bool array (N,)."""
@@ -413,6 +443,26 @@ class PandaCollisionChecker:
             self._plant.world_frame(),
         )
         return X_WTcp, J[:, self._arm_v]
+
+    def clearance_rows(
+        self, q: np.ndarray, keep: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Rows asking the pairs with margins below ``keep`` to reach it (hand_retreat).
+
+        Returns (A (K, 7), b (K,)): per pair whose margin at q is below ``keep`` m,
+        the gradient of its signed distance in the arm joints (Drake's Jacobian,
+        normalised) and how far its margin is below ``keep``, so that ``A dq = b``
+        asks each of them to rise to ``keep`` to first order.
+        """
+        delta = self.screen_margin
+        clearance = self.checker.CalcRobotClearance(self.full_q(q), keep - delta)
+        margins = np.asarray(clearance.distances()) + delta
+        if len(margins) == 0:
+            return np.zeros((0, 7)), np.zeros(0)
+        J = np.asarray(clearance.jacobians())[:, self._arm_v]
+        norm = np.linalg.norm(J, axis=1)
+        use = (margins < keep) & (norm > 1e-9)
+        return J[use] / norm[use, None], (keep - margins[use])
 
     def in_limits(self, q: np.ndarray) -> bool:
         """True iff q (7,) is within the Panda's joint limits."""

@@ -52,16 +52,77 @@ class Motion:
     values: Callable[[np.ndarray], np.ndarray]
     travel: Callable[[np.ndarray, np.ndarray], np.ndarray]
     breaks: np.ndarray
+    # True when travel(a, c) = travel(a, b) + travel(b, c) (an integral of a speed
+    # bound): the first samples are then placed at equal steps of travel.
+    additive: bool = False
 
 
-def StraightMotion(q1: np.ndarray, q2: np.ndarray, joint_reach: np.ndarray) -> Motion:
-    """The straight joint-space edge q(s) = q1 + s (q2 - q1), s in [0, 1]."""
+def StraightMotion(
+    q1: np.ndarray,
+    q2: np.ndarray,
+    joint_reach: np.ndarray,
+    local_reach: tuple[np.ndarray, np.ndarray] | None = None,
+) -> Motion:
+    """The straight joint-space edge q(s) = q1 + s (q2 - q1), s in [0, 1].
+
+    Args:
+        joint_reach: R (7,), m: the configuration-independent reach bounds.
+        local_reach: Optional (r1, r2), each (7,), m: bounds of every robot point's
+            distance from each arm axis at q1 and at q2 (local_reach.py). Along the
+            edge that distance is then at most ``min(R_i, r1_i + c_i s,
+            r2_i + c_i (1 - s))`` with ``c_i = sum_{j > i} R_j |dq_j|``, which
+            bounds each gap's travel more tightly than R alone near the ends.
+    """
     dq = np.asarray(q2, dtype=float) - q1
-    length = float(np.abs(dq) @ joint_reach)
+    a = np.abs(dq)
+    length = float(a @ joint_reach)
+    if local_reach is None:
+
+        def travel(s0, s1):
+            return length * (np.asarray(s1) - s0)
+    else:
+        r1, r2 = (
+            np.minimum(np.asarray(r, dtype=float), joint_reach) for r in local_reach
+        )
+        weighted = a * joint_reach
+        c = np.cumsum(weighted[::-1])[::-1] - weighted
+        # Where the two ends' bounds cross: the envelope's largest value.
+        peak_at = np.where(c > 0, (r2 - r1 + c) / np.where(c > 0, 2 * c, 1.0), 0.5)
+
+        # The envelope f_i(s) is piecewise linear: its kinks are where each end's
+        # bound reaches R_i and where the two ends' bounds cross.
+        with np.errstate(divide="ignore", invalid="ignore"):
+            kinks = np.stack(
+                [(joint_reach - r1) / c, peak_at, 1 - (joint_reach - r2) / c]
+            )
+        kinks = np.where(np.isfinite(kinks), kinks, 0.5)
+
+        def envelope(t):
+            return np.minimum(np.minimum(r1 + c * t, r2 + c * (1 - t)), joint_reach)
+
+        def travel(s0, s1):
+            # The integral of sum_i |dq_i| f_i over [s0, s1]: exact (trapezoids
+            # between the kinks), so travels of adjacent intervals add up.
+            s0, s1 = np.asarray(s0, dtype=float), np.asarray(s1, dtype=float)
+            lo, hi = s0[:, None, None], s1[:, None, None]
+            t = np.concatenate(
+                [
+                    np.broadcast_to(lo, lo.shape[:1] + (1, 7)),
+                    np.clip(kinks[None], lo, hi),
+                ]
+                + [np.broadcast_to(hi, hi.shape[:1] + (1, 7))],
+                axis=1,
+            )
+            t = np.sort(t, axis=1)  # (G, 5, 7)
+            f = envelope(t)
+            area = (0.5 * (f[:, 1:] + f[:, :-1]) * np.diff(t, axis=1)).sum(axis=1)
+            return area @ a
+
     return Motion(
         values=lambda s: q1 + np.asarray(s)[:, None] * dq,
-        travel=lambda a, b: length * (np.asarray(b) - a),
+        travel=travel,
         breaks=np.array([0.0, 1.0]),
+        additive=True,
     )
 
 
@@ -160,14 +221,33 @@ def certify(
         m_a, m_b = np.concatenate([m_a, m_mid]), np.concatenate([m_mid, m_b])
 
 
-def _initial_samples(motion: Motion, gap: float) -> np.ndarray:
-    """Parameters with every piece split so that each gap's travel is <= gap."""
+def _initial_samples(motion: Motion, gap: float, sub: int = 32) -> np.ndarray:
+    """Parameters with every piece split so that each gap's travel is <= gap.
+
+    For an additive travel bound, each piece's travel is summed over ``sub`` equal
+    sub-intervals and the samples placed at equal steps of that sum (denser where
+    the bound is larger); otherwise at equal steps of the parameter.
+    """
     breaks = motion.breaks
-    travel = motion.travel(breaks[:-1], breaks[1:])
+    if not motion.additive:
+        travel = motion.travel(breaks[:-1], breaks[1:])
+        pieces = []
+        for k, t in enumerate(travel):
+            n = max(1, int(np.ceil(t / gap)))
+            pieces.append(np.linspace(breaks[k], breaks[k + 1], n + 1)[:-1])
+        pieces.append(breaks[-1:])
+        return np.concatenate(pieces)
+    u = np.linspace(0.0, 1.0, sub + 1)
+    grid = breaks[:-1, None] + u[None, :] * np.diff(breaks)[:, None]  # (P, sub + 1)
+    parts = motion.travel(grid[:, :-1].ravel(), grid[:, 1:].ravel()).reshape(-1, sub)
+    cum = np.concatenate([np.zeros((len(grid), 1)), np.cumsum(parts, axis=1)], axis=1)
     pieces = []
-    for k, t in enumerate(travel):
-        n = max(1, int(np.ceil(t / gap)))
-        pieces.append(np.linspace(breaks[k], breaks[k + 1], n + 1)[:-1])
+    for k in range(len(grid)):
+        n = max(1, int(np.ceil(cum[k, -1] / gap)))
+        targets = np.arange(1, n) * (cum[k, -1] / n)
+        pieces.append(
+            np.concatenate([grid[k, :1], np.interp(targets, cum[k], grid[k])])
+        )
     pieces.append(breaks[-1:])
     return np.concatenate(pieces)
 

@@ -23,6 +23,7 @@ def hand_retreat(
     *,
     distance: float,
     step: float = 0.05,
+    keep_clear: float = 0.0,
 ) -> np.ndarray:
     """Out along -z_hand, then straight up: a chain from q towards open space.
 
@@ -34,6 +35,8 @@ def hand_retreat(
     Args:
         distance: How far each of the two legs goes at most, m.
         step: TCP travel between chain configurations, m.
+        keep_clear: retreat_along's: pairs whose margin is below this also ask
+            to rise to it, so the hand slides off a wall it would graze, m.
     Returns:
         (M, 7) collision-free chain starting at q (M >= 1).
     """
@@ -44,6 +47,7 @@ def hand_retreat(
         direction_W=-X_WTcp.rotation().matrix()[:, 2],
         distance=distance,
         step=step,
+        keep_clear=keep_clear,
     )
     up = retreat_along(
         checker,
@@ -51,6 +55,7 @@ def hand_retreat(
         direction_W=np.array([0.0, 0.0, 1.0]),
         distance=distance,
         step=step,
+        keep_clear=keep_clear,
     )
     return np.concatenate([out, up[1:]])
 
@@ -65,6 +70,8 @@ def retreat_along(
     damping: float = 1e-4,
     rotation_weight: float = 1.0,
     newton_steps: int = 2,
+    keep_clear: float = 0.0,
+    repair: bool = False,
 ) -> np.ndarray:
     """Configurations moving the TCP from q along direction_W, orientation held.
 
@@ -77,6 +84,13 @@ def retreat_along(
         damping: Damped least-squares regularisation.
         rotation_weight: Weight of orientation error against position error (m/rad).
         newton_steps: Least-squares iterations per retreat step.
+        repair: Keep clear from the first step (retreat_along calls itself so).
+        keep_clear: When > 0 and the chain is blocked before ``distance``, it
+            goes on from its last free configuration with every robot pair whose
+            margin (collision_checker.py) is below this (m) also asking, in the
+            same least-squares step, for its margin to rise to it (Drake's
+            signed-distance Jacobians): the hand slides away from a side wall it
+            would graze instead of stopping. The free part costs nothing more.
     Returns:
         (M, 7): q itself, then each retreat configuration (clipped to the joint
         limits) whose edge from the previous one is free (M >= 1).
@@ -109,13 +123,37 @@ def retreat_along(
             # retreat can go on near a joint limit; the position along -z_hand is
             # what opens the corridor.
             Jw, ew = J * weights[:, None], error * weights
-            dq = Jw.T @ np.linalg.solve(Jw @ Jw.T + damping * np.eye(6), ew)
+            if repair:
+                rows, rises = checker.clearance_rows(q_k, keep_clear)
+                Jw, ew = np.vstack([Jw, rows]), np.concatenate([ew, rises])
+            dq = Jw.T @ np.linalg.solve(Jw @ Jw.T + damping * np.eye(len(ew)), ew)
             q_k = np.clip(q_k + dq, checker.q_lower, checker.q_upper)
         candidates.append(q_k)
     candidates = np.array(candidates)
     if len(candidates) == 1:
         return candidates
-    # One batched check of all links; keep the chain up to the first blocked one.
-    free = checker.check_edges(candidates[:-1], candidates[1:])
-    n_free = len(free) if free.all() else int(np.argmin(free))
-    return candidates[: n_free + 1]
+    # Keep the chain up to the first blocked link (the links after it are not
+    # checked: they cost as much as the free ones).
+    n_free = 0
+    while n_free < len(candidates) - 1 and checker.check_edge(
+        candidates[n_free], candidates[n_free + 1]
+    ):
+        n_free += 1
+    chain = candidates[: n_free + 1]
+    left = distance - n_free * step
+    if keep_clear > 0 and not repair and n_free < len(candidates) - 1:
+        # Blocked: go on from the last free configuration, keeping clear.
+        rest = retreat_along(
+            checker,
+            chain[-1],
+            direction_W=direction_W,
+            distance=left,
+            step=step,
+            damping=damping,
+            rotation_weight=rotation_weight,
+            newton_steps=newton_steps,
+            keep_clear=keep_clear,
+            repair=True,
+        )
+        chain = np.concatenate([chain, rest[1:]])
+    return chain

@@ -208,12 +208,20 @@ def plan(
         raw = None
         chains = [q_start[None], q_goal[None]]
         if config.retreat_distance > 0:
-            chains[1] = hand_retreat(checker, q_goal, distance=config.retreat_distance)
+            chains[1] = hand_retreat(
+                checker,
+                q_goal,
+                distance=config.retreat_distance,
+                keep_clear=config.retreat_keep_clear,
+            )
             if len(chains[1]) > 1 and checker.check_edge(q_start, chains[1][-1]):
                 raw, iterations = np.concatenate([q_start[None], chains[1][::-1]]), 0
             else:
                 chains[0] = hand_retreat(
-                    checker, q_start, distance=config.retreat_distance
+                    checker,
+                    q_start,
+                    distance=config.retreat_distance,
+                    keep_clear=config.retreat_keep_clear,
                 )
         if raw is None:
             search = rrt_connect(

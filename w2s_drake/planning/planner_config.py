@@ -42,6 +42,10 @@ class PlannerConfig:
     # Before RRT-Connect, seed each tree with the hand backing out along its own
     # axis by up to this far, m (hand_retreat.py; 0 turns it off).
     retreat_distance: float = 0.25
+    # Along the retreat, robot pairs whose margin is below this also ask to rise to
+    # it (Drake's distance Jacobians in the least-squares step), so the hand
+    # slides off a side wall it would graze instead of stopping, m (0: off).
+    retreat_keep_clear: float = 0.02
     # Random corner cuts after the greedy pass (0 turns the random pass off).
     shortcut_iterations: int = 0
     # "none": straight segments with a stop at each waypoint; "spline": a cubic
@@ -59,6 +63,9 @@ class PlannerConfig:
     # needs. Off by default: measured 1.4x less CPU on the hard set but 2.3x more
     # on a wall query and no gain on the env 1-6 set (docs/planning.md).
     sphere_bound: bool = False
+    # Bound each straight edge's robot-point travel from its two ends' link
+    # geometry (local_reach.py) rather than from the stretched-out arm alone.
+    local_reach: bool = True
 
     def __post_init__(self):
         positive = {
@@ -75,7 +82,12 @@ class PlannerConfig:
                 raise ValueError(
                     f"PlannerConfig.{name}: must be positive, got {value!r}"
                 )
-        for name in ("clearance", "self_clearance", "retreat_distance"):
+        for name in (
+            "clearance",
+            "self_clearance",
+            "retreat_distance",
+            "retreat_keep_clear",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"PlannerConfig.{name}: must be >= 0, got {value!r}")

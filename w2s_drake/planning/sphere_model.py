@@ -187,7 +187,7 @@ class SphereBound:
                 if not checker.IsPartOfRobot(body):
                     _add_obstacle(obstacles, shape, X_WG, b)
                     continue
-                k = _carrier(plant, body, carriers)
+                k = carrier_index(plant, body, carriers)
                 X_LG = (
                     plant.EvalBodyPoseInWorld(
                         context, self.kinematics.carriers[k]
@@ -380,7 +380,7 @@ class SphereBound:
 _KINDS = ("box", "cylinder", "capsule", "sphere", "convex")
 
 
-def _carrier(plant, body, carriers: dict[int, int]) -> int:
+def carrier_index(plant, body, carriers: dict[int, int]) -> int:
     """The carrier (ArmKinematics.carriers) a robot body is rigidly attached to.
 
     Walks to the world through the body's inboard joints, stopping at the first
