@@ -29,6 +29,10 @@ max_displacement / |R|_2`` is the worst-case joint step. For the Panda model |R|
 2.1 m/rad, so the default delta = 1 cm gives max_displacement = 2 cm and edge_step
 ~0.0096 rad.
 
+Straight edges (check_edge) bound their travel more tightly from their two ends'
+link geometry (local_reach.py, ``local_reach``): the distance of the robot's
+geometry from each arm axis there, and how fast it can change along the edge.
+
 Before Drake, batches of 16 or more configurations get a lower bound of their margins
 from a sphere cover of the robot in numpy (sphere_model.py, ``sphere_bound``): where
 it proves what the check needs, Drake is not asked.

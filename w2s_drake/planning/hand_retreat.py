@@ -7,7 +7,9 @@ planner seeds the goal's (and the start's) tree with a chain of configurations t
 back the TCP out along -z_hand at a fixed orientation (damped least-squares steps on
 the TCP Jacobian), kept up to the first collision, then straight up from there.
 Every link of the chain is checked with the collision checker like any other tree
-edge.
+edge, in order, up to the first blocked one; from there the chain may go on while
+keeping the robot's closest pairs clear (``keep_clear``: the hand slides off a wall
+it would graze).
 """
 
 from __future__ import annotations
