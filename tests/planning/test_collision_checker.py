@@ -268,3 +268,21 @@ def test_sphere_cover_spares_drake_in_the_open(wall_scene, q_left):
     assert wall_checker.sphere_checks == 32
     assert wall_checker.configurations_checked < 32
     assert free.all()
+
+
+def test_clearance_rows_point_away_from_the_wall(wall_scene, q_left, q_right):
+    # The configuration furthest along q_left -> q_right before the wall: its
+    # closest pairs are inside 2 cm; each row's direction raises that margin.
+    checker = MakePandaCollisionChecker(scene=wall_scene(), config=PlannerConfig())
+    alpha = checker.measure_edge(q_left, q_right)
+    assert 0 < alpha < 1
+    q = q_left + alpha * (q_right - q_left)
+    A, b = checker.clearance_rows(q, 0.02)
+    assert len(A) > 0 and (b > 0).all() and (b <= 0.02).all()
+    np.testing.assert_allclose(np.linalg.norm(A, axis=1), 1.0)
+    m0 = checker.exact_margin(q)
+    for row in A:
+        assert checker.exact_margin(q + 1e-3 * row) > m0 - 1e-6
+    # Far from everything there is nothing to keep clear.
+    A_far, _ = checker.clearance_rows(q_left, 0.02)
+    assert len(A_far) == 0 or checker.exact_margin(q_left) < 0.02
