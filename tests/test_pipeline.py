@@ -128,6 +128,7 @@ def test_w2s_run_refuses_bad_input_in_one_line(tmp_path, capsys):
     mesh.write_text("v 0 0 0\n")
     cases = [
         (["--video", "x.avi"], "--video must be an .mp4"),
+        (["--threads", "-1"], "--threads must be >= 0"),
         (["--method", "best"], "chooser"),
         (["--affordance", str(tmp_path)], "no affordance checkpoint"),
         (["--scene", str(scene), "--target-mesh", str(mesh)], "generated scene only"),

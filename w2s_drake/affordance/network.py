@@ -41,6 +41,7 @@ from w2s_drake.affordance.graph import (
     relative_positions,
 )
 from w2s_drake.affordance.kinematics import PandaKeypoints
+from w2s_drake.affordance.precomputed_graph import PrecomputedGraph
 from w2s_drake.learning.pointnet2 import (
     SamplingIndices,
     SetAbstraction,
@@ -283,6 +284,13 @@ class AffordanceNetwork(nn.Module):
         and result); ``dense=False`` runs PyG's message passing."""
         config = self.config
         B = q.shape[0]
+        if self._precomputable() and dense and not self.training:
+            # Eval mode: the q-independent parts once per encoding (exactly).
+            key = ("precomputed_graph", id(self))
+            if key not in encoding.cache:
+                encoding.cache[key] = PrecomputedGraph(self, encoding)
+            pooled = encoding.cache[key](self.keypoints(q), scene_index)
+            return self.head(pooled).squeeze(-1)
         tx, tpos = encoding.target_x[scene_index], encoding.target_pos[scene_index]
         ox, opos = encoding.obstacle_x[scene_index], encoding.obstacle_pos[scene_index]
         if config.graph == "none":
@@ -303,6 +311,10 @@ class AffordanceNetwork(nn.Module):
             homogeneous = self._homogeneous_dense if dense else self._homogeneous
             x = homogeneous(tx, tpos, ox, opos, kp, one_hot, scale)
         return self.head(x).squeeze(-1)
+
+    def _precomputable(self) -> bool:
+        c = self.config
+        return (c.graph, c.conv, c.edge_features) == ("hetero", "gatv2", True)
 
     def _hetero(self, tx, tpos, ox, opos, kp, one_hot, scale) -> torch.Tensor:
         B = kp.shape[0]

@@ -7,6 +7,7 @@ start, reach it, run the unchanged skill) in a cluttered scene.
     w2s run --meshcat               # watch (and replay) the episode in Meshcat
     w2s run --method cvae          # the generative baseline's start
     w2s run --method bc2-ee        # a BC2 policy reaches a start, then the skill
+    w2s run --threads 2            # torch threads (default 1)
 
 Exit status: 0 the episode succeeded, 1 it failed (the reason is printed), 2 bad
 input, 130 interrupted.
@@ -80,6 +81,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "there for replay; waits for Enter at the end when run in a terminal",
     )
     p.add_argument("--json", action="store_true", help="JSON result on the last line")
+    p.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        help="torch threads (default 1: the scorer's few small operations gain "
+        "nothing from more, and lose much on a shared machine; 0: torch's default)",
+    )
     p.set_defaults(func=run)
 
 
@@ -90,6 +98,12 @@ def run(args: argparse.Namespace) -> int:
     # `w2s --help` fast.
     from w2s_drake import api
 
+    if args.threads < 0:
+        raise ValueError(f"--threads must be >= 0, got {args.threads}")
+    if args.threads:
+        import torch
+
+        torch.set_num_threads(args.threads)
     video = Path(args.video) if args.video else None
     if video is not None and video.suffix != ".mp4":
         raise ValueError(f"--video must be an .mp4 path, got {args.video!r}")
