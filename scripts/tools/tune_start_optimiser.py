@@ -72,6 +72,7 @@ def scene_rows(env_type: int, seed: int, limits: list[int], config: PipelineConf
                 "cost_evaluations": result.cost_evaluations,
                 "copies_kept_initial": sum(c["kept"] == "q0" for c in result.starts),
                 "time_s": result.time_s,
+                "cpu_s": result.cpu_s,
             }
         )
     return rows
@@ -90,6 +91,7 @@ def summarise(rows: list[dict], limits: list[int]) -> dict:
                 np.mean([x["best_initial_score"] for x in r])
             ),
             "median_time_s": float(np.median([x["time_s"] for x in r])),
+            "median_cpu_s": float(np.median([x.get("cpu_s", np.nan) for x in r])),
             "median_cost_evaluations": float(
                 np.median([x["cost_evaluations"] for x in r])
             ),

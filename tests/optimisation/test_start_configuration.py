@@ -64,6 +64,7 @@ def test_the_chosen_start_is_clear_looks_at_the_target_and_scores_higher(model):
     assert result.logit >= initial_best - 1e-4
     assert result.logit == max(x["logit"] for x in result.starts if x["feasible"])
     assert set(result.to_json()) >= {"q", "score", "starts", "status", "time_s"}
+    assert 0 < result.cpu_s < 10 * result.time_s + 1
 
 
 def test_a_scene_without_a_feasible_start_is_reported(model):

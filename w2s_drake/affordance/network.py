@@ -6,7 +6,9 @@ layers (PyG ``HeteroConv``), global attention pooling, a logit (sigmoid: the sco
 A scene is encoded once (``encode_scene``: the SA features do not depend on q), and
 any batch of configurations is scored against encodings (``score``): only the robot
 nodes and the edges' relative positions change with q, and d logit / d q is
-autograd's through the torch forward kinematics (kinematics.py).
+autograd's through the torch forward kinematics (kinematics.py). In eval mode the
+heterogeneous GATv2 graph is scored by precomputed_graph.py: everything that does not
+depend on q computed once per encoding (the same result, fewer torch operations).
 
 The ablations of the seed's §4.3 are switches of one config: ``graph="homogeneous"``
 (one node type, one edge type), ``edge_features=False``, ``graph="none"`` (the SA
@@ -348,7 +350,9 @@ class AffordanceNetwork(nn.Module):
     def _static_parts(self, encoding: SceneEncoding, scale: float) -> dict:
         """Per encoded scene (S, ...): the target and obstacle nodes' embeddings and
         the first layer's messages among them, which do not depend on q (4 of the 9
-        edge types). Kept in ``encoding.cache`` for this network, eval mode only."""
+        edge types). Kept in ``encoding.cache`` for this network, eval mode only;
+        used by the variants without GATv2 edge features (the main variant's is
+        PrecomputedGraph)."""
         key = ("hetero_static", id(self))
         if key not in encoding.cache:
             tpos, opos = encoding.target_pos, encoding.obstacle_pos

@@ -178,50 +178,54 @@ class PrecomputedGraph:
         ``keypoints`` (B, 8, 3) m in the scenes ``scene_index`` (B,)."""
         H, slope = self.H, self.slope
         att1, att2 = self.att
-        static = {t: self.static[t][scene_index] for t in STATIC}
+        n = len(NODE_TYPES)
+        # Column blocks by split (one backward node per tensor; slicing makes one
+        # zero-filled copy per slice in the backward pass).
+        # Static: [message to robot, key to robot, query from robot, layer-1 sum,
+        # layer-2 position term (6 blocks)].
+        static = {
+            t: self.static[t][scene_index].split([H] * 4 + [6 * H], -1) for t in STATIC
+        }
+        # Robot: [messages (3), keys (3), queries (3), layer-2 position term (6H)].
         robot = keypoints / self.scale @ self.robot_per_position + self.robot_constant
-        # Layer 1: keys, queries and messages of each source -> robot edge type.
-        value = {t: static[t][..., :H] for t in STATIC}
-        value["robot"] = robot[..., 2 * H : 3 * H]
-        key = {t: static[t][..., H : 2 * H] for t in STATIC}
-        key["robot"] = robot[..., 5 * H : 6 * H]
+        r = robot.split([H] * 3 * n + [6 * H], -1)
+        r_messages, r_keys, r_queries = r[:n], r[n : 2 * n], r[2 * n : 3 * n]
+        robot_index = NODE_TYPES.index("robot")
+        # Layer 1: into the robot from every type; into the static types from the
+        # robot (their static-to-static part is in the layer-1 sum).
+        value = {t: static[t][0] for t in STATIC}
+        key = {t: static[t][1] for t in STATIC}
+        value["robot"] = r_messages[robot_index]
+        key["robot"] = r_keys[robot_index]
         x = {}
         into_robot = self.bias_into_robot[0]
-        for s in NODE_TYPES:
-            i = 6 + NODE_TYPES.index(s)
-            query = robot[..., i * H : (i + 1) * H]
+        for i, s in enumerate(NODE_TYPES):
             into_robot = into_robot + _attend(
-                query, key[s], value[s], att1[(s, "robot")], slope
+                r_queries[i], key[s], value[s], att1[(s, "robot")], slope
             )
         x["robot"] = torch.relu(into_robot)
         for t in STATIC:
             i = NODE_TYPES.index(t)
             from_robot = _attend(
-                static[t][..., 2 * H : 3 * H],
-                robot[..., (3 + i) * H : (4 + i) * H],
-                robot[..., i * H : (i + 1) * H],
-                att1[("robot", t)],
-                slope,
+                static[t][2], r_keys[i], r_messages[i], att1[("robot", t)], slope
             )
-            x[t] = torch.relu(static[t][..., 3 * H : 4 * H] + from_robot)
-        # Layer 2: every edge type.
+            x[t] = torch.relu(static[t][3] + from_robot)
+        # Layer 2: every edge type; per type [messages (3), keys (3), queries (3)].
         values, attention = {}, {}
         for t in NODE_TYPES:
             weight, bias = self.maps_2[t]
             y = x[t] @ weight + bias
-            values[t] = y[..., : 3 * H]
-            term = robot[..., 9 * H :] if t == "robot" else static[t][..., 4 * H :]
-            attention[t] = y + term
+            term = r[-1] if t == "robot" else static[t][4]
+            values[t] = y.split(H, -1)[:n]
+            attention[t] = (y + term).split(H, -1)
         out = []
-        for d in NODE_TYPES:
-            j = NODE_TYPES.index(d)
+        for j, d in enumerate(NODE_TYPES):
             total = self.bias_into_2[d]
-            for s in NODE_TYPES:
-                i = NODE_TYPES.index(s)
+            for i, s in enumerate(NODE_TYPES):
                 total = total + _attend(
-                    attention[d][..., (3 + i) * H : (4 + i) * H],
-                    attention[s][..., j * H : (j + 1) * H],
-                    values[s][..., j * H : (j + 1) * H],
+                    attention[d][n + i],
+                    attention[s][j],
+                    values[s][j],
                     att2[(s, d)],
                     slope,
                 )

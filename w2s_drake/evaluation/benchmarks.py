@@ -55,6 +55,10 @@ def run(quick: bool) -> dict:
         times = [s["time_s"] for s in solved]
         evaluations = [s["cost_evaluations"] for s in solved]
         out["start_optimisation_median_s"] = round(float(np.median(times)), 3)
+        # CPU time (one torch thread): the figure to compare on a loaded machine.
+        out["start_optimisation_median_cpu_s"] = round(
+            float(np.median([s.get("cpu_s", np.nan) for s in solved])), 3
+        )
         out["start_optimisation_cost_evaluations_median"] = int(np.median(evaluations))
         out["start_optimisation_ms_per_evaluation"] = round(
             1e3 * float(np.sum(times)) / max(1, int(np.sum(evaluations))), 1

@@ -80,12 +80,15 @@ class StartResult:
     # Per copy: q0, q, logit, score, feasible, target_pixels, view_angle_rad, kept
     # ("solution", or "q0": the solution was infeasible or lower, the start kept).
     starts: list[dict]
-    # Solver(s) used and their status, cost evaluations (torch calls), wall time.
+    # Solver(s) used and their status, cost evaluations (torch calls), wall time
+    # and this process's CPU time (on a loaded machine the CPU time is the figure
+    # to compare).
     solver: str
     status: str
     cost_evaluations: int
     time_s: float
     reason: str = ""
+    cpu_s: float = float("nan")
 
     def to_json(self) -> dict:
         out = dc.asdict(self)
@@ -166,7 +169,7 @@ class StartProblem:
 
     def solve(self, initial: list[np.ndarray]) -> StartResult:
         """Solves from the given starts (one per copy, 7 joint angles each)."""
-        t0 = time.perf_counter()
+        t0, cpu0 = time.perf_counter(), time.process_time()
         if len(initial) != len(self.q_vars):
             raise ValueError(
                 f"need {len(self.q_vars)} initial starts, got {len(initial)}"
@@ -198,7 +201,8 @@ class StartProblem:
             result = ipopt.Solve(self.prog, guess, options)
             starts = self._copies(initial, result)
         status = result.get_solution_result().name
-        return self._choose(starts, solver_name, status, time.perf_counter() - t0)
+        times = time.perf_counter() - t0, time.process_time() - cpu0
+        return self._choose(starts, solver_name, status, *times)
 
     def _better_of(self, copy: dict, q0_logit: float) -> dict:
         """The copy's solution, or its initial start (logit ``q0_logit``) where the
@@ -243,7 +247,7 @@ class StartProblem:
             "view_angle_rad": angle,
         }
 
-    def _choose(self, starts, solver, status, time_s) -> StartResult:
+    def _choose(self, starts, solver, status, time_s, cpu_s) -> StartResult:
         feasible = [s for s in starts if s["feasible"]]
         common = dict(
             starts=starts,
@@ -251,6 +255,7 @@ class StartProblem:
             status=status,
             cost_evaluations=self.evaluations,
             time_s=time_s,
+            cpu_s=cpu_s,
         )
         if not feasible:
             return StartResult(
