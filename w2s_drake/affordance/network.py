@@ -6,7 +6,9 @@ layers (PyG ``HeteroConv``), global attention pooling, a logit (sigmoid: the sco
 A scene is encoded once (``encode_scene``: the SA features do not depend on q), and
 any batch of configurations is scored against encodings (``score``): only the robot
 nodes and the edges' relative positions change with q, and d logit / d q is
-autograd's through the torch forward kinematics (kinematics.py).
+autograd's through the torch forward kinematics (kinematics.py). In eval mode the
+heterogeneous GATv2 graph is scored by precomputed_graph.py: everything that does not
+depend on q computed once per encoding (the same result, fewer torch operations).
 
 The ablations of the seed's §4.3 are switches of one config: ``graph="homogeneous"``
 (one node type, one edge type), ``edge_features=False``, ``graph="none"`` (the SA
@@ -41,6 +43,7 @@ from w2s_drake.affordance.graph import (
     relative_positions,
 )
 from w2s_drake.affordance.kinematics import PandaKeypoints
+from w2s_drake.affordance.precomputed_graph import PrecomputedGraph
 from w2s_drake.learning.pointnet2 import (
     SamplingIndices,
     SetAbstraction,
@@ -283,6 +286,13 @@ class AffordanceNetwork(nn.Module):
         and result); ``dense=False`` runs PyG's message passing."""
         config = self.config
         B = q.shape[0]
+        if self._precomputable() and dense and not self.training:
+            # Eval mode: the q-independent parts once per encoding (exactly).
+            key = ("precomputed_graph", id(self))
+            if key not in encoding.cache:
+                encoding.cache[key] = PrecomputedGraph(self, encoding)
+            pooled = encoding.cache[key](self.keypoints(q), scene_index)
+            return self.head(pooled).squeeze(-1)
         tx, tpos = encoding.target_x[scene_index], encoding.target_pos[scene_index]
         ox, opos = encoding.obstacle_x[scene_index], encoding.obstacle_pos[scene_index]
         if config.graph == "none":
@@ -303,6 +313,10 @@ class AffordanceNetwork(nn.Module):
             homogeneous = self._homogeneous_dense if dense else self._homogeneous
             x = homogeneous(tx, tpos, ox, opos, kp, one_hot, scale)
         return self.head(x).squeeze(-1)
+
+    def _precomputable(self) -> bool:
+        c = self.config
+        return (c.graph, c.conv, c.edge_features) == ("hetero", "gatv2", True)
 
     def _hetero(self, tx, tpos, ox, opos, kp, one_hot, scale) -> torch.Tensor:
         B = kp.shape[0]
@@ -336,7 +350,9 @@ class AffordanceNetwork(nn.Module):
     def _static_parts(self, encoding: SceneEncoding, scale: float) -> dict:
         """Per encoded scene (S, ...): the target and obstacle nodes' embeddings and
         the first layer's messages among them, which do not depend on q (4 of the 9
-        edge types). Kept in ``encoding.cache`` for this network, eval mode only."""
+        edge types). Kept in ``encoding.cache`` for this network, eval mode only;
+        used by the variants without GATv2 edge features (the main variant's is
+        PrecomputedGraph)."""
         key = ("hetero_static", id(self))
         if key not in encoding.cache:
             tpos, opos = encoding.target_pos, encoding.obstacle_pos
