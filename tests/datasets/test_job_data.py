@@ -16,6 +16,13 @@ job_data = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(job_data)
 
 
+def job_data_cli(*args):
+    """The script run as a user runs it."""
+    return subprocess.run(
+        [sys.executable, str(SCRIPT), *map(str, args)], capture_output=True, text=True
+    )
+
+
 def add(writer, indices):
     for i in indices:
         writer.add(synthetic_episode(EpisodeSpec(task="grasp", index=i, seed=7 + i)))
@@ -42,18 +49,7 @@ def test_save_copies_only_what_the_manifest_lists_then_restores(tmp_path):
     assert copied == len(after.manifest["shards"]) - before > 0
     after.verify()
     # Restored into a fresh working directory, it resumes as the original.
-    out = subprocess.run(
-        [
-            sys.executable,
-            str(SCRIPT),
-            "restore",
-            str(saved),
-            "--to",
-            str(tmp_path / "fresh"),
-        ],
-        capture_output=True,
-        text=True,
-    )
+    out = job_data_cli("restore", saved, "--to", tmp_path / "fresh")
     assert out.returncode == 0, out.stderr
     restored = DemoDataset(tmp_path / "fresh" / "demos_a")
     restored.verify()
@@ -64,32 +60,10 @@ def test_save_copies_only_what_the_manifest_lists_then_restores(tmp_path):
     assert resumed.dropped == [] and resumed.recorded == set(range(10))
     resumed.close()
     # A second restore keeps what is there (a job may be ahead of data/).
-    out = subprocess.run(
-        [
-            sys.executable,
-            str(SCRIPT),
-            "restore",
-            str(saved),
-            "--to",
-            str(tmp_path / "fresh"),
-        ],
-        capture_output=True,
-        text=True,
-    )
+    out = job_data_cli("restore", saved, "--to", tmp_path / "fresh")
     assert out.returncode == 0 and "kept" in out.stdout
 
 
 def test_save_refuses_a_folder_that_is_not_a_dataset(tmp_path):
-    out = subprocess.run(
-        [
-            sys.executable,
-            str(SCRIPT),
-            "save",
-            str(tmp_path),
-            "--to",
-            str(tmp_path / "x"),
-        ],
-        capture_output=True,
-        text=True,
-    )
+    out = job_data_cli("save", tmp_path, "--to", tmp_path / "x")
     assert out.returncode == 2 and "not a dataset directory" in out.stderr

@@ -114,6 +114,10 @@ def test_a_horizontal_band_episode_grasps_from_the_side():
     assert 60.0 - 3.0 <= ab.approach_angle(X_WE) < 100.0
 
 
+def _no_physics(*args, **kwargs):
+    raise AssertionError("validated in physics although validation is off")
+
+
 class _RecordingCache:
     def __init__(self, verdicts):
         self.verdicts, self.calls = dict(verdicts), []
@@ -129,10 +133,7 @@ class _RecordingCache:
 def test_unvalidated_grasps_skip_the_physics_and_the_cache(monkeypatch):
     from w2s_drake.oracles import grasp_validation as gv
 
-    def no_physics(*args, **kwargs):
-        raise AssertionError("validated in physics although validation is off")
-
-    monkeypatch.setattr(gv, "validate_grasp_in_station", no_physics)
+    monkeypatch.setattr(gv, "validate_grasp_in_station", _no_physics)
     candidates = [(0, "X0"), (1, "X1"), (2, "X2")]
     cache = _RecordingCache({1: (False, "dropped")})
     kept = list(
@@ -166,10 +167,7 @@ def test_unvalidated_grasps_skip_the_physics_and_the_cache(monkeypatch):
 def test_an_unvalidated_banded_episode_runs_without_validation(monkeypatch):
     from w2s_drake.oracles import oracle_episode
 
-    def no_physics(*args, **kwargs):
-        raise AssertionError("validated in physics although validation is off")
-
-    monkeypatch.setattr(ab, "validate_grasp_in_station", no_physics)
+    monkeypatch.setattr(ab, "validate_grasp_in_station", _no_physics)
     spec = EpisodeSpec(task="grasp", index=0, seed=1, approach_band="horizontal")
     record = oracle_episode.run_unvalidated_oracle_episode(spec)
     # Its first grasp with a start succeeds in the episode itself, from the side.
