@@ -29,6 +29,12 @@ def _listed(src: Path) -> tuple[str, list[dict]]:
     return text, json.loads(text)["shards"]
 
 
+def _portable(text: str) -> str:
+    """The home directory written as ~ (a run's --out), as the repository's files
+    name it; the run's identity does not include it, so a resumed run accepts it."""
+    return text.replace(str(Path.home()) + "/", "~/")
+
+
 def copy_dataset(src: Path, dst: Path) -> int:
     """Copies the listed shards of ``src`` missing or different in ``dst``, then
     run_config.yaml and the manifest (as read before the shards were copied);
@@ -52,8 +58,8 @@ def copy_dataset(src: Path, dst: Path) -> int:
         tmp.replace(have)
         copied += 1
     if (src / RUN_CONFIG).is_file():
-        atomic_write_text(dst / RUN_CONFIG, (src / RUN_CONFIG).read_text())
-    atomic_write_text(dst / MANIFEST, text)
+        atomic_write_text(dst / RUN_CONFIG, _portable((src / RUN_CONFIG).read_text()))
+    atomic_write_text(dst / MANIFEST, _portable(text))
     return copied
 
 

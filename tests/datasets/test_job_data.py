@@ -28,15 +28,19 @@ def add(writer, indices):
         writer.add(synthetic_episode(EpisodeSpec(task="grasp", index=i, seed=7 + i)))
 
 
-def test_save_copies_only_what_the_manifest_lists_then_restores(tmp_path):
-    src = tmp_path / "work" / "demos_a"
-    writer = DemoWriter(src, task="grasp", shard_size=2, config={})
+def test_save_copies_only_what_the_manifest_lists_then_restores(tmp_path, monkeypatch):
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    src = tmp_path / "home" / "work" / "demos_a"
+    writer = DemoWriter(src, task="grasp", shard_size=2, config={"out": str(src)})
     add(writer, range(6))
     # A job's debris and a shard written but not yet listed stay behind.
     (src / "shard_00099.hdf5").write_bytes(b"not listed")
     saved = tmp_path / "repo" / "data"
     assert job_data.copy_dataset(src, saved / "demos_a") > 0
     names = sorted(p.name for p in (saved / "demos_a").iterdir())
+    # The run's --out is written from the home directory, as ~.
+    text = (saved / "demos_a" / "manifest.json").read_text()
+    assert '"~/work/demos_a"' in text and str(tmp_path) not in text
     assert "shard_00099.hdf5" not in names and ".writer.lock" not in names
     assert len(DemoDataset(saved / "demos_a")) == len(DemoDataset(src))
     # The job goes on; saving again copies the new shards only.
