@@ -189,7 +189,7 @@ def _filters(key: str, data: np.ndarray) -> dict:
     return {"compression": "gzip", "shuffle": True}
 
 
-def _write_shard(path: Path, task: str, records: list[EpisodeRecord]) -> None:
+def write_shard(path: Path, task: str, records: list[EpisodeRecord]) -> None:
     """Writes one shard file (not atomically; see DemoWriter.flush)."""
     with h5py.File(path, "w") as f:
         f.attrs["format"] = FORMAT
@@ -343,7 +343,7 @@ class DemoWriter(DirectoryWriter):
             name = shard_name(self._next_shard_number())
             records = sorted(self._buffer, key=lambda r: r.spec.index)
             path = self.out_dir / name
-            atomic_write(path, lambda tmp: _write_shard(tmp, self.task, records))
+            atomic_write(path, lambda tmp: write_shard(tmp, self.task, records))
             self._manifest["shards"].append(
                 {
                     "file": name,

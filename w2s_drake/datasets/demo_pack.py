@@ -19,8 +19,8 @@ from w2s_drake.datasets.demo_dataset import (
     MANIFEST,
     DatasetLayoutError,
     DemoDataset,
-    _write_shard,
     file_sha256,
+    write_shard,
 )
 from w2s_drake.datasets.demo_run import RUN_CONFIG
 from w2s_drake.fileio import atomic_write, atomic_write_json
@@ -53,7 +53,7 @@ def pack_demos(src: Path, dst: Path, *, progress: bool = True) -> dict:
         before += (src / entry["file"]).stat().st_size
         records = [ds.load(i) for i in entry["indices"]]
         path = dst / entry["file"]
-        atomic_write(path, lambda tmp, r=records: _write_shard(tmp, ds.task, r))
+        atomic_write(path, lambda tmp, r=records: write_shard(tmp, ds.task, r))
         entry["bytes"] = path.stat().st_size
         entry["sha256"] = file_sha256(path)
         after += entry["bytes"]
