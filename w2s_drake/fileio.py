@@ -84,6 +84,12 @@ def output_directory(path: Path | str, what: str = "--out") -> Path:
     return path
 
 
+def home_as_tilde(text: str) -> str:
+    """``text`` with every path under the home directory written from ``~``: what
+    the repository's files and datasets record names no machine's home."""
+    return text.replace(str(Path.home()) + "/", "~/")
+
+
 def one_line(text: str) -> str:
     """``text`` with its lines joined by "; " (for one-line error messages)."""
     return "; ".join(line.strip() for line in str(text).splitlines() if line.strip())

@@ -21,18 +21,15 @@ from pathlib import Path
 
 from w2s_drake.datasets.demo_dataset import MANIFEST, file_sha256
 from w2s_drake.datasets.demo_run import RUN_CONFIG
-from w2s_drake.fileio import atomic_write_text
+
+# The home directory written as ~ (a run's --out): the run's identity does not
+# include it, so a resumed run accepts it.
+from w2s_drake.fileio import atomic_write_text, home_as_tilde
 
 
 def _listed(src: Path) -> tuple[str, list[dict]]:
     text = (src / MANIFEST).read_text()
     return text, json.loads(text)["shards"]
-
-
-def _portable(text: str) -> str:
-    """The home directory written as ~ (a run's --out), as the repository's files
-    name it; the run's identity does not include it, so a resumed run accepts it."""
-    return text.replace(str(Path.home()) + "/", "~/")
 
 
 def copy_dataset(src: Path, dst: Path) -> int:
@@ -58,8 +55,10 @@ def copy_dataset(src: Path, dst: Path) -> int:
         tmp.replace(have)
         copied += 1
     if (src / RUN_CONFIG).is_file():
-        atomic_write_text(dst / RUN_CONFIG, _portable((src / RUN_CONFIG).read_text()))
-    atomic_write_text(dst / MANIFEST, _portable(text))
+        atomic_write_text(
+            dst / RUN_CONFIG, home_as_tilde((src / RUN_CONFIG).read_text())
+        )
+    atomic_write_text(dst / MANIFEST, home_as_tilde(text))
     return copied
 
 

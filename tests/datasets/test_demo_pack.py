@@ -66,6 +66,24 @@ def test_pack_keeps_the_demos_and_resumes(tmp_path, monkeypatch):
     writer.close()
 
 
+def test_pack_writes_the_recorded_scenes_home_as_tilde(tmp_path, monkeypatch):
+    home = tmp_path / "home"
+    monkeypatch.setenv("HOME", str(home))
+    mesh = f"{home}/.cache/w2s_drake/meshes/v1_bottle_2_5.obj"
+    writer = DemoWriter(tmp_path / "src", task="grasp", shard_size=2, config={})
+    for i in range(3):
+        record = synthetic_episode(EpisodeSpec(task="grasp", index=i, seed=i))
+        record.scene_yaml = f"target:\n  shape: !Mesh {{path: {mesh}}}\n"
+        writer.add(record)
+    writer.flush(complete=True)
+    pack_demos(tmp_path / "src", tmp_path / "dst", progress=False)
+    packed = [r.scene_yaml for r in DemoDataset(tmp_path / "dst")]
+    assert len(packed) == len(DemoDataset(tmp_path / "src")) > 0
+    for text in packed:
+        assert str(home) not in text
+        assert "path: ~/.cache/w2s_drake/meshes/v1_bottle_2_5.obj" in text
+
+
 def test_pack_refusals(tmp_path, monkeypatch):
     src = unpacked_dataset(tmp_path / "src", monkeypatch, n=3)
     pack_demos(src, tmp_path / "dst", progress=False)

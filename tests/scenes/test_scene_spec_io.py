@@ -119,6 +119,19 @@ def test_a_mesh_path_under_home_reads_as_written_in_shipped_files(
     assert "~/meshes" in text
     scene = scene_file.scene_from_yaml(text, base_dir=tmp_path / "elsewhere")
     assert scene.target.shape.path == str(mesh)
+    # Written back from ~ (datasets record scenes: no machine's home in them), and
+    # read on a machine with another home the path follows that home.
+    written = sp.scene_to_yaml(scene)
+    assert "path: ~/meshes/cube.obj" in written and str(tmp_path) not in written
+    other = tmp_path / "other"
+    (other / "meshes").mkdir(parents=True)
+    trimesh.creation.box([0.05, 0.05, 0.12]).export(other / "meshes" / "cube.obj")
+    monkeypatch.setenv("HOME", str(other))
+    again = scene_file.scene_from_yaml(written)
+    assert again.target.shape.path == str(other / "meshes" / "cube.obj")
+    # A path outside the home directory is written as it is.
+    assert sp.portable_path(str(mesh)) == str(mesh)
+    assert sp.portable_path(str(other) + "x/a.obj") == str(other) + "x/a.obj"
 
 
 def test_every_shape_is_written_with_its_tag():

@@ -6,9 +6,11 @@ bytes; packing one is what makes a long recording small enough to keep in the
 repository between sessions (data/README.md). The packed copy holds the same demos
 and failed attempts under the same manifest (shard files and indices unchanged),
 so ``w2s demos`` with the same settings resumes it and a training reads it as the
-original.
+original. The scenes the demos record name mesh paths under the home directory
+from ``~``, as scene_to_yaml now writes them.
 """
 
+import dataclasses as dc
 import json
 import shutil
 from pathlib import Path
@@ -23,7 +25,13 @@ from w2s_drake.datasets.demo_dataset import (
     write_shard,
 )
 from w2s_drake.datasets.demo_run import RUN_CONFIG
-from w2s_drake.fileio import atomic_write, atomic_write_json
+from w2s_drake.fileio import atomic_write, atomic_write_json, home_as_tilde
+
+
+def _portable(record):
+    # Recorded before scene_to_yaml wrote mesh paths from ~: the same scene, read
+    # back on any machine (library meshes missing there are rebuilt from source).
+    return dc.replace(record, scene_yaml=home_as_tilde(record.scene_yaml))
 
 
 def pack_demos(src: Path, dst: Path, *, progress: bool = True) -> dict:
@@ -51,7 +59,7 @@ def pack_demos(src: Path, dst: Path, *, progress: bool = True) -> dict:
     before = after = demos = 0
     for entry in tqdm(manifest["shards"], desc="packing", disable=not progress):
         before += (src / entry["file"]).stat().st_size
-        records = [ds.load(i) for i in entry["indices"]]
+        records = [_portable(ds.load(i)) for i in entry["indices"]]
         path = dst / entry["file"]
         atomic_write(path, lambda tmp, r=records: write_shard(tmp, ds.task, r))
         entry["bytes"] = path.stat().st_size

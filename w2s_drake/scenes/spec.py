@@ -274,13 +274,23 @@ def _positive(value: float) -> bool:
     return math.isfinite(value) and value > 0
 
 
+def portable_path(path: str) -> str:
+    """``path`` with the home directory written as ``~`` (scene_from_yaml expands
+    it), so that a scene recorded in a dataset names no machine's home and reads
+    back on another; library meshes missing there are rebuilt from their source."""
+    home = str(Path.home())
+    if path == home or path.startswith(home + "/"):
+        return "~" + path[len(home) :]
+    return path
+
+
 def scene_to_yaml(scene: SceneSpec) -> str:
     """Serialises a scene to YAML text (scene_file.scene_from_yaml reads it back).
 
     Every shape carries its tag (``!Box`` too: Drake's writer leaves the first type
     of a union untagged, which its reader takes as a Box, but a reader of the file
     should not have to know that), and an absent table or target is written as
-    ``null``.
+    ``null``. Mesh paths under the home directory are written from ``~``.
     """
     tree = yaml_load(data=yaml_dump_typed(scene), private=True)
     # Drake's writer leaves out None; a missing table or target would read back as
@@ -302,6 +312,7 @@ def scene_to_yaml(scene: SceneSpec) -> str:
                 obj["shape"].pop("scale_xyz", None)
             if obj["shape"].get("units") == "m":
                 obj["shape"].pop("units", None)
+            obj["shape"]["path"] = portable_path(obj["shape"]["path"])
     return yaml.dump(
         tree, Dumper=_TaggedDumper, sort_keys=False, default_flow_style=None
     )
