@@ -196,6 +196,45 @@ def test_goal_close_to_an_obstacle_can_be_left(wall_scene, q_left, spheres):
     assert checker.check_edge(q, away) and checker.check_edge(away, q)
 
 
+def test_extend_edge_bounds_its_stop_and_reuses_a_known_margin(
+    wall_checker, q_left, q_right
+):
+    # Through the wall: the move stops on a screened sample, whose margin bound it
+    # reports (RRT-Connect keeps it per node); a known margin of the start is not
+    # checked again.
+    wall_checker.reset_counters()
+    alpha, m = wall_checker.extend_edge(q_left, q_right)
+    asked = wall_checker.configurations_checked
+    assert 0.0 < alpha < 1.0
+    q_stop = q_left + alpha * (q_right - q_left)
+    assert 0.0 < m <= wall_checker.exact_margin(q_stop) + 1e-12
+    wall_checker.reset_counters()
+    known = wall_checker.extend_edge(q_left, q_right, margin_1=m)
+    assert known == (alpha, m)
+    assert wall_checker.configurations_checked == asked - 1
+
+
+def test_advancement_from_inside_the_screen_uses_local_reach(wall_scene, q_left):
+    # A start 2 mm from the wall: the conservative advancement's steps are bounded
+    # by the start's link geometry (local_reach.py), so it needs fewer margins.
+    counts = {}
+    for local in (False, True):
+        checker = MakePandaCollisionChecker(
+            scene=wall_scene(), config=PlannerConfig(clearance=0.0, local_reach=local)
+        )
+        q = q_left.copy()
+        lo, hi = 0.0, 0.5
+        for _ in range(30):
+            q[0] = 0.5 * (lo + hi)
+            lo, hi = (q[0], hi) if checker.exact_margin(q) < 0.002 else (lo, q[0])
+        away = q.copy()
+        away[0] += 0.4
+        checker.reset_counters()
+        assert checker.measure_edge(q, away) == 1.0
+        counts[local] = checker.configurations_checked
+    assert counts[True] < counts[False]
+
+
 def test_bisection_order_covers_every_sample_once():
     for n in (1, 2, 3, 7, 8, 100):
         order = _bisection_order(n)

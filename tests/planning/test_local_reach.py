@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pydrake.geometry import Box, Capsule, Cylinder, Sphere
 
-from w2s_drake.planning.edge_certificate import StraightMotion
+from w2s_drake.planning.edge_certificate import StraightMotion, advance
 from w2s_drake.planning.local_reach import LocalReach
 from w2s_drake.planning.planner import MakePandaCollisionChecker
 from w2s_drake.planning.planner_config import PlannerConfig
@@ -138,6 +138,34 @@ def test_edge_travel_bounds_every_point_motion(robot, scale):
     assert max(ratios) <= 1.0 + 1e-12
     if scale < 1.0:  # Short edges: much tighter than the global bound.
         assert np.mean(ratios) < 0.8
+
+
+@pytest.mark.parametrize("margin", [0.003, 0.02])
+def test_advance_step_bounds_every_point_motion(robot, margin):
+    # Conservative advancement (RRT-Connect's moves from a node inside the screen):
+    # within the step advance() returns, no sampled robot point moves farther from
+    # q(s) than the margin; the step is never shorter than the global bound's and
+    # is longer on average.
+    checker, geometries = robot
+    R = checker.bounds.joint_reach
+    rng = np.random.default_rng(7)
+    gains = []
+    for q1 in _configs(rng, 8):
+        dq = rng.normal(0.0, 0.4, 7)
+        r1 = checker.reach_at(q1[None])[0]
+        length = float(np.abs(dq) @ R)
+        assert advance(dq, R, None, 0.0, margin) == pytest.approx(margin / length)
+        for s in (0.0, 0.4):
+            h = advance(dq, R, r1, s, margin)
+            assert h >= margin / length - 1e-15
+            gains.append(h * length / margin)
+            p0 = np.concatenate(_world_points(checker, geometries, q1 + s * dq), axis=1)
+            for t in np.linspace(0.0, 1.0, 11)[1:]:
+                p = np.concatenate(
+                    _world_points(checker, geometries, q1 + (s + t * h) * dq), axis=1
+                )
+                assert np.linalg.norm(p - p0, axis=0).max() <= margin + 1e-9
+    assert np.mean(gains) > 1.2
 
 
 def test_local_reach_off_gives_the_global_bound():

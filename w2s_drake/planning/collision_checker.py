@@ -40,14 +40,10 @@ it proves what the check needs, Drake is not asked.
 
 from __future__ import annotations
 
-import dataclasses as dc
-
 import numpy as np
 from pydrake.common import Parallelism
-from pydrake.geometry import Box, Capsule, Cylinder, Ellipsoid, Sphere
 from pydrake.math import RigidTransform
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable, JointIndex
+from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable
 from pydrake.planning import (
     RobotDiagram,
     SceneGraphCollisionChecker,
@@ -57,10 +53,12 @@ from w2s_drake.planning.edge_certificate import (
     MIN_MARGIN,
     Motion,
     StraightMotion,
+    advance,
     certify,
 )
 from w2s_drake.planning.local_reach import LocalReach
 from w2s_drake.planning.planner_config import PlannerConfig
+from w2s_drake.planning.reach_bounds import CalcRobotGeometryBounds
 from w2s_drake.planning.sphere_model import SphereBound
 from w2s_drake.robot.panda import (
     ARM_JOINTS,
@@ -76,22 +74,6 @@ from w2s_drake.station.station import MakeRobotDiagram
 # Batches smaller than this skip the sphere cover (its numpy overhead, ~0.3-0.5 ms
 # a call on the shared 2-core machine, exceeds a few Drake checks).
 SPHERE_MIN_BATCH = 16
-
-
-@dc.dataclass(frozen=True)
-class RobotGeometryBounds:
-    """Configuration-independent size bounds of the robot's collision geometry."""
-
-    # R_i: max distance of robot collision geometry outboard of arm joint i from
-    # the joint's axis, m (7,).
-    joint_reach: np.ndarray
-    # Half the thickness of the thinnest robot collision geometry, m.
-    min_radius: float
-
-    @property
-    def reach_norm(self) -> float:
-        """||R||_2: metres of robot-point motion per radian of joint-space step."""
-        return float(np.linalg.norm(self.joint_reach))
 
 
 def MakePlanningDiagram(*, scene: SceneSpec | None) -> tuple[RobotDiagram, PandaModel]:
@@ -343,38 +325,58 @@ class PandaCollisionChecker:
     def measure_edge(self, q1: np.ndarray, q2: np.ndarray) -> float:
         """A certified free fraction alpha of q1 -> q2 (1: all; -1: q1 not free).
 
-        The edge q1 -> q1 + alpha (q2 - q1) keeps the clearance. From a q1 inside
-        the screen's margin (a goal close to an object), conservative advancement
-        (steps of its margin's worth of travel) until a sample passes the screen;
-        from there Drake's MeasureEdgeCollisionFree walks on at max_displacement,
-        every sample it passes screened (margin >= delta).
+        The edge q1 -> q1 + alpha (q2 - q1) keeps the clearance (extend_edge).
+        """
+        return self.extend_edge(q1, q2)[0]
+
+    def extend_edge(
+        self, q1: np.ndarray, q2: np.ndarray, margin_1: float | None = None
+    ) -> tuple[float, float]:
+        """measure_edge's alpha, and a lower bound of the margin where it stops.
+
+        From a q1 inside the screen's margin (a goal close to an object),
+        conservative advancement (steps of its margin's worth of travel, bounded
+        by q1's local reach where on: edge_certificate.advance) until a sample
+        passes the screen; from there Drake's MeasureEdgeCollisionFree walks on at
+        max_displacement, every sample it passes screened (margin >= delta).
+
+        Args:
+            margin_1: A known lower bound (> 0) of q1's margin (a tree node's),
+                so that q1 is not checked again.
+        Returns:
+            (alpha, margin): the margin bound at q1 + alpha (q2 - q1), NaN where
+            unknown (alpha 1 reached by advancement), m.
         """
         self.edge_checks += 1
         q1, q2 = np.asarray(q1, dtype=float), np.asarray(q2, dtype=float)
-        m = float(self.margins(q1)[0])
+        m = float(self.margins(q1)[0]) if margin_1 is None else float(margin_1)
         if m <= MIN_MARGIN:
-            return -1.0
-        length = float(self.displacement_bound(q2 - q1))
-        if length == 0.0:
-            return 1.0
-        s = 0.0
+            return -1.0, m
+        dq = q2 - q1
+        if not dq.any():
+            return 1.0, m
+        s, reach_1 = 0.0, None
+        if m < self.screen_margin and self.local_reach is not None:
+            reach_1 = self.reach_at(q1[None])[0]
         for _ in range(32):
             if m >= self.screen_margin:
                 break
             # Everything within travel m of q(s) keeps the clearance.
-            s_next = s + m / length
+            s_next = s + advance(dq, self.bounds.joint_reach, reach_1, s, m)
             if s_next >= 1.0:
-                return 1.0
-            m_next = float(self.margins(q1 + s_next * (q2 - q1))[0])
+                return 1.0, np.nan
+            m_next = float(self.margins(q1 + s_next * dq)[0])
             if m_next <= MIN_MARGIN:
-                return s
+                return s, m
             s, m = s_next, m_next
         else:
-            return s
-        q_s = q1 + s * (q2 - q1)
+            return s, m
+        q_s = q1 + s * dq
+        delta = self.screen_margin
         steps = self.displacement_bound(q2 - q_s) / self.max_displacement
         if self.sphere_bound is not None and steps >= SPHERE_MIN_BATCH:
-            return s + (1.0 - s) * self._walk(q_s, q2)
+            alpha = self._walk(q_s, q2)
+            return s + (1.0 - s) * alpha, (m if alpha == 0 else delta)
         self._set_edge_step(q2 - q_s)
         measure = self.checker.MeasureEdgeCollisionFree(
             self.full_q(q_s), self.full_q(q2)
@@ -384,12 +386,13 @@ class PandaCollisionChecker:
         steps = int(np.ceil(measure.distance() / self.checker.edge_step_size() - 1e-9))
         if alpha < 0:
             self.configurations_checked += 1
-            return s
+            return s, m
         if alpha >= 1:
             self.configurations_checked += 1 + steps
-            return 1.0
+            return 1.0, delta
         self.configurations_checked += 2 + int(round(alpha * steps))
-        return s + alpha * (1.0 - s)
+        # Drake's alpha is its last screened sample.
+        return s + alpha * (1.0 - s), delta
 
     def _walk(self, q1: np.ndarray, q2: np.ndarray) -> float:
         """The certified fraction of q1 -> q2 walked on the screen, q1 screened.
@@ -498,94 +501,3 @@ class PandaCollisionChecker:
                 closest[key] = min(closest.get(key, np.inf), distance)
         pairs = [(robot, other, d) for (robot, other), d in closest.items()]
         return sorted(pairs, key=lambda p: p[2])
-
-
-def CalcRobotGeometryBounds(
-    *, plant: MultibodyPlant, inspector, panda: PandaModel
-) -> RobotGeometryBounds:
-    """Bounds the robot's collision geometry for the edge step (module docstring).
-
-    R_i sums, along the chain from arm joint i to each outboard body, the offsets
-    of the joint frames from the body origins (plus the travel of prismatic joints),
-    then adds the farthest extent of that body's collision geometry from its origin.
-    """
-    # For every body, the joints that have it as parent.
-    children: dict[int, list] = {}
-    for j in range(plant.num_joints()):
-        joint = plant.get_joint(JointIndex(j))
-        children.setdefault(int(joint.parent_body().index()), []).append(joint)
-    radii = []
-    extents: dict[int, float] = {}
-    for b in plant.GetBodyIndices(panda.instance):
-        body = plant.get_body(b)
-        extent = 0.0
-        for g in plant.GetCollisionGeometriesForBody(body):
-            p_BG = inspector.GetPoseInFrame(g).translation()
-            bounding, thinnest = _shape_sizes(inspector.GetShape(g))
-            extent = max(extent, float(np.linalg.norm(p_BG)) + bounding)
-            radii.append(thinnest)
-        extents[int(b)] = extent
-    if not radii:
-        raise ValueError("the Panda model has no collision geometry")
-    reach = []
-    for name in ARM_JOINTS:
-        joint = plant.GetJointByName(name, panda.instance)
-        child = joint.child_body()
-        p_CJ = float(
-            np.linalg.norm(
-                joint.frame_on_child().GetFixedPoseInBodyFrame().translation()
-            )
-        )
-        # Depth-first over the outboard bodies: distance bound from the joint origin.
-        stack, best = [(child, p_CJ)], 0.0
-        while stack:
-            body, d = stack.pop()
-            best = max(best, d + extents.get(int(body.index()), 0.0))
-            for j in children.get(int(body.index()), []):
-                hop = np.linalg.norm(
-                    j.frame_on_parent().GetFixedPoseInBodyFrame().translation()
-                ) + np.linalg.norm(
-                    j.frame_on_child().GetFixedPoseInBodyFrame().translation()
-                )
-                hop += _joint_travel(j)
-                stack.append((j.child_body(), d + float(hop)))
-        reach.append(best)
-    return RobotGeometryBounds(joint_reach=np.array(reach), min_radius=min(radii))
-
-
-def _joint_travel(joint) -> float:
-    """Largest offset between a joint's two frames' origins, m."""
-    kind = joint.type_name()
-    if kind in ("revolute", "continuous"):
-        return 0.0
-    if kind == "prismatic":
-        return float(
-            max(
-                abs(joint.position_lower_limits()[0]),
-                abs(joint.position_upper_limits()[0]),
-            )
-        )
-    if kind == "weld":
-        return float(np.linalg.norm(joint.X_FM().translation()))
-    raise ValueError(f"joint {joint.name()!r}: type {kind!r} is not supported")
-
-
-def _shape_sizes(shape) -> tuple[float, float]:
-    """(bounding radius about the geometry origin, half the thinnest extent), m."""
-    if isinstance(shape, Sphere):
-        return shape.radius(), shape.radius()
-    if isinstance(shape, Capsule):
-        return shape.length() / 2 + shape.radius(), shape.radius()
-    if isinstance(shape, Cylinder):
-        r, h = shape.radius(), shape.length() / 2
-        return float(np.hypot(r, h)), min(r, h)
-    if isinstance(shape, Box):
-        half = np.array([shape.width(), shape.depth(), shape.height()]) / 2
-        return float(np.linalg.norm(half)), float(half.min())
-    if isinstance(shape, Ellipsoid):
-        axes = [shape.a(), shape.b(), shape.c()]
-        return max(axes), min(axes)
-    raise ValueError(
-        f"robot collision shape {type(shape).__name__} is not supported for the edge "
-        "step bound; use spheres, capsules, cylinders, boxes or ellipsoids"
-    )

@@ -263,3 +263,44 @@ def _bisection_order(n: int) -> np.ndarray:
     for b in range(bits):
         reversed_bits |= ((scaled >> b) & 1) << (bits - 1 - b)
     return np.concatenate([[0, n - 1], k[np.argsort(reversed_bits, kind="stable")]])
+
+
+def advance(
+    dq: np.ndarray,
+    joint_reach: np.ndarray,
+    reach_1: np.ndarray | None,
+    s: float,
+    margin: float,
+) -> float:
+    """How far (in s) the edge q1 + s dq may advance from s on q(s)'s margin alone.
+
+    Conservative advancement: every configuration within robot-point travel
+    ``margin`` of q(s) keeps the clearance. With the configuration-independent
+    bound the step is ``margin / sum_i R_i |dq_i|``. With ``reach_1`` (r at q1,
+    local_reach.py) each point's distance from axis i is at most
+    ``f_i(t) = min(R_i, r1_i + c_i t)`` (StraightMotion's envelope without the far
+    end), so the speed bound v(t) = sum_i |dq_i| f_i(t) is concave and
+    nondecreasing, and the travel from s to s + h is at most
+    ``h v(s) + h^2 v'(s+) / 2``; the step solves that for ``margin``. The larger
+    of the two (both sound) is returned.
+
+    Returns:
+        h >= 0: q(s'') keeps the clearance for every s'' in [s, s + h].
+    """
+    a = np.abs(np.asarray(dq, dtype=float))
+    length = float(a @ joint_reach)
+    if length == 0.0:
+        return np.inf
+    h = margin / length
+    if reach_1 is None:
+        return h
+    r1 = np.minimum(np.asarray(reach_1, dtype=float), joint_reach)
+    weighted = a * joint_reach
+    c = np.cumsum(weighted[::-1])[::-1] - weighted
+    f = r1 + c * s
+    growing = f < joint_reach
+    v = float(a @ np.minimum(f, joint_reach))
+    slope = float(a[growing] @ c[growing])
+    # The positive root of slope h^2 / 2 + v h - margin = 0, written stably.
+    root = 2 * margin / (v + np.sqrt(v * v + 2 * slope * margin)) if v > 0 else h
+    return max(h, float(root))

@@ -44,8 +44,10 @@ class PlannerConfig:
     retreat_distance: float = 0.25
     # Along the retreat, robot pairs whose margin is below this also ask to rise to
     # it (Drake's distance Jacobians in the least-squares step), so the hand
-    # slides off a side wall it would graze instead of stopping, m (0: off).
-    retreat_keep_clear: float = 0.02
+    # slides off a side wall it would graze instead of stopping, m (0: off). Off by
+    # default: at 0.02 it gave the same chains on the quick hard set's deep-shelf
+    # and under-table goals and the same solved queries (docs/planning.md).
+    retreat_keep_clear: float = 0.0
     # Random corner cuts after the greedy pass (0 turns the random pass off).
     shortcut_iterations: int = 0
     # "none": straight segments with a stop at each waypoint; "spline": a cubic

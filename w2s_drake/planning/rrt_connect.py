@@ -4,10 +4,13 @@ Written here because pydrake has no sampling-based planner; every collision quer
 goes to Drake's SceneGraphCollisionChecker through PandaCollisionChecker. Two trees,
 rooted at start and goal, take turns: one extends towards a random sample by at most
 ``max_step``, the other then connects greedily to the new node. Both moves ask the
-checker for the certified free fraction of their edge (``measure_edge``: Drake's
+checker for the certified free fraction of their edge (``extend_edge``: Drake's
 ``MeasureEdgeCollisionFree`` in C++ behind the screen, conservative advancement on
 distances from a node inside it): the node lands at the furthest certified point, so
 an extension or connection costs one or a few Python round trips, not one per step.
+Each node keeps the lower bound of its margin that its move reported (the screen's
+delta, or the advancement's exact margin), so a move starting from it does not
+check it again.
 """
 
 from __future__ import annotations
@@ -31,17 +34,26 @@ class _Tree:
         capacity = max(capacity, 2 * len(chain))
         self.q = np.empty((capacity, chain.shape[1]))
         self.parent = np.empty(capacity, dtype=np.int64)
+        # A lower bound of each node's margin (m), NaN where not known: a node is
+        # then not checked again when a move starts from it.
+        self.margin = np.full(capacity, np.nan)
         self.n = len(chain)
         self.q[: self.n] = chain
         self.parent[: self.n] = np.arange(-1, self.n - 1)
 
-    def add(self, q: np.ndarray, parent: int) -> int:
+    def add(self, q: np.ndarray, parent: int, margin: float = np.nan) -> int:
         if self.n == len(self.q):  # Grow geometrically.
             self.q = np.concatenate([self.q, np.empty_like(self.q)])
             self.parent = np.concatenate([self.parent, np.empty_like(self.parent)])
+            self.margin = np.concatenate([self.margin, np.full(self.n, np.nan)])
         self.q[self.n], self.parent[self.n] = q, parent
+        self.margin[self.n] = margin
         self.n += 1
         return self.n - 1
+
+    def known_margin(self, i: int) -> float | None:
+        m = float(self.margin[i])
+        return None if np.isnan(m) else m
 
     def nearest(self, q: np.ndarray) -> int:
         d = self.q[: self.n] - q
@@ -123,14 +135,18 @@ def rrt_connect(
         if length > max_step:
             step *= max_step / length
             length = max_step
-        alpha = checker.measure_edge(q_near, q_near + step)
+        alpha, m_new = checker.extend_edge(
+            q_near, q_near + step, tree_a.known_margin(i_near)
+        )
         if alpha * length >= min_progress:
             q_new = q_near + alpha * step
-            i_new = tree_a.add(q_new, i_near)
+            i_new = tree_a.add(q_new, i_near, m_new)
             # Connect tree b greedily to the new node (no step limit).
             j_near = tree_b.nearest(q_new)
             q_from = tree_b.q[j_near]
-            beta = checker.measure_edge(q_from, q_new)
+            beta, m_reached = checker.extend_edge(
+                q_from, q_new, tree_b.known_margin(j_near)
+            )
             if beta >= 1.0:
                 path_a = tree_a.path_to_root(i_new)[::-1]
                 path_b = tree_b.path_to_root(j_near)
@@ -139,7 +155,7 @@ def rrt_connect(
                     path = path[::-1]
                 return RrtResult(path, "solved", iteration, tree_a.n + tree_b.n)
             if beta * np.linalg.norm(q_new - q_from) >= min_progress:
-                tree_b.add(q_from + beta * (q_new - q_from), j_near)
+                tree_b.add(q_from + beta * (q_new - q_from), j_near, m_reached)
         tree_a, tree_b = tree_b, tree_a
         a_is_start = not a_is_start
     return RrtResult(None, "iterations", max_iterations, tree_a.n + tree_b.n)
