@@ -13,6 +13,7 @@ from w2s_drake.affordance.network import AffordanceNetwork
 from w2s_drake.optimisation.start_configuration import (
     SolveStartConfiguration,
     StartOptimiserConfig,
+    best_starts,
 )
 from w2s_drake.scenes import spec as sp
 from w2s_drake.skills.scene_observation import observe_scene
@@ -126,3 +127,44 @@ def test_a_copy_that_ends_infeasible_keeps_its_feasible_initial_start(model):
     for c, q0_logit in zip(result.starts, q0_logits, strict=True):
         assert c["logit"] >= q0_logit - 1e-5
     assert result.logit >= max(q0_logits) - 1e-5
+
+
+def test_best_starts_are_the_highest_scoring_candidates_best_first(model):
+    rng = np.random.default_rng(4)
+    target = (rng.normal(size=(64, 3)) * 0.02 + [0.55, 0, 0.06]).astype(np.float32)
+    encoding = model.encode(target, np.zeros((0, 3), np.float32))
+    candidates = rng.uniform(-1, 1, size=(9, 7))
+    logits = model.logits(encoding, candidates)
+    best = best_starts(model, encoding, candidates, 3)
+    np.testing.assert_allclose(
+        model.logits(encoding, np.stack(best)), np.sort(logits)[::-1][:3], atol=1e-6
+    )
+    assert len(best_starts(model, encoding, candidates[:2], 3)) == 2
+    with pytest.raises(ValueError, match="candidates"):
+        best_starts(model, encoding, candidates[:, :6], 3)
+    with pytest.raises(ValueError, match="n: must be >= 1"):
+        best_starts(model, encoding, candidates, 0)
+
+
+def test_a_solve_from_the_best_of_more_draws_is_clear_and_sees_the_target(model):
+    s = scene()
+    sampler = StartSampler(scene=s, domain=DOMAIN)
+    observation = observe_scene(sampler.view, seed=0)
+    encoding = model.encode(observation.target_W, observation.obstacles_W)
+    draws, _ = sampler.sample(np.random.default_rng(5), 8)
+    candidates = np.stack([x.q for x in draws])
+    config = StartOptimiserConfig(max_iterations=10)
+    result = SolveStartConfiguration(
+        view=sampler.view,
+        model=model,
+        encoding=encoding,
+        initial=best_starts(model, encoding, candidates, 3),
+        config=config,
+    )
+    assert result.success, result.reason
+    assert robot_env_distance(s, result.q) >= config.margin_m - 2e-3
+    _, angle = sampler.view.view_of_target(result.q)
+    assert angle <= config.gaze_cone_rad + 1e-3
+    assert sampler.view.target_pixels(result.q) > 0
+    # Never below the best of all the draws (it is one of the initial starts).
+    assert result.logit >= model.logits(encoding, candidates).max() - 1e-5

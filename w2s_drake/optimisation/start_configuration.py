@@ -60,12 +60,21 @@ class StartOptimiserConfig:
     max_iterations: int = 15
     # Feasibility tolerance of the constraints at the solution.
     tolerance: float = 1e-3
+    # SNOPT's "Major step limit": a line search starts at most this far, relative to
+    # max(1, |q|), rad (SNOPT's default 2.0: a first step of radians in joint space,
+    # often into collision, then iterations spent regaining feasibility).
+    major_step_limit: float = 2.0
 
     def __post_init__(self):
         if not self.margin_m >= 0 or not 0 < self.gaze_cone_rad < np.pi / 2:
             raise ValueError("StartOptimiserConfig: margin_m >= 0, gaze in (0, pi/2)")
         if self.max_iterations < 1:
             raise ValueError("StartOptimiserConfig.max_iterations: must be >= 1")
+        if not self.major_step_limit > 0:
+            raise ValueError(
+                "StartOptimiserConfig.major_step_limit: must be > 0, got "
+                f"{self.major_step_limit}"
+            )
 
 
 @dc.dataclass
@@ -186,6 +195,9 @@ class StartProblem:
         options.SetOption(
             snopt.solver_id(), "Major iterations limit", self.config.max_iterations
         )
+        options.SetOption(
+            snopt.solver_id(), "Major step limit", self.config.major_step_limit
+        )
         options.SetOption(ipopt.solver_id(), "max_iter", self.config.max_iterations)
         solver_name = "snopt"
         result = snopt.Solve(self.prog, guess, options)
@@ -193,7 +205,8 @@ class StartProblem:
         # One batched call for the initial starts' logits (this is the cost's path).
         q0_logits = self.model.logits(self.encoding, np.stack(initial))
         starts = [
-            self._better_of(s, l0) for s, l0 in zip(starts, q0_logits, strict=True)
+            self._better_of(s, float(l0))
+            for s, l0 in zip(starts, q0_logits, strict=True)
         ]
         if not any(s["feasible"] for s in starts):
             # SNOPT ended without a usable start: IPOPT from the same guess.
@@ -211,19 +224,23 @@ class StartProblem:
         starts."""
         if copy["feasible"] and copy["logit"] >= q0_logit:
             return copy
-        initial = {**self._judge(copy["q0"], copy["q0"]), "kept": "q0"}
+        initial = {**self._judge(copy["q0"], copy["q0"], q0_logit), "kept": "q0"}
         return initial if initial["feasible"] else copy
 
     def _copies(self, initial, result) -> list[dict]:
+        solutions = [result.GetSolution(full)[arm] for full, arm in self.q_vars]
+        # The copies' logits in one batched call (each call costs ~8 ms, mostly
+        # per-operation overhead, whatever the batch).
+        logits = self.model.logits(self.encoding, np.stack(solutions))
         return [
-            {**self._judge(q0, result.GetSolution(full)[arm]), "kept": "solution"}
-            for (full, arm), q0 in zip(self.q_vars, initial, strict=True)
+            {**self._judge(q0, q, float(logit)), "kept": "solution"}
+            for q0, q, logit in zip(initial, solutions, logits, strict=True)
         ]
 
-    def _judge(self, q0, q) -> dict:
-        """A copy's solution: its score and whether it satisfies the constraints
-        (checked again here, with the camera's rendered view of the target)."""
-        logit = float(self.model.logits(self.encoding, q[None])[0])
+    def _judge(self, q0, q, logit: float) -> dict:
+        """A copy's solution q with logit ``logit``: its score and whether it
+        satisfies the constraints (checked again here, with the camera's rendered
+        view of the target)."""
         in_limits = bool(
             np.all(q >= panda.Q_LOWER + self.config.limit_margin_rad - 1e-6)
             and np.all(q <= panda.Q_UPPER - self.config.limit_margin_rad + 1e-6)
@@ -275,6 +292,21 @@ class StartProblem:
             logit=best["logit"],
             **common,
         )
+
+
+def best_starts(
+    model: AffordanceModel, encoding: SceneEncoding, candidates: np.ndarray, n: int
+) -> list[np.ndarray]:
+    """The ``n`` candidates (K, 7) with the highest logits for the scene, best first,
+    scored in one batched call (no gradient): initial guesses nearer a good optimum
+    than the sampler's first draws."""
+    candidates = np.asarray(candidates, float)
+    if candidates.ndim != 2 or candidates.shape[1] != 7 or len(candidates) < 1:
+        raise ValueError(f"candidates: need (K >= 1, 7), got {candidates.shape}")
+    if n < 1:
+        raise ValueError(f"n: must be >= 1, got {n}")
+    order = np.argsort(-model.logits(encoding, candidates), kind="stable")
+    return [candidates[i] for i in order[:n]]
 
 
 def SolveStartConfiguration(
