@@ -143,6 +143,12 @@ def test_w2s_run_refuses_bad_input_in_one_line(tmp_path, capsys):
         assert len(err.splitlines()) == 1 and message in err, err
 
 
+def test_start_draws_below_the_starts_is_refused():
+    with pytest.raises(ValueError, match="start_draws: must be >= starts"):
+        PipelineConfig(starts=3, start_draws=2)
+    assert PipelineConfig(start_draws=12).start_draws == 12
+
+
 def test_perceived_boxes_inside_the_arm_at_its_initial_configuration_are_dropped():
     from w2s_drake.pipeline.pipeline_episode import _clear_of_robot
     from w2s_drake.planning.planner import MakePandaCollisionChecker

@@ -11,7 +11,10 @@ import numpy as np
 
 from w2s_drake.affordance.scorer import AffordanceScorer
 from w2s_drake.baselines.cvae_chooser import choose_cvae_starts
-from w2s_drake.optimisation.start_configuration import SolveStartConfiguration
+from w2s_drake.optimisation.start_configuration import (
+    SolveStartConfiguration,
+    best_starts,
+)
 from w2s_drake.pipeline.episode_diagram import (
     _affordance,
     _cvae,
@@ -41,13 +44,16 @@ from w2s_drake.skills.start_sampler import NoStartError, StartDomain, StartSampl
 def _candidates(config, view, sampler_starts, observation, model, result):
     """The starts to try, best first: (q, logit) pairs."""
     if config.chooser == "naive":
-        return [(s.q, float("nan")) for s in sampler_starts]
+        return [(s.q, float("nan")) for s in sampler_starts[: config.starts]]
     encoding = model.encode(observation.target_W, observation.obstacles_W)
+    initial = [s.q for s in sampler_starts]
+    if len(initial) > config.starts:  # more draws: the best ``starts`` by score
+        initial = best_starts(model, encoding, np.stack(initial), config.starts)
     solved = SolveStartConfiguration(
         view=view,
         model=model,
         encoding=encoding,
-        initial=[s.q for s in sampler_starts],
+        initial=initial,
         config=config.optimiser,
     )
     result.optimiser = solved.to_json()
@@ -210,7 +216,10 @@ def run_pipeline_episode(
                 candidates = [(q, float("nan")) for q, _ in choice.starts]
                 nelbos = [nelbo for _, nelbo in choice.starts]
             else:
-                starts, report = sampler.sample(rng, config.starts)
+                draws = (
+                    config.starts if config.chooser == "naive" else config.start_draws
+                )
+                starts, report = sampler.sample(rng, draws)
                 result.sampling = report.summary()
         except NoStartError as e:
             raise _StageError("choose", str(e)) from None
