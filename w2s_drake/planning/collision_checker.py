@@ -40,16 +40,28 @@ it proves what the check needs, Drake is not asked.
 
 from __future__ import annotations
 
+import copy
 import dataclasses as dc
 
 import numpy as np
 from pydrake.common import Parallelism
-from pydrake.geometry import Box, Capsule, Cylinder, Ellipsoid, Sphere
+from pydrake.geometry import (
+    Box,
+    Capsule,
+    CollisionFilterDeclaration,
+    Convex,
+    Cylinder,
+    Ellipsoid,
+    GeometrySet,
+    Mesh,
+    Sphere,
+)
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable, JointIndex
 from pydrake.planning import (
     RobotDiagram,
+    RobotDiagramBuilder,
     SceneGraphCollisionChecker,
 )
 
@@ -67,9 +79,11 @@ from w2s_drake.robot.panda import (
     FINGER_JOINTS,
     Q_LOWER,
     Q_UPPER,
+    AddPanda,
     PandaModel,
     arm_joint_indices,
 )
+from w2s_drake.scenes.scene_models import AddScene
 from w2s_drake.scenes.spec import SceneSpec
 from w2s_drake.station.station import MakeRobotDiagram
 
@@ -94,15 +108,59 @@ class RobotGeometryBounds:
         return float(np.linalg.norm(self.joint_reach))
 
 
-def MakePlanningDiagram(*, scene: SceneSpec | None) -> tuple[RobotDiagram, PandaModel]:
+@dc.dataclass(frozen=True)
+class HandAttachment:
+    """An object of the scene that the closed hand carries (a place episode's held
+    object): its name in the scene, its pose in the TCP frame E (the grasp), and the
+    fingers' opening on it, m."""
+
+    name: str
+    X_EO: RigidTransform
+    width: float
+
+
+def MakePlanningDiagram(
+    *, scene: SceneSpec | None, attached: HandAttachment | None = None
+) -> tuple[RobotDiagram, PandaModel]:
     """A finalised RobotDiagram of the Panda and the scene, every object welded.
 
     The planner treats the scene as static, so free objects are welded to the world
     at their poses X_WO: configurations are then the Panda's 9 positions only, and
     Drake's checker never interpolates free-body quaternions (its construction-time
     self test of the interpolation compares them exactly and fails on some poses).
+    With ``attached``, that object is welded to the TCP frame at X_EO instead, so it
+    moves with the hand (PandaCollisionChecker then counts it as robot geometry).
     """
-    return MakeRobotDiagram(scene=scene, time_step=0.0, static_objects=True)
+    if attached is None:
+        return MakeRobotDiagram(scene=scene, time_step=0.0, static_objects=True)
+    if scene is None or attached.name not in {o.name for o in scene.all_objects()}:
+        raise ValueError(f"attached object {attached.name!r} is not in the scene")
+    scene = copy.deepcopy(scene)
+    for obj in scene.all_objects():
+        obj.fixed = obj.name != attached.name
+    builder = RobotDiagramBuilder(time_step=0.0)
+    plant = builder.plant()
+    model = AddPanda(plant=plant)
+    bodies = AddScene(scene=scene, plant=plant)
+    held = plant.get_body(bodies.bodies[attached.name])
+    tcp = plant.GetFrameByName(model.tcp_frame, model.instance)
+    plant.WeldFrames(tcp, held.body_frame(), attached.X_EO)
+    plant.Finalize()
+    # The hand and the fingers hold the object: those contacts are the grasp (for
+    # every query on this diagram: the checker, MinimumDistance constraints).
+    hand = [
+        plant.GetBodyByName(name, model.instance)
+        for name in ("panda_hand", "panda_leftfinger", "panda_rightfinger")
+    ]
+    builder.scene_graph().collision_filter_manager().Apply(
+        CollisionFilterDeclaration().ExcludeBetween(
+            GeometrySet(plant.GetCollisionGeometriesForBody(held)),
+            GeometrySet(
+                [g for b in hand for g in plant.GetCollisionGeometriesForBody(b)]
+            ),
+        )
+    )
+    return builder.Build(), model
 
 
 class PandaCollisionChecker:
@@ -115,13 +173,26 @@ class PandaCollisionChecker:
     """
 
     def __init__(
-        self, *, diagram: RobotDiagram, panda: PandaModel, config: PlannerConfig
+        self,
+        *,
+        diagram: RobotDiagram,
+        panda: PandaModel,
+        config: PlannerConfig,
+        attached: str | None = None,
     ):
+        """``attached``: the name of a body welded to the hand (MakePlanningDiagram's
+        attached object): robot geometry here, its contact with the hand and the
+        fingers that hold it filtered."""
         plant = diagram.plant()
         inspector = diagram.scene_graph().model_inspector()
         self.config = config
+        robot_instances = [panda.instance]
+        held = None
+        if attached is not None:
+            held = plant.GetBodyByName(attached)
+            robot_instances.append(held.model_instance())
         self.bounds = CalcRobotGeometryBounds(
-            plant=plant, inspector=inspector, panda=panda
+            plant=plant, inspector=inspector, panda=panda, extra=robot_instances[1:]
         )
         # The screen's margin delta, the largest robot-point travel between the
         # samples of an edge (m), and the worst-case joint step (rad).
@@ -147,12 +218,18 @@ class PandaCollisionChecker:
         # the screen (margin >= delta), its distances are reported padded.
         self.checker = SceneGraphCollisionChecker(
             model=diagram,
-            robot_model_instances=[panda.instance],
+            robot_model_instances=robot_instances,
             edge_step_size=self.edge_step,
             env_collision_padding=config.clearance + config.screen_margin,
             self_collision_padding=config.self_clearance + config.screen_margin,
             implicit_context_parallelism=Parallelism(config.num_threads),
         )
+        if held is not None:
+            # The hand and its fingers hold the object: those contacts are the grasp.
+            for name in ("panda_hand", "panda_leftfinger", "panda_rightfinger"):
+                self.checker.SetCollisionFilteredBetween(
+                    held, plant.GetBodyByName(name, panda.instance), True
+                )
         self._parallelism = Parallelism(config.num_threads)
         self._plant = self.checker.plant()
         self._tcp = self._plant.GetFrameByName(panda.tcp_frame, panda.instance)
@@ -501,13 +578,15 @@ class PandaCollisionChecker:
 
 
 def CalcRobotGeometryBounds(
-    *, plant: MultibodyPlant, inspector, panda: PandaModel
+    *, plant: MultibodyPlant, inspector, panda: PandaModel, extra=()
 ) -> RobotGeometryBounds:
     """Bounds the robot's collision geometry for the edge step (module docstring).
 
     R_i sums, along the chain from arm joint i to each outboard body, the offsets
     of the joint frames from the body origins (plus the travel of prismatic joints),
     then adds the farthest extent of that body's collision geometry from its origin.
+    ``extra``: model instances whose bodies are robot geometry too (a held object
+    welded to the hand).
     """
     # For every body, the joints that have it as parent.
     children: dict[int, list] = {}
@@ -516,7 +595,12 @@ def CalcRobotGeometryBounds(
         children.setdefault(int(joint.parent_body().index()), []).append(joint)
     radii = []
     extents: dict[int, float] = {}
-    for b in plant.GetBodyIndices(panda.instance):
+    robot_bodies = [
+        b
+        for instance in (panda.instance, *extra)
+        for b in plant.GetBodyIndices(instance)
+    ]
+    for b in robot_bodies:
         body = plant.get_body(b)
         extent = 0.0
         for g in plant.GetCollisionGeometriesForBody(body):
@@ -585,6 +669,12 @@ def _shape_sizes(shape) -> tuple[float, float]:
     if isinstance(shape, Ellipsoid):
         axes = [shape.a(), shape.b(), shape.c()]
         return max(axes), min(axes)
+    if isinstance(shape, (Convex, Mesh)):
+        # A held object's convex pieces: Drake collides each as its hull.
+        hull = shape.GetConvexHull()
+        vertices = np.array([hull.vertex(i) for i in range(hull.num_vertices())])
+        extent = vertices.max(axis=0) - vertices.min(axis=0)
+        return float(np.linalg.norm(vertices, axis=1).max()), float(extent.min()) / 2
     raise ValueError(
         f"robot collision shape {type(shape).__name__} is not supported for the edge "
         "step bound; use spheres, capsules, cylinders, boxes or ellipsoids"

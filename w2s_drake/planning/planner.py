@@ -15,6 +15,7 @@ import numpy as np
 from pydrake.trajectories import Trajectory
 
 from w2s_drake.planning.collision_checker import (
+    HandAttachment,
     MakePlanningDiagram,
     PandaCollisionChecker,
 )
@@ -105,11 +106,26 @@ class PlanResult:
 
 
 def MakePandaCollisionChecker(
-    *, scene: SceneSpec | None, config: PlannerConfig
+    *,
+    scene: SceneSpec | None,
+    config: PlannerConfig,
+    attached: HandAttachment | None = None,
 ) -> PandaCollisionChecker:
-    """The collision checker of the Panda in ``scene`` (None: the robot alone)."""
-    diagram, panda = MakePlanningDiagram(scene=scene)
-    return PandaCollisionChecker(diagram=diagram, panda=panda, config=config)
+    """The collision checker of the Panda in ``scene`` (None: the robot alone).
+
+    ``attached``: an object of the scene the closed hand carries (a place
+    episode's held object): welded to the TCP at its grasp, it is checked against
+    the scene and the arm as robot geometry, and the fingers are held at its width.
+    """
+    diagram, panda = MakePlanningDiagram(scene=scene, attached=attached)
+    if attached is None:
+        return PandaCollisionChecker(diagram=diagram, panda=panda, config=config)
+    return PandaCollisionChecker(
+        diagram=diagram,
+        panda=panda,
+        config=dc.replace(config, finger_width=attached.width),
+        attached=attached.name,
+    )
 
 
 def as_configuration(q, name: str = "q") -> np.ndarray:

@@ -390,7 +390,7 @@ def carrier_index(plant, body, carriers: dict[int, int]) -> int:
     while int(walk.index()) not in carriers:
         joints = [
             plant.get_joint(j)
-            for j in plant.GetJointIndices(body.model_instance())
+            for j in plant.GetJointIndices(walk.model_instance())
             if plant.get_joint(j).child_body().index() == walk.index()
         ]
         if not joints:
