@@ -127,7 +127,12 @@ def check_skill(config: RolloutRunConfig) -> RolloutRunConfig:
     if not skill.is_dir():
         raise FileNotFoundError(f"--skill {config.skill}: no such checkpoint directory")
     check_policy(skill, task=config.task)
-    StartDomain.load(skill)
+    domain = StartDomain.load(skill)
+    if domain.task != config.task:
+        raise ValueError(
+            f"--skill {config.skill}: its start_domain.json is for {domain.task}, "
+            f"not {config.task}"
+        )
     offset = config.gripper_logit_offset
     if offset is None:
         offset = gripper_logit_offset(skill)

@@ -9,6 +9,16 @@ the task without collision, as the seed's §3 does), observes it once
 scene's diagram once and resets its context per start (SkillEpisodeRunner). Every
 rollout replays from its record: the scene seed regenerates the scene, the start is
 stored as q, and the rollout's seed seeds its sensor noise.
+
+Place: the scene is kept where place_oracle_completes' check (place_scene_check)
+puts its held object into the container; the held object is then in the hand, at
+the grasp that check validated and ran (OracleStart.held: X_EO, the fingers' width),
+from the observation on: the observation and the starts are drawn with it in the
+hand (it is robot geometry in their collision checks, it occludes the wrist camera,
+and its points are in no cloud: the container is the observation's target, the
+held object is neither target nor obstacle), and each rollout starts with it at
+X_WE(q) @ X_EO. The record keeps X_EO, the width, its points and the container's
+geometry (``SceneRollouts.held``), so a place rollout replays from its record too.
 """
 
 import dataclasses as dc
@@ -17,10 +27,14 @@ import time
 from pathlib import Path
 
 import numpy as np
+from pydrake.math import RigidTransform
 
 from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
 from w2s_drake.datasets.rollout_dataset import SceneRollouts
 from w2s_drake.oracles.grasp_episode import grasp_oracle_completes
+from w2s_drake.oracles.oracle_start import HeldInHand
+from w2s_drake.oracles.place_scene_check import generate_place_scene
+from w2s_drake.planning.collision_checker import HandAttachment
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.generator import GenerationError, GeneratorConfig, generate_scene
 from w2s_drake.scenes.scene_file import scene_from_yaml
@@ -38,6 +52,7 @@ from w2s_drake.skills.start_sampler import (
     StartSampler,
     StartSamplerConfig,
 )
+from w2s_drake.station.outcome import ContainerGeometry
 
 # The camera-away negatives' failure reason (they are never simulated).
 LOOKING_AWAY = "camera looking away (not simulated)"
@@ -94,23 +109,88 @@ def _skill(checkpoint: str, offset: float | None) -> BCSkillPolicy:
     return BCSkillPolicy(Path(checkpoint), num_threads=1, gripper_logit_offset=offset)
 
 
-def _oracle(task: str):
-    if task == "grasp":
-        return grasp_oracle_completes
-    raise NotImplementedError(
-        "place rollouts need the place oracle's scene check and the held object's "
-        "in-hand pose (issue 21); only grasp rollouts are recorded so far"
-    )
-
-
 def validated_scene(spec: RolloutSceneSpec) -> sp.SceneSpec:
-    """The rollout scene: generated and kept only where the oracle completes it."""
+    """The grasp rollout scene: generated and kept only where the oracle completes
+    it."""
+    if spec.task != "grasp":
+        raise ValueError("validated_scene is for grasp; place: validated_place_scene")
     return generate_scene(
         env_type=spec.env_type,
         seed=spec.seed,
         task=spec.task,
         config=GeneratorConfig(split=spec.split),
-        oracle=_oracle(spec.task),
+        oracle=grasp_oracle_completes,
+    )
+
+
+def validated_place_scene(spec: RolloutSceneSpec) -> tuple[sp.SceneSpec, HeldInHand]:
+    """The place rollout scene, kept only where the place oracle puts its held
+    object into the container (place_oracle_completes' check), and the held object
+    in the hand as that completed run held it (generate_place_scene)."""
+    return generate_place_scene(
+        env_type=spec.env_type, seed=spec.seed, config=GeneratorConfig(split=spec.split)
+    )
+
+
+def held_record(held: HeldInHand) -> dict:
+    """What a scene record keeps of the held object (JSON-able; its points apart)."""
+    return {
+        "X_EO": held.X_EO.GetAsMatrix4().tolist(),
+        "width": float(held.width),
+        # Lists, not tuples: the record is the same after a JSON round trip.
+        "geometry": {
+            k: list(v) if isinstance(v, tuple) else v
+            for k, v in dc.asdict(held.geometry).items()
+        },
+    }
+
+
+def held_from_record(record: SceneRollouts) -> HeldInHand:
+    """The held object of a place scene record (held_record's inverse)."""
+    if not record.held:
+        raise ValueError(
+            f"scene {record.index}: a place record without its held object"
+        )
+    geometry = record.held["geometry"]
+    return HeldInHand(
+        width=float(record.held["width"]),
+        points_O=np.asarray(record.held_points_O, float),
+        geometry=ContainerGeometry(
+            inner_half_xy=tuple(geometry["inner_half_xy"]),
+            rim_z=float(geometry["rim_z"]),
+            floor_z=float(geometry["floor_z"]),
+            centre_xy=tuple(geometry["centre_xy"]),
+        ),
+        X_EO=RigidTransform(np.asarray(record.held["X_EO"], float)),
+    )
+
+
+def attachment(scene: sp.SceneSpec, held: HeldInHand | None) -> HandAttachment | None:
+    """The held object as the planner and the start checks carry it (None: grasp)."""
+    if held is None:
+        return None
+    return HandAttachment(
+        name=scene.require_target("the held object").name,
+        X_EO=held.X_EO,
+        width=float(held.width),
+    )
+
+
+def episode_runner(
+    scene: sp.SceneSpec,
+    policy,
+    task: str,
+    held: HeldInHand | None,
+    q_build: np.ndarray,
+    **kw,
+) -> SkillEpisodeRunner:
+    """The scene's SkillEpisodeRunner. Place: the held object in the hand at each
+    run's start, built with the arm at ``q_build`` holding it
+    (HeldInHand.runner_arguments)."""
+    if task == "grasp":
+        return SkillEpisodeRunner(scene=scene, policy=policy, task=task, **kw)
+    return SkillEpisodeRunner(
+        policy=policy, **{**held.runner_arguments(scene, q_build), **kw}
     )
 
 
@@ -130,12 +210,22 @@ def run_rollout_scene(spec: RolloutSceneSpec) -> SceneRollouts:
     if policy.task != spec.task:
         raise ValueError(f"{spec.skill} is a {policy.task} skill, not {spec.task}")
     domain = StartDomain.load(Path(spec.skill))
-    scene = validated_scene(spec)
+    if domain.task != spec.task:
+        raise ValueError(
+            f"{spec.skill}: its start domain is for {domain.task}, not {spec.task}"
+        )
+    held = None
+    if spec.task == "place":
+        scene, held = validated_place_scene(spec)
+    else:
+        scene = validated_scene(spec)
     timings["generate_s"] = time.perf_counter() - t
     timings["generate_cpu_s"] = time.process_time() - cpu
 
     t = time.perf_counter()
-    sampler = StartSampler(scene=scene, domain=domain, config=spec.sampler)
+    sampler = StartSampler(
+        scene=scene, domain=domain, config=spec.sampler, held=attachment(scene, held)
+    )
     observation = observe_scene(sampler.view, seed=spec.seed, config=spec.observation)
     timings["observe_s"] = time.perf_counter() - t
 
@@ -151,7 +241,7 @@ def run_rollout_scene(spec: RolloutSceneSpec) -> SceneRollouts:
     timings["sample_s"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    runner = SkillEpisodeRunner(scene=scene, policy=policy, task=spec.task)
+    runner = episode_runner(scene, policy, spec.task, held, starts[0].q)
     timings["build_s"] = time.perf_counter() - t
     t, cpu = time.perf_counter(), time.process_time()
     records: list[EpisodeRecord] = []
@@ -201,6 +291,8 @@ def run_rollout_scene(spec: RolloutSceneSpec) -> SceneRollouts:
         },
         timings=timings,
         settings=spec.settings(),
+        held={} if held is None else held_record(held),
+        held_points_O=np.zeros((0, 3)) if held is None else held.points_O,
     )
 
 
@@ -229,10 +321,13 @@ def replay_rollout(
         raise ValueError(f"rollout {k} is a camera-away negative: never simulated")
     settings = record.settings
     policy = _skill(settings["skill"], settings.get("gripper_logit_offset"))
-    runner = SkillEpisodeRunner(
-        scene=scene_from_yaml(record.scene_yaml),
-        policy=policy,
-        task=record.task,
+    held = held_from_record(record) if record.task == "place" else None
+    runner = episode_runner(
+        scene_from_yaml(record.scene_yaml),
+        policy,
+        record.task,
+        held,
+        record.q[k],
         video=bool(video_path),
     )
     episode = EpisodeSpec(

@@ -4,6 +4,12 @@ cluttered scenes, into a resumable affordance dataset.
     w2s rollouts --task grasp --skill models/skills/grasp_cpu --scenes 600 \
         --starts-per-scene 10 --env-types 1-6 --split train --out ~/w2s_data/ro \
         --backend ray --workers 2 --json
+    w2s rollouts --task place --skill models/skills/place_cpu --scenes 60 \
+        --env-types 1-6 --split train --out ~/w2s_data/ro_place --json
+
+Place scenes are kept where the place oracle's check carries the held object in;
+the held object is then in the hand at that check's grasp at every start
+(docs/affordance.md, "Place rollouts").
 
 Rerun the same command to resume. Exit status: 0 done, 1 done with scene errors
 (not recorded; a rerun tries them again), 2 bad input, 130 interrupted.

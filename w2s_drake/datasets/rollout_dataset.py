@@ -97,6 +97,12 @@ class SceneRollouts:
     sampling: dict = dc.field(default_factory=dict)
     timings: dict = dc.field(default_factory=dict)
     settings: dict = dc.field(default_factory=dict)
+    # Place: the held object in the hand at every start, as the scene's oracle
+    # check held it (oracles.oracle_start.HeldInHand): {"X_EO": 4x4 rows, "width":
+    # m, "geometry": the container's ContainerGeometry fields}; its points in its
+    # own frame O, (N, 3) m. Empty for grasp.
+    held: dict = dc.field(default_factory=dict)
+    held_points_O: np.ndarray = dc.field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
     def num_rollouts(self) -> int:
@@ -128,6 +134,7 @@ class SceneRollouts:
             "sampling": self.sampling,
             "timings": self.timings,
             "settings": self.settings,
+            "held": self.held,
         }
 
 
@@ -141,6 +148,7 @@ def write_scene(path: Path, record: SceneRollouts) -> None:
     arrays |= {
         n: np.asarray(getattr(record, n), d) for n, d in OBSERVATION_ARRAYS.items()
     }
+    arrays["held_points_O"] = np.asarray(record.held_points_O, np.float64)
     arrays["meta"] = np.array(json.dumps(record.meta(), sort_keys=True))
     with open(path, "wb") as f:
         np.savez_compressed(f, **arrays)
@@ -156,6 +164,9 @@ def read_scene(path: Path) -> SceneRollouts:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))
             arrays = {n: data[n] for n in (*ROLLOUT_ARRAYS, *OBSERVATION_ARRAYS)}
+            # Files written before place rollouts have no held object.
+            if "held_points_O" in data.files:
+                arrays["held_points_O"] = data["held_points_O"]
         record = SceneRollouts(**meta, **arrays)
         record.validate()
     except (

@@ -13,11 +13,13 @@ from pydrake.math import RigidTransform
 from w2s_drake.oracles.episode_setup import RolloutConfig, oracle_diff_ik
 from w2s_drake.oracles.place_episode import (
     held_at_configuration,
+    place_judge,
     place_oracle_waypoints,
 )
 from w2s_drake.oracles.waypoint_oracle import WaypointOracle
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.generator import OracleVerdict
+from w2s_drake.skills.skill_execution import ExecutionConfig
 
 
 @dc.dataclass
@@ -39,6 +41,25 @@ class HeldInHand:
         runs in, whatever start q is; the episode closes the fingers to ``width``.
         """
         return held_at_configuration(scene, q, self.X_EO)
+
+    def runner_arguments(self, scene: sp.SceneSpec, q_build: np.ndarray) -> dict:
+        """A SkillEpisodeRunner's place arguments for ``scene`` (the held object
+        waiting anywhere): the scene with the object in the hand at ``q_build``
+        (where the station is built and checked), the fingers closed to ``width``,
+        each run's start re-posing it in the hand (held_X_EO), judged as the place
+        oracle's episodes are (place_judge, the 0.3 s settle of
+        execute_place_episode)."""
+        q_build = np.asarray(q_build, float)
+        X_WK = scene.container.X_WO.GetDeterministicValue()
+        return {
+            "scene": self.scene_at(scene, q_build),
+            "task": "place",
+            "initial_width": self.width,
+            "judge": place_judge(X_WK, self.points_O, self.geometry),
+            "execution": ExecutionConfig(task="place", settle_s=0.3),
+            "q_build": q_build,
+            "held_X_EO": self.X_EO,
+        }
 
 
 @dc.dataclass

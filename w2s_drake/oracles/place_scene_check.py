@@ -90,7 +90,7 @@ from w2s_drake.oracles.scene_grasps import (
 )
 from w2s_drake.oracles.waypoint_oracle import WaypointOracle
 from w2s_drake.scenes import spec as sp
-from w2s_drake.scenes.generator import OracleVerdict
+from w2s_drake.scenes.generator import OracleVerdict, generate_scene
 from w2s_drake.scenes.mesh import mesh_hash
 from w2s_drake.scenes.scene_models import find_interpenetrations
 from w2s_drake.skills.start_pose import (
@@ -484,3 +484,33 @@ def place_oracle_completes(
     (``generate_scene(task="place", oracle=place_oracle_completes)``):
     place_oracle_start's verdict."""
     return place_oracle_start(scene, config, check).verdict
+
+
+def generate_place_scene(
+    *, env_type: int, seed: int, config=None
+) -> tuple[sp.SceneSpec, HeldInHand]:
+    """A generated place scene kept only where place_oracle_completes' check
+    completes it (``generate_scene(task="place", oracle=...)``), and the held
+    object in the hand as that completed run held it (OracleStart.held): what a
+    place episode from any start needs. ``config``: the GeneratorConfig.
+
+    Raises:
+        GenerationError: no scene of this seed passed the check.
+    """
+    found: list[HeldInHand] = []
+
+    def place_oracle_completes(scene: sp.SceneSpec) -> OracleVerdict:
+        # The generator's hook: the check's verdict; the accepted run's grasp kept.
+        start = place_oracle_start(scene)
+        if start:
+            found.append(start.held)
+        return start.verdict
+
+    scene = generate_scene(
+        env_type=env_type,
+        seed=seed,
+        task="place",
+        config=config,
+        oracle=place_oracle_completes,
+    )
+    return scene, found[-1]

@@ -78,6 +78,11 @@ class SkillEpisodeRunner:
             but for a collision that would have come after a failed hold; the
             record's steps and timings end there. False runs every episode to
             its end.
+        held_X_EO: place: the held object's pose in the TCP frame E (its grasp).
+            Each run then starts with it in the hand at X_WE(q) @ X_EO, q the
+            arm's configuration at the start (the reach's start with a reach),
+            whatever pose the scene gives it, so one diagram serves every start
+            of a scene; None: the object starts where the scene puts it.
     """
 
     def __init__(
@@ -97,8 +102,10 @@ class SkillEpisodeRunner:
         meshcat=None,
         decomposition=None,
         stop_at_failure: bool = True,
+        held_X_EO=None,
     ):
         t0 = time.perf_counter()
+        self._held_X_EO = held_X_EO
         self.stop_at_failure = stop_at_failure
         if task == "place" and judge is None:
             raise ValueError("a place episode needs a judge of the placement")
@@ -141,9 +148,10 @@ class SkillEpisodeRunner:
             terminate=stop_at_failure,
         )
         self._scorer = scorer
-        self.supervisor = (
-            PipelineSupervisor(reach_width=self._width0) if reach else None
-        )
+        # A place reach carries the held object: the gripper stays commanded
+        # closed (force-limited), as the place skill's executor starts it.
+        reach_width = 0.0 if task == "place" else self._width0
+        self.supervisor = PipelineSupervisor(reach_width=reach_width) if reach else None
         self.diagram, self._recorder = MakeSkillDiagram(
             station=self.station,
             executor=self.executor,
@@ -199,6 +207,13 @@ class SkillEpisodeRunner:
             q=q_initial,
             gripper_width=self._width0,
         )
+        if self._held_X_EO is not None:
+            tcp = plant.GetFrameByName(station.panda.tcp_frame, station.panda.instance)
+            plant.SetFreeBodyPose(
+                plant_context,
+                self._body,
+                tcp.CalcPoseInWorld(plant_context) @ self._held_X_EO,
+            )
         self.executor.initialize(
             self.executor.GetMyMutableContextFromRoot(context), q0, start_time=handover
         )

@@ -39,6 +39,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from w2s_drake.datasets.episode import TASKS, EpisodeRecord
 from w2s_drake.fileio import atomic_write_json
+from w2s_drake.planning.collision_checker import HandAttachment
 from w2s_drake.robot import panda
 from w2s_drake.scenes import spec as sp
 from w2s_drake.skills.kinematic_view import KinematicView
@@ -214,7 +215,10 @@ class StartSampler:
     """Draws start configurations for one skill in one scene.
 
     The checks run in a KinematicView of the scene (the planner's collision checker
-    at margin_m, IK, the wrist camera's label image), built once.
+    at margin_m, IK, the wrist camera's label image), built once. ``held`` (place):
+    the held object in the hand at every start (a planning.HandAttachment), so a
+    start keeps the margin with the held object too, and the held object's
+    occlusion of the container counts.
     """
 
     def __init__(
@@ -223,6 +227,7 @@ class StartSampler:
         scene: sp.SceneSpec,
         domain: StartDomain,
         config: StartSamplerConfig | None = None,
+        held: HandAttachment | None = None,
     ):
         if domain.task != scene.task:
             raise ValueError(
@@ -232,7 +237,7 @@ class StartSampler:
         self.scene, self.domain = scene, domain
         self.config = config or StartSamplerConfig()
         #: The kinematic scene the checks run in (shared with the scene observation).
-        self.view = KinematicView(scene=scene, margin_m=self.config.margin_m)
+        self.view = KinematicView(scene=scene, margin_m=self.config.margin_m, held=held)
 
     # --- the checks ---------------------------------------------------------------
     def _in_limits(self, q: np.ndarray) -> bool:
