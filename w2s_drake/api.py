@@ -85,6 +85,7 @@ if TYPE_CHECKING:  # loaded lazily below
         PipelineScenario,
         load_scenario,
         run_pipeline_episode,
+        scenario_place_scene,
         scenario_scene,
     )
     from w2s_drake.skills.bc_policy import BCSkillPolicy
@@ -102,6 +103,7 @@ _LAZY = {
     "load_scenario": "w2s_drake.pipeline",
     "run_pipeline_episode": "w2s_drake.pipeline",
     "scenario_scene": "w2s_drake.pipeline",
+    "scenario_place_scene": "w2s_drake.pipeline",
     "BCSkillPolicy": "w2s_drake.skills.bc_policy",
 }
 
@@ -171,6 +173,7 @@ __all__ = [
     "PipelineScenario",
     "load_scenario",
     "run_pipeline_episode",
+    "scenario_place_scene",
     "scenario_scene",
 ]
 

@@ -9,6 +9,7 @@ start, reach it, run the unchanged skill) in a cluttered scene.
     w2s run --method bc2-ee        # a BC2 policy reaches a start, then the skill
     w2s run --method bc-joint      # an end-to-end policy runs the whole episode
     w2s run --threads 2            # torch threads (default 1)
+    w2s run --task place --method naive   # carry the held object into the container
 
 Exit status: 0 the episode succeeded, 1 it failed (the reason is printed), 2 bad
 input, 130 interrupted.
@@ -46,7 +47,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "(w2s_drake/pipeline/)."
         ),
     )
-    p.add_argument("--task", default="grasp", help="grasp (place: not yet)")
+    p.add_argument(
+        "--task",
+        default="grasp",
+        help="grasp (default) or place (methods affordance and naive; the held "
+        "object in the hand at the grasp the place oracle's check validated)",
+    )
     p.add_argument("--env-type", type=int, default=3, help="1-6 (default 3, a wall)")
     p.add_argument("--seed", type=int, default=0, help="scene and episode seed")
     p.add_argument("--split", default="test", help="object split (default test)")
@@ -140,6 +146,10 @@ def run(args: argparse.Namespace) -> int:
             ),
         )
     config = scenario.pipeline
+    if not args.scenario and config.task == "place":
+        # The shipped place models (PipelineConfig's defaults are grasp's).
+        config.skill = "models/skills/place_cpu"
+        config.affordance = "models/affordance/place_cpu"
     if args.skill:
         config.skill = args.skill
     if args.affordance:
@@ -173,8 +183,18 @@ def run(args: argparse.Namespace) -> int:
                 f"no {what} checkpoint at {path} (train one: {train}; "
                 "or --method naive)"
             )
+    if config.task == "place":
+        from w2s_drake.skills.bc_policy import check_policy
+
+        # Before the place oracle's check of the scene (minutes): a skill of the
+        # other task is refused at once.
+        check_policy(Path(shipped_path(config.skill)), task="place")
+    held = None
     try:
-        scene = api.scenario_scene(scenario)
+        if config.task == "place":
+            scene, held = api.scenario_place_scene(scenario)
+        else:
+            scene = api.scenario_scene(scenario)
     except api.GenerationError as e:
         raise ValueError(f"no scene: {e}") from None
     if video is not None:
@@ -196,6 +216,7 @@ def run(args: argparse.Namespace) -> int:
         seed=scenario.episode_seed,
         video_path=str(video) if video else None,
         meshcat=meshcat,
+        held=held,
     )
     verdict = (
         "succeeded"

@@ -115,7 +115,12 @@ class StartProblem:
         self.view, self.model, self.encoding = view, model, encoding
         self.config = config or StartOptimiserConfig()
         c = self.config
-        diagram, robot = MakePlanningDiagram(scene=without_held_object(view.scene))
+        # A place view's held object rides in the hand (robot geometry here too).
+        if view.held is None:
+            diagram, robot = MakePlanningDiagram(scene=without_held_object(view.scene))
+        else:
+            diagram, robot = MakePlanningDiagram(scene=view.scene, attached=view.held)
+        finger = panda.FINGER_MAX if view.held is None else view.held.width / 2
         self._diagram = diagram
         plant = diagram.plant()
         self._context = diagram.CreateDefaultContext()
@@ -146,9 +151,7 @@ class StartProblem:
                 panda.Q_UPPER - c.limit_margin_rad,
                 full[arm],
             )
-            prog.AddBoundingBoxConstraint(
-                panda.FINGER_MAX, panda.FINGER_MAX, full[fingers]
-            )
+            prog.AddBoundingBoxConstraint(finger, finger, full[fingers])
             prog.AddConstraint(distance, full)
             prog.AddConstraint(gaze, full)
             self.q_vars.append((full, arm))

@@ -49,6 +49,7 @@ from w2s_drake.pipeline.pipeline_config import (
     PipelineResult,
     PipelineScenario,
     load_scenario,
+    scenario_place_scene,
     scenario_scene,
 )
 from w2s_drake.pipeline.pipeline_episode import known_scene, run_pipeline_episode
@@ -68,5 +69,6 @@ __all__ = [
     "run_bc2_episode",
     "run_e2e_episode",
     "run_pipeline_episode",
+    "scenario_place_scene",
     "scenario_scene",
 ]

@@ -68,25 +68,34 @@ def run_episode_diagram(
     scorer=None,
     video_path: str | None = None,
     meshcat=None,
+    held=None,
 ) -> tuple[EpisodeRecord, SkillEpisodeRunner, dict[str, float]]:
     """Builds the episode's diagram and runs it once: the arm starts at
     ``q_initial``; with ``reach`` (a joint trajectory ending at ``q0``) a
     PipelineSupervisor follows it before the policy runs from ``q0``, else the
     policy runs from ``q0`` (= ``q_initial``) at once. ``scorer``: an
     AffordanceScorer reading ``observation``, scoring the start reached.
+    ``held`` (place): the held object (oracles.oracle_start.HeldInHand), in the
+    hand from ``q_initial`` on (HeldInHand.runner_arguments).
 
     Returns (the record, the runner, for its executor's log and the policy's final
     memory, and the run's timings: ``sim_s``, ``start_score``); ``wall["build"]`` and
     ``wall["skill"]`` get the wall seconds of the build and the run.
     """
     t = time.perf_counter()
+    place = {} if held is None else held.runner_arguments(scene, q_initial)
+    if execution is not None:
+        place.pop("execution", None)
     runner = SkillEpisodeRunner(
-        scene=scene,
+        **{
+            "scene": scene,
+            "task": task,
+            "execution": execution,
+            "q_build": q_initial,
+            **place,
+        },
         policy=policy,
-        task=task,
-        execution=execution,
         video=bool(video_path),
-        q_build=q_initial,
         reach=reach is not None,
         scorer=scorer,
         video_side="robot",

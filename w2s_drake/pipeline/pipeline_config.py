@@ -143,13 +143,50 @@ def scenario_scene(scenario: PipelineScenario) -> sp.SceneSpec:
             raise ValueError("a scenario has a scene_file or a target_mesh, not both")
         return load_scene(Path(scenario.scene_file).expanduser())
     if scenario.pipeline.task != "grasp":
-        raise NotImplementedError("only grasp scenes are deployed so far (issue 21)")
+        raise ValueError("a place scenario's scene: scenario_place_scene")
     return generate_scene(
         env_type=scenario.env_type,
         seed=scenario.seed,
         task=scenario.pipeline.task,
         config=GeneratorConfig(split=scenario.split, target_mesh=scenario.target_mesh),
         oracle=grasp_oracle_completes,
+    )
+
+
+def scenario_place_scene(scenario: PipelineScenario):
+    """A place scenario's scene and its held object in the hand (HeldInHand): its
+    file, with the grasp the place oracle's check completes it with, or generated
+    and kept only where that check completes it (generate_place_scene).
+
+    Raises:
+        ValueError: the scenario is not for place, names a target mesh (the
+            generated place scene's held object is a library object), or the check
+            does not complete its scene file.
+    """
+    from w2s_drake.oracles.place_scene_check import (
+        generate_place_scene,
+        place_oracle_start,
+    )
+    from w2s_drake.scenes.generator import GeneratorConfig
+    from w2s_drake.scenes.scene_file import load_scene
+
+    if scenario.pipeline.task != "place":
+        raise ValueError(f"scenario_place_scene: task {scenario.pipeline.task!r}")
+    if scenario.target_mesh:
+        raise ValueError("--target-mesh: the place pipeline holds a library object")
+    if scenario.scene_file:
+        scene = load_scene(Path(scenario.scene_file).expanduser())
+        start = place_oracle_start(scene)
+        if not start:
+            raise ValueError(
+                f"{scenario.scene_file}: the place oracle's check does not complete "
+                f"it ({start.verdict.reason})"
+            )
+        return scene, start.held
+    return generate_place_scene(
+        env_type=scenario.env_type,
+        seed=scenario.seed,
+        config=GeneratorConfig(split=scenario.split),
     )
 
 

@@ -12,6 +12,8 @@ import numpy as np
 from w2s_drake.affordance.scorer import AffordanceScorer
 from w2s_drake.baselines.cvae_chooser import choose_cvae_starts
 from w2s_drake.optimisation.start_configuration import SolveStartConfiguration
+from w2s_drake.oracles.oracle_start import HeldInHand
+from w2s_drake.oracles.place_scene_check import place_oracle_start
 from w2s_drake.pipeline.episode_diagram import (
     _affordance,
     _cvae,
@@ -25,6 +27,7 @@ from w2s_drake.pipeline.pipeline_config import (
     PipelineResult,
 )
 from w2s_drake.pipeline.policy_episode import run_bc2_episode, run_e2e_episode
+from w2s_drake.planning.collision_checker import HandAttachment
 from w2s_drake.planning.planner import MakePandaCollisionChecker, plan
 from w2s_drake.planning.planner_config import PlannerConfig
 from w2s_drake.scenes import spec as sp
@@ -60,14 +63,20 @@ def _candidates(config, view, sampler_starts, observation, model, result):
 
 
 def _clear_of_robot(
-    known: sp.SceneSpec, q_initial: np.ndarray, planner: PlannerConfig
+    known: sp.SceneSpec,
+    q_initial: np.ndarray,
+    planner: PlannerConfig,
+    held: HandAttachment | None = None,
 ) -> sp.SceneSpec:
     """The perceived scene without the voxel boxes that the arm at its initial
-    configuration already occupies: a cell is up to one voxel larger than what was
-    seen, so near the hand it can reach into the robot, which is certainly free
-    space there (and the station refuses a scene that starts interpenetrating)."""
+    configuration already occupies (with ``held``: the held object in its hand
+    too): a cell is up to one voxel larger than what was seen, so near the hand it
+    can reach into the robot, which is certainly free space there (and the station
+    refuses a scene that starts interpenetrating)."""
     checker = MakePandaCollisionChecker(
-        scene=known, config=dc.replace(planner, clearance=1e-3)
+        scene=known if held is not None else without_held_object(known),
+        config=dc.replace(planner, clearance=1e-3),
+        attached=held,
     )
     hit = {
         name
@@ -82,11 +91,15 @@ def _clear_of_robot(
 
 
 def known_scene(
-    scene: sp.SceneSpec, observation: SceneObservation, config: PipelineConfig
+    scene: sp.SceneSpec,
+    observation: SceneObservation,
+    config: PipelineConfig,
+    held: HandAttachment | None = None,
 ) -> sp.SceneSpec:
     """What the robot plans against: the scene's own meshes with
     ``config.privileged_geometry``, else the perceived scene (the observation's
-    clouds as voxel boxes, those the arm occupies at ``config.q_initial`` dropped)."""
+    clouds as voxel boxes, those the arm, holding ``held`` when placing, occupies
+    at ``config.q_initial`` dropped)."""
     if config.privileged_geometry:
         return scene
     known = PerceivedScene(
@@ -95,7 +108,9 @@ def known_scene(
         obstacles_W=observation.obstacles_W,
         config=config.perceived,
     )
-    return _clear_of_robot(known, np.asarray(config.q_initial, float), config.planner)
+    return _clear_of_robot(
+        known, np.asarray(config.q_initial, float), config.planner, held
+    )
 
 
 class _StageError(Exception):
@@ -116,11 +131,13 @@ def run_pipeline_episode(
     cvae=None,
     bc2=None,
     e2e=None,
+    held: HeldInHand | None = None,
 ) -> PipelineResult:
     """Runs one deployed episode in ``scene`` (see the module docstring).
 
     Args:
-        scene: the true scene (its target is the object to grasp).
+        scene: the true scene (its target is the object to grasp, or the object
+            held when placing, wherever the scene puts it).
         config: the pipeline's settings (default PipelineConfig()).
         seed: seeds the observation's noise, the sampler, the planner and the
             episode's sensor noise.
@@ -130,16 +147,25 @@ def run_pipeline_episode(
         model, policy, cvae, bc2, e2e: an AffordanceModel, skill policy,
             CVAEModel, BC2 policy and end-to-end policy to use instead of the
             checkpoints the config names (tests, evaluation workers).
+        held: place: the held object in the hand and its grasp (OracleStart.held,
+            e.g. from scenario_place_scene); None: the place oracle's scene check
+            finds it (place_oracle_start, deterministic in the scene). The object
+            is in the hand from the start of the episode on: observed with, carried
+            through the reach (robot geometry in the sampler's, the optimiser's
+            and the planner's collision checks) and placed by the skill.
     """
     config = (config or PipelineConfig()).with_shipped_paths()
-    if config.task != "grasp":
-        raise NotImplementedError(
-            "the place pipeline needs the held object's in-hand pose at the start "
-            "(issue 21); only grasp episodes are deployed so far"
-        )
     if scene.task != config.task:
         raise ValueError(f"the scene is for {scene.task}, the pipeline {config.task}")
     scene.require_target("the pipeline")
+    if config.task == "place":
+        if config.chooser not in ("naive", "affordance"):
+            raise ValueError(
+                f"chooser {config.chooser!r}: the place pipeline runs the naive and "
+                "affordance choosers only (the baselines are grasp checkpoints)"
+            )
+    else:
+        held = None
     wall: dict[str, float] = {}
     result = PipelineResult(success=False, collision=False, failure_reason="", stage="")
     result.wall_s = wall
@@ -168,6 +194,23 @@ def run_pipeline_episode(
         )
     if config.chooser == "affordance" and model is None:
         model = _affordance(config.affordance)
+    if model is not None and model.task not in (None, config.task):
+        raise ValueError(
+            f"the affordance model is for {model.task}, the pipeline {config.task}"
+        )
+    if config.task == "place" and held is None:
+        start = place_oracle_start(scene)
+        if not start:
+            raise ValueError(
+                "the place oracle's check does not complete this scene "
+                f"({start.verdict.reason}): no held grasp to deploy with"
+            )
+        held = start.held
+    attached = (
+        None
+        if held is None
+        else HandAttachment(name=scene.target.name, X_EO=held.X_EO, width=held.width)
+    )
     if config.chooser == "cvae" and cvae is None:
         cvae = _cvae(config.cvae)
     domain = StartDomain.load(Path(config.skill))
@@ -176,7 +219,9 @@ def run_pipeline_episode(
     try:
         # 1. Observe the true scene with the wrist camera.
         t = time.perf_counter()
-        true_view = KinematicView(scene=scene, margin_m=config.sampler.margin_m)
+        true_view = KinematicView(
+            scene=scene, margin_m=config.sampler.margin_m, held=attached
+        )
         try:
             observation = observe_scene(true_view, seed=seed, config=config.observation)
         except TargetNotVisibleError as e:
@@ -186,10 +231,12 @@ def run_pipeline_episode(
 
         # 2. The geometry the robot plans against.
         stage, t = "know", time.perf_counter()
-        known = known_scene(scene, observation, config)
+        known = known_scene(scene, observation, config, attached)
         if not config.privileged_geometry:
             result.perceived_boxes = len(known.structure)
-        sampler = StartSampler(scene=known, domain=domain, config=config.sampler)
+        sampler = StartSampler(
+            scene=known, domain=domain, config=config.sampler, held=attached
+        )
         wall["know"] = time.perf_counter() - t
 
         # 3. Choose the start.
@@ -222,8 +269,11 @@ def run_pipeline_episode(
 
         # 4. Reach the best start the planner can, in the known geometry.
         stage, t = "reach", time.perf_counter()
+        # Place: the held object is robot geometry during the reach.
         checker = MakePandaCollisionChecker(
-            scene=without_held_object(known), config=config.planner
+            scene=known if attached is not None else without_held_object(known),
+            config=config.planner,
+            attached=attached,
         )
         reasons = []
         for i, candidate in enumerate(candidates):
@@ -267,6 +317,7 @@ def run_pipeline_episode(
             scorer=None if model is None else AffordanceScorer(model),
             video_path=video_path,
             meshcat=meshcat,
+            held=held,
         )
         result.steps, result.sim_s = record.num_steps, timings["sim_s"]
         result.reached_score = timings.get("start_score", float("nan"))

@@ -6,7 +6,10 @@ grid of ``voxel_m`` cells; every occupied cell becomes a fixed box, and runs of
 occupied cells along x are merged into one longer box (fewer collision geometries,
 the same occupied volume). The target is the axis-aligned box around its observed
 points, fixed, so the gaze and visibility checks aim at what was seen. The table is
-known (its plane is removed from the clouds) and kept as the scene gives it.
+known (its plane is removed from the clouds) and kept as the scene gives it. In a
+place scene the observed target is the container (its box is the perceived
+container), and the held object is kept as the scene gives it: the robot knows what
+it holds (its grasp is the hand's), and the collision checks carry it in the hand.
 
 What this geometry misses: space the cameras never saw (behind and under objects)
 counts as free, and a surface is as thick as one cell. The margins of the sampler,
@@ -115,15 +118,17 @@ def PerceivedScene(
     target_W = np.asarray(target_W, float).reshape(-1, 3)
     if len(target_W) == 0:
         raise ValueError("the perceived scene needs observed target points (none)")
-    if scene.task != "grasp":
-        raise NotImplementedError(
-            "perceived geometry is built for grasp scenes only so far (a place scene "
-            "has a held object in the hand, which the observation does not give)"
-        )
     pad = config.target_pad_m
     t_lo, t_hi = target_W.min(axis=0) - pad, target_W.max(axis=0) + pad
     t_lo[2] = max(t_lo[2], 1e-3)
-    target = _fixed_box("target", t_lo, t_hi, [0.2, 0.8, 0.2, 1.0])
+    # Place: the observed target is the container (a solid box: starts and reaches
+    # stay above it); the held object is the robot's own (the true one, known with
+    # its grasp, never observed as an obstacle) and is carried in the hand.
+    name = "container" if scene.task == "place" else "target"
+    seen = _fixed_box(name, t_lo, t_hi, [0.2, 0.8, 0.2, 1.0])
+    target, container = seen, None
+    if scene.task == "place":
+        target, container = scene.require_target("the held object"), seen
     structure = [
         _fixed_box(f"voxels_{i}", lo, hi, [0.6, 0.6, 0.6, 1.0])
         for i, (lo, hi) in enumerate(
@@ -140,6 +145,7 @@ def PerceivedScene(
         target=target,
         obstacles=[],
         structure=structure,
+        container=container,
     )
     perceived.validate()
     return perceived
