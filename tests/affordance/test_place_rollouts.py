@@ -118,7 +118,9 @@ def test_a_place_scene_rolls_out_and_a_stored_rollout_replays(
     again = replay_rollout(stored, 1)
     assert again.num_steps == stored.steps[1]
     assert again.failure_reason == stored.failure_reason[1]
-    np.testing.assert_allclose(again.q[0], stored.q[1], atol=1e-9)
+    # The log's first step comes after the 0.3 s settle, in which the arm holding
+    # the object sags (measured: 5e-4 rad).
+    np.testing.assert_allclose(again.q[0], stored.q[1], atol=3e-3)
     X_WE = oracle_diff_ik().tcp_pose(stored.q[1])
     assert np.linalg.norm(again.X_WE[0][:3, 3] - X_WE.translation()) < 0.02
 
