@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses as dc
 
 import numpy as np
-from pydrake.geometry import Box, Capsule, Cylinder, Ellipsoid, Sphere
+from pydrake.geometry import Box, Capsule, Convex, Cylinder, Ellipsoid, Mesh, Sphere
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JointIndex
 
@@ -36,13 +36,15 @@ class RobotGeometryBounds:
 
 
 def CalcRobotGeometryBounds(
-    *, plant: MultibodyPlant, inspector, panda: PandaModel
+    *, plant: MultibodyPlant, inspector, panda: PandaModel, extra=()
 ) -> RobotGeometryBounds:
     """Bounds the robot's collision geometry for the edge step (module docstring).
 
     R_i sums, along the chain from arm joint i to each outboard body, the offsets
     of the joint frames from the body origins (plus the travel of prismatic joints),
     then adds the farthest extent of that body's collision geometry from its origin.
+    ``extra``: model instances whose bodies are robot geometry too (a held object
+    welded to the hand).
     """
     # For every body, the joints that have it as parent.
     children: dict[int, list] = {}
@@ -51,7 +53,12 @@ def CalcRobotGeometryBounds(
         children.setdefault(int(joint.parent_body().index()), []).append(joint)
     radii = []
     extents: dict[int, float] = {}
-    for b in plant.GetBodyIndices(panda.instance):
+    robot_bodies = [
+        b
+        for instance in (panda.instance, *extra)
+        for b in plant.GetBodyIndices(instance)
+    ]
+    for b in robot_bodies:
         body = plant.get_body(b)
         extent = 0.0
         for g in plant.GetCollisionGeometriesForBody(body):
@@ -120,6 +127,12 @@ def _shape_sizes(shape) -> tuple[float, float]:
     if isinstance(shape, Ellipsoid):
         axes = [shape.a(), shape.b(), shape.c()]
         return max(axes), min(axes)
+    if isinstance(shape, (Convex, Mesh)):
+        # A held object's convex pieces: Drake collides each as its hull.
+        hull = shape.GetConvexHull()
+        vertices = np.array([hull.vertex(i) for i in range(hull.num_vertices())])
+        extent = vertices.max(axis=0) - vertices.min(axis=0)
+        return float(np.linalg.norm(vertices, axis=1).max()), float(extent.min()) / 2
     raise ValueError(
         f"robot collision shape {type(shape).__name__} is not supported for the edge "
         "step bound; use spheres, capsules, cylinders, boxes or ellipsoids"
