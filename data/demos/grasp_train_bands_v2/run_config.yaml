@@ -15,3 +15,4 @@ approach_bands:
   top: 1.0
 rollouts: ''
 rollout_scenes: 0
+env_types: []
