@@ -41,11 +41,16 @@ def model():
     return AffordanceModel(network=AffordanceNetwork(SMALL))
 
 
-def test_the_chosen_start_is_clear_looks_at_the_target_and_scores_higher(model):
+def observed_scene(model):
+    """The test scene, its start sampler, and its observation's encoding."""
     s = scene()
     sampler = StartSampler(scene=s, domain=DOMAIN)
     observation = observe_scene(sampler.view, seed=0)
-    encoding = model.encode(observation.target_W, observation.obstacles_W)
+    return s, sampler, model.encode(observation.target_W, observation.obstacles_W)
+
+
+def test_the_chosen_start_is_clear_looks_at_the_target_and_scores_higher(model):
+    s, sampler, encoding = observed_scene(model)
     starts, _ = sampler.sample(np.random.default_rng(0), 3)
     config = StartOptimiserConfig(max_iterations=30)
     result = SolveStartConfiguration(
@@ -103,10 +108,7 @@ def test_a_scene_without_a_feasible_start_is_reported(model):
 
 
 def test_a_copy_that_ends_infeasible_keeps_its_feasible_initial_start(model):
-    s = scene()
-    sampler = StartSampler(scene=s, domain=DOMAIN)
-    observation = observe_scene(sampler.view, seed=0)
-    encoding = model.encode(observation.target_W, observation.obstacles_W)
+    s, sampler, encoding = observed_scene(model)
     starts, _ = sampler.sample(np.random.default_rng(3), 3)
     # One major iteration: SNOPT stops long before the copies are feasible again.
     result = SolveStartConfiguration(
@@ -147,10 +149,7 @@ def test_best_starts_are_the_highest_scoring_candidates_best_first(model):
 
 
 def test_a_solve_from_the_best_of_more_draws_is_clear_and_sees_the_target(model):
-    s = scene()
-    sampler = StartSampler(scene=s, domain=DOMAIN)
-    observation = observe_scene(sampler.view, seed=0)
-    encoding = model.encode(observation.target_W, observation.obstacles_W)
+    s, sampler, encoding = observed_scene(model)
     draws, _ = sampler.sample(np.random.default_rng(5), 8)
     candidates = np.stack([x.q for x in draws])
     config = StartOptimiserConfig(max_iterations=10)
