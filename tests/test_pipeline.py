@@ -144,9 +144,11 @@ def test_w2s_run_refuses_bad_input_in_one_line(tmp_path, capsys):
 
 
 def test_start_draws_below_the_starts_is_refused():
-    with pytest.raises(ValueError, match="start_draws: must be >= starts"):
+    with pytest.raises(ValueError, match=r"start_draws: must be 0 .* >= starts"):
         PipelineConfig(starts=3, start_draws=2)
     assert PipelineConfig(start_draws=12).start_draws == 12
+    # The default draws as many as the starts, whatever their number.
+    assert PipelineConfig(starts=5).start_draws == 0
 
 
 def test_perceived_boxes_inside_the_arm_at_its_initial_configuration_are_dropped():

@@ -76,6 +76,7 @@ API = (
     "run_pipeline_episode",
     "sample_starts",
     "save_scene",
+    "scenario_place_scene",
     "scenario_scene",
     "scene_from_yaml",
     "target_visibility",

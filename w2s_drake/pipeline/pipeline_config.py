@@ -69,10 +69,10 @@ class PipelineConfig:
     chooser: str = "affordance"
     # Starts drawn by the sampler: the optimiser's initial guesses.
     starts: int = 3
-    # The sampler draws this many (at least ``starts``) and the optimiser starts
-    # from the best ``starts`` of them by the model's score (one batched call);
-    # the naive baseline keeps the first ``starts`` draws as they are.
-    start_draws: int = 3
+    # The sampler draws this many (0: ``starts``; else at least ``starts``) and the
+    # optimiser starts from the best ``starts`` of them by the model's score (one
+    # batched call); the naive baseline keeps the first ``starts`` draws as they are.
+    start_draws: int = 0
     # Plan against the scene's own meshes instead of the perceived geometry.
     privileged_geometry: bool = False
     # The arm's configuration when the episode begins, rad.
@@ -93,10 +93,10 @@ class PipelineConfig:
             raise ValueError(
                 f"PipelineConfig.chooser: {self.chooser!r} not in {CHOOSERS}"
             )
-        if self.start_draws < self.starts:
+        if self.start_draws and self.start_draws < self.starts:
             raise ValueError(
-                f"PipelineConfig.start_draws: must be >= starts ({self.starts}), "
-                f"got {self.start_draws}"
+                f"PipelineConfig.start_draws: must be 0 (as many as starts) or "
+                f">= starts ({self.starts}), got {self.start_draws}"
             )
         for name in ("bc2_max_steps", "e2e_max_steps", "starts"):
             if getattr(self, name) < 1:

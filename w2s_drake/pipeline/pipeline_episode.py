@@ -264,7 +264,9 @@ def run_pipeline_episode(
                 nelbos = [nelbo for _, nelbo in choice.starts]
             else:
                 draws = (
-                    config.starts if config.chooser == "naive" else config.start_draws
+                    config.starts
+                    if config.chooser == "naive"
+                    else config.start_draws or config.starts
                 )
                 starts, report = sampler.sample(rng, draws)
                 result.sampling = report.summary()
