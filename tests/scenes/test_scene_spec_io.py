@@ -7,6 +7,7 @@ import textwrap
 import pytest
 from pydrake.common.schema import Transform
 
+from w2s_drake.fileio import home_as_tilde
 from w2s_drake.scenes import scene_file
 from w2s_drake.scenes import spec as sp
 from w2s_drake.scenes.validation import validate_scene
@@ -130,8 +131,8 @@ def test_a_mesh_path_under_home_reads_as_written_in_shipped_files(
     again = scene_file.scene_from_yaml(written)
     assert again.target.shape.path == str(other / "meshes" / "cube.obj")
     # A path outside the home directory is written as it is.
-    assert sp.portable_path(str(mesh)) == str(mesh)
-    assert sp.portable_path(str(other) + "x/a.obj") == str(other) + "x/a.obj"
+    assert home_as_tilde(str(mesh)) == str(mesh)
+    assert home_as_tilde(str(other) + "x/a.obj") == str(other) + "x/a.obj"
 
 
 def test_every_shape_is_written_with_its_tag():

@@ -27,7 +27,7 @@ import yaml
 from pydrake.common.schema import Transform
 from pydrake.common.yaml import yaml_dump_typed, yaml_load
 
-from w2s_drake.fileio import atomic_write_text
+from w2s_drake.fileio import atomic_write_text, home_as_tilde
 
 TASKS = ("grasp", "place")
 ENV_TYPES = (1, 2, 3, 4, 5, 6)
@@ -274,16 +274,6 @@ def _positive(value: float) -> bool:
     return math.isfinite(value) and value > 0
 
 
-def portable_path(path: str) -> str:
-    """``path`` with the home directory written as ``~`` (scene_from_yaml expands
-    it), so that a scene recorded in a dataset names no machine's home and reads
-    back on another; library meshes missing there are rebuilt from their source."""
-    home = str(Path.home())
-    if path == home or path.startswith(home + "/"):
-        return "~" + path[len(home) :]
-    return path
-
-
 def scene_to_yaml(scene: SceneSpec) -> str:
     """Serialises a scene to YAML text (scene_file.scene_from_yaml reads it back).
 
@@ -312,7 +302,10 @@ def scene_to_yaml(scene: SceneSpec) -> str:
                 obj["shape"].pop("scale_xyz", None)
             if obj["shape"].get("units") == "m":
                 obj["shape"].pop("units", None)
-            obj["shape"]["path"] = portable_path(obj["shape"]["path"])
+            # From ~ (scene_from_yaml expands it): a scene recorded in a dataset
+            # names no machine's home and reads back on another, where library
+            # meshes missing from the cache are rebuilt from their source.
+            obj["shape"]["path"] = home_as_tilde(obj["shape"]["path"])
     return yaml.dump(
         tree, Dumper=_TaggedDumper, sort_keys=False, default_flow_style=None
     )
