@@ -50,4 +50,21 @@ if [ "$TASK" = grasp ]; then
       --out "$D/eval/grasp_bands_v2_val_off$x" "${RAY[@]}" --json
     cp -r "$D/eval/grasp_bands_v2_val_off$x" "$ROOT/data/eval/"
   done
+  # The offset by its fixed rule (the script's docstring), on validation only.
+  "$PY" "$ROOT/scripts/tools/choose_gripper_offset.py" --checkpoint "$SKILL" \
+    "$D"/eval/grasp_bands_v2_val_off{0,0.5,1,1.5,2}
+  cp "$SKILL/gripper.json" "$ROOT/data/skills/${TASK}_cpu_bands_v2/"
 fi
+# Where the skill starts from (skills/start_sampler.py), from its own demos.
+"$PY" "$ROOT/scripts/tools/start_domain.py" --data "$D/${TASK}_train_bands_v2" --out "$SKILL"
+cp "$SKILL/start_domain.json" "$ROOT/data/skills/${TASK}_cpu_bands_v2/"
+
+# The test evaluations (docs/skills.md, "To be run", step 3): every band in equal
+# shares, horizontal approaches alone, then the open episodes' own choice.
+for band in all horizontal ""; do
+  name="${TASK}_bands_v2_test_${band:-open}"
+  "$W2S" eval-skill --task "$TASK" --checkpoint "$SKILL" --episodes 200 --split test \
+    --seed 0 ${band:+--approach-band $band} --out "$D/eval/$name" "${RAY[@]}" \
+    --json --no-progress
+  cp -r "$D/eval/$name" "$ROOT/data/eval/"
+done
