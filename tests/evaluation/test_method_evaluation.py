@@ -16,6 +16,7 @@ from w2s_test_methods import tiny_affordance_checkpoint
 from w2s_drake import MODELS_DIR
 from w2s_drake.cli import evaluate as evaluate_cli
 from w2s_drake.cli.main import main
+from w2s_drake.evaluation import method_episode as mep
 from w2s_drake.evaluation import method_evaluation as me
 from w2s_drake.evaluation.methods import METHODS, NOT_BUILT, get_method, parse_methods
 from w2s_drake.pipeline import PipelineConfig
@@ -204,8 +205,10 @@ def test_every_method_gets_the_same_scene_seed_and_scene_file(tmp_path, affordan
         assert Path(by_method["cvae"].cvae).is_absolute()
     assert len({i.scene_seed for i in items}) == 8
     # The scene seed does not depend on the grid.
-    assert me.scene_seed(0, 3, 1, 1) == me.method_item(cfg, "naive", 3, 1, 1).scene_seed
-    assert me.scene_seed(0, 3, 1, 1) != me.scene_seed(1, 3, 1, 1)
+    assert (
+        mep.scene_seed(0, 3, 1, 1) == me.method_item(cfg, "naive", 3, 1, 1).scene_seed
+    )
+    assert mep.scene_seed(0, 3, 1, 1) != mep.scene_seed(1, 3, 1, 1)
 
 
 def test_a_scene_is_generated_once_and_read_by_every_method(
@@ -232,20 +235,21 @@ def test_a_scene_is_generated_once_and_read_by_every_method(
         )
         return sp.SceneSpec(env_type=3, task="grasp", seed=scenario.seed, target=target)
 
-    monkeypatch.setattr(me, "scenario_scene", generate)
+    monkeypatch.setattr(mep, "scenario_scene", generate)
     items = [i for i in me.work_items(cfg) if (i.seed, i.episode) == (0, 0)]
     digests = {}
     for item in items:
         if item.env_type == 3:
-            scene, digests[item.method] = me.episode_scene(item)
-            assert scene.seed == item.scene_seed
+            found = mep.episode_scene(item)
+            digests[item.method] = found.sha256
+            assert found.scene.seed == item.scene_seed and found.held is None
         else:
             with pytest.raises(GenerationError, match="no valid scene after 3"):
-                me.episode_scene(item)
+                mep.episode_scene(item)
     assert len(set(digests.values())) == 1 and len(digests) == len(METHODS)
     # Env type 3 generated once, env type 6 tried once (its reason kept, reread).
     assert sorted(e for e, _ in calls) == [3, 6]
-    row = me.run_evaluation_item(items[-1])
+    row = mep.run_evaluation_item(items[-1])
     assert row["outcome"] == "no_scene" and "no valid scene" in row["failure_reason"]
     assert row["key"] == "affordance-privileged/env6/seed0/ep0"
 
@@ -284,7 +288,7 @@ def test_the_registry_maps_a_name_to_a_start_chooser_and_config():
         ),
         (["--env-types", "7"], "env_types: [7]"),
         (["--seeds", "a-b"], "--seeds 'a-b'"),
-        (["--task", "place"], "only grasp is deployed"),
+        (["--task", "pick"], "task: 'pick' not in"),
         (["--affordance", "/nonexistent"], "no affordance model at /nonexistent"),
         (
             ["--methods", "bc2-joint", "--bc2-joint", "/nonexistent"],

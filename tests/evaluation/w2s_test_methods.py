@@ -6,7 +6,7 @@ import os
 import time
 from pathlib import Path
 
-from w2s_drake.evaluation.method_evaluation import EvaluationItem
+from w2s_drake.evaluation.method_episode import EvaluationItem
 from w2s_drake.evaluation.method_summary import outcome_of
 
 STAGES = ("choose", "reach", "skill")
@@ -47,8 +47,8 @@ def flaky_episode(item: EvaluationItem) -> dict:
     return synthetic_episode(item)
 
 
-def tiny_affordance_checkpoint(path: Path) -> str:
-    """A loadable affordance checkpoint of a tiny untrained network."""
+def tiny_affordance_checkpoint(path: Path, task: str = "grasp") -> str:
+    """A loadable ``task`` affordance checkpoint of a tiny untrained network."""
     import torch
     from w2s_test_affordance import SMALL
 
@@ -60,6 +60,6 @@ def tiny_affordance_checkpoint(path: Path) -> str:
     network = AffordanceNetwork(SMALL)
     path = Path(path)
     path.mkdir(parents=True, exist_ok=True)
-    ckpt.save_config(path, AffordanceTrainConfig(network=SMALL))
+    ckpt.save_config(path, AffordanceTrainConfig(network=SMALL, task=task))
     ckpt.save_weights(path / ckpt.BEST_WEIGHTS, network, {})
     return str(path)

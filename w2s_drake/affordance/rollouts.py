@@ -145,24 +145,31 @@ def held_record(held: HeldInHand) -> dict:
     }
 
 
-def held_from_record(record: SceneRollouts) -> HeldInHand:
-    """The held object of a place scene record (held_record's inverse)."""
-    if not record.held:
-        raise ValueError(
-            f"scene {record.index}: a place record without its held object"
-        )
-    geometry = record.held["geometry"]
+def held_from_json(held: dict, points_O) -> HeldInHand:
+    """The held object from held_record's dict and its points in O (N, 3), m
+    (held_record's inverse; a scene record or an evaluation's scene file keeps
+    them)."""
+    geometry = held["geometry"]
     return HeldInHand(
-        width=float(record.held["width"]),
-        points_O=np.asarray(record.held_points_O, float),
+        width=float(held["width"]),
+        points_O=np.asarray(points_O, float),
         geometry=ContainerGeometry(
             inner_half_xy=tuple(geometry["inner_half_xy"]),
             rim_z=float(geometry["rim_z"]),
             floor_z=float(geometry["floor_z"]),
             centre_xy=tuple(geometry["centre_xy"]),
         ),
-        X_EO=RigidTransform(np.asarray(record.held["X_EO"], float)),
+        X_EO=RigidTransform(np.asarray(held["X_EO"], float)),
     )
+
+
+def held_from_record(record: SceneRollouts) -> HeldInHand:
+    """The held object of a place scene record (held_record's inverse)."""
+    if not record.held:
+        raise ValueError(
+            f"scene {record.index}: a place record without its held object"
+        )
+    return held_from_json(record.held, record.held_points_O)
 
 
 def attachment(scene: sp.SceneSpec, held: HeldInHand | None) -> HandAttachment | None:

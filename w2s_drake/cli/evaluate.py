@@ -4,6 +4,8 @@ type over seeds (issue 17; docs/evaluation.md).
     w2s evaluate --task grasp --methods naive,affordance,affordance-privileged \\
         --env-types 1-6 --seeds 0-5 --episodes 20 --out out/eval_grasp \\
         --backend ray --workers 2
+    w2s evaluate --task place --methods naive,affordance --env-types 1-6 \\
+        --seeds 0-5 --episodes 20 --out out/eval_place   # the held object in hand
     w2s evaluate --summarise out/eval_grasp      # summary.json + plots again
     w2s evaluate --replay out/eval_grasp --key naive/env3/seed0/ep1 \\
         --video out/naive_env3.mp4
@@ -50,10 +52,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "(resumable), summary.json and plots/*.png to --out. Methods: "
             + ", ".join(METHOD_NAMES)
             + " (w2s_drake/evaluation/methods.py; docs/evaluation.md says which "
-            "baselines are not built yet)."
+            "baselines are not built yet). --task place runs naive, affordance and "
+            "affordance-privileged (the place models by default: "
+            "models/skills/place_cpu; no place affordance model is shipped yet, "
+            "name one with --affordance), each scene with its held object in the "
+            "hand at the grasp the place oracle's check validated."
         ),
     )
-    p.add_argument("--task", default="grasp", help="grasp (place: not yet)")
+    p.add_argument(
+        "--task",
+        default="grasp",
+        help="grasp (default) or place (naive and ours only; the task's shipped "
+        "models by default)",
+    )
     p.add_argument(
         "--methods",
         default=",".join(DEFAULT_METHODS),
@@ -68,8 +79,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     p.add_argument("--split", default="test", help="object split (default test)")
-    p.add_argument("--skill", default="", help="skill checkpoint directory")
-    p.add_argument("--affordance", default="", help="affordance checkpoint directory")
+    p.add_argument(
+        "--skill", default="", help="skill checkpoint (default models/skills/TASK_cpu)"
+    )
+    p.add_argument(
+        "--affordance",
+        default="",
+        help="affordance checkpoint (default models/affordance/TASK_cpu)",
+    )
     p.add_argument("--cvae", default="", help="CVAE checkpoint directory (cvae)")
     p.add_argument("--bc2-ee", default="", help="BC2-EE policy checkpoint (bc2-ee)")
     p.add_argument(
@@ -127,7 +144,8 @@ def _evaluate(args: argparse.Namespace) -> int:
 
     if not args.out:
         raise ValueError("--out: name the results directory")
-    pipeline = PipelineConfig(task=args.task)
+    # The task's shipped models (PipelineConfig's defaults are grasp's).
+    pipeline = PipelineConfig.for_task(args.task)
     if args.skill:
         pipeline.skill = args.skill
     if args.affordance:

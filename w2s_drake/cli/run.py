@@ -139,17 +139,14 @@ def run(args: argparse.Namespace) -> int:
             split=args.split,
             target_mesh=target_mesh,
             episode_seed=args.seed,
-            pipeline=api.PipelineConfig(
-                task=args.task,
+            # The task's shipped models (PipelineConfig's defaults are grasp's).
+            pipeline=api.PipelineConfig.for_task(
+                args.task,
                 chooser=args.method,
                 privileged_geometry=args.privileged_geometry,
             ),
         )
     config = scenario.pipeline
-    if not args.scenario and config.task == "place":
-        # The shipped place models (PipelineConfig's defaults are grasp's).
-        config.skill = "models/skills/place_cpu"
-        config.affordance = "models/affordance/place_cpu"
     if args.skill:
         config.skill = args.skill
     if args.affordance:
@@ -164,6 +161,12 @@ def run(args: argparse.Namespace) -> int:
         config.bc_ee = args.bc_ee
     if args.bc_joint:
         config.bc_joint = args.bc_joint
+    if config.task == "place":
+        from w2s_drake.evaluation.methods import check_task
+
+        # A baseline place cannot run yet is refused before its checkpoint is
+        # looked for (the place defaults name none that exists).
+        check_task([config.chooser], config.task)
     needed = {
         "skill": (config.skill, "w2s train-skill"),
         "affordance": (config.affordance, "w2s train-affordance"),

@@ -1,13 +1,14 @@
 """The methods against one another on the same scenes (shared/paper/ §4; issue 17):
-one work item per (method, env type, seed, episode), run through the executor into
-a resumable ``results.jsonl``, summarised into ``summary.json`` and plots.
+the grid of one work item per (method, env type, seed, episode) of one task (grasp
+or place), run through the executor into a resumable ``results.jsonl``,
+summarised into ``summary.json`` and plots. One code path for both tasks: the task
+is a field of the config, the items and the pipeline.
 
-Every method of a scene key (env type, seed, episode) runs the same scene from the
-same initial configuration with the same episode seed: the scene's seed is
-``scene_seed(run seed, env type, seed, episode)``, it is generated (and validated by
-the oracle) once into ``scenes/`` and every method reads that file; a scene the
-generator cannot make is recorded for every method as a ``no_scene`` row (an
-outcome, not an error). The episode seed is the scene seed.
+Every method of a scene key (env type, seed, episode) runs the same scene (and,
+placing, the same held object in the hand) from the same initial configuration
+with the same episode seed (method_episode.py: the item, its scene, the worker).
+The models are checked before anything runs (model_checks.py); a method that
+cannot run the task yet is refused when the config is made (methods.check_task).
 
 Layout of ``out``::
 
@@ -15,7 +16,8 @@ Layout of ``out``::
                       digests: a rerun with settings that would change the results
                       is refused; more methods, env types, seeds or episodes extend
     results.jsonl     one line per episode, appended, flushed and fsynced
-    scenes/           the generated scenes (env3_seed0_ep1.yaml) or why not (.txt)
+    scenes/           the generated scenes (env3_seed0_ep1.yaml; place: with
+                      env3_seed0_ep1.held.json) or why not (.txt)
     summary.json      method_summary.summarise of results.jsonl
     plots/*.png       method_summary.plot_figures of the summary
     videos/           chosen episodes filmed (method_videos.py)
@@ -26,42 +28,31 @@ row, left out of the rates and run again by the next run.
 """
 
 import dataclasses as dc
-import hashlib
 import os
-import re
 import time
 from pathlib import Path
 
-import numpy as np
 from pydrake.common.yaml import yaml_dump_typed
 
+from w2s_drake.evaluation.method_episode import (
+    WORKER_FN,
+    EvaluationItem,
+    error_row,
+    scene_seed,
+)
 from w2s_drake.evaluation.method_summary import (
-    SCENE_STAGE,
     dumps_row,
     is_error,
-    outcome_of,
     read_results,
     write_summary,
 )
-from w2s_drake.evaluation.methods import get_method
+from w2s_drake.evaluation.methods import check_task, get_method
+from w2s_drake.evaluation.model_checks import MODEL_DIGESTS, check_models
 from w2s_drake.executor import ExecutorConfig, map_unordered
-from w2s_drake.fileio import (
-    atomic_write_text,
-    load_yaml_typed,
-    one_line,
-    output_directory,
-)
-from w2s_drake.pipeline import (
-    POLICY_CHECKPOINTS,
-    PipelineConfig,
-    PipelineScenario,
-    scenario_scene,
-)
+from w2s_drake.fileio import atomic_write_text, load_yaml_typed, output_directory
+from w2s_drake.pipeline import POLICY_CHECKPOINTS, PipelineConfig
 from w2s_drake.scenes import spec as sp
-from w2s_drake.scenes.generator import GenerationError
-from w2s_drake.scenes.scene_file import load_scene
 
-WORKER_FN = "w2s_drake.evaluation.method_evaluation:run_evaluation_item"
 RUN_CONFIG = "run_config.yaml"
 RESULTS = "results.jsonl"
 SCENES = "scenes"
@@ -77,20 +68,6 @@ PER_METHOD = (
     "bc2_joint",
     "bc_ee",
     "bc_joint",
-)
-# The digests of the weights a run evaluates besides the skill's (EvaluationConfig).
-MODEL_DIGESTS = (
-    "affordance_weights_sha256",
-    "cvae_weights_sha256",
-    "bc2_ee_weights_sha256",
-    "bc2_joint_weights_sha256",
-    "bc_ee_weights_sha256",
-    "bc_joint_weights_sha256",
-)
-# The policy checkpoints' roles (POLICY_CHECKPOINTS) as the messages name them.
-ROLE_NAMES = {"bc2": "BC2", "e2e": "end-to-end"}
-KEY = re.compile(
-    r"^(?P<method>[\w.-]+)/env(?P<env>\d+)/seed(?P<seed>\d+)/ep(?P<ep>\d+)$"
 )
 
 
@@ -130,15 +107,20 @@ class EvaluationConfig:
     worker_fn: str = WORKER_FN
 
     def __post_init__(self):
-        if self.task != "grasp":
+        if self.task not in sp.TASKS:
             raise ValueError(
-                f"EvaluationConfig.task: {self.task!r}: only grasp is deployed so far "
-                "(place: issue 21)"
+                f"EvaluationConfig.task: {self.task!r} is not one of {sp.TASKS}"
+            )
+        if self.pipeline.task != self.task:
+            raise ValueError(
+                f"EvaluationConfig.pipeline.task: {self.pipeline.task!r}, the run's "
+                f"task is {self.task!r} (PipelineConfig.for_task({self.task!r}))"
             )
         if not self.methods:
             raise ValueError("EvaluationConfig.methods: name at least one method")
         for name in self.methods:
             get_method(name)
+        check_task(self.methods, self.task)
         bad = [e for e in self.env_types if e not in sp.ENV_TYPES]
         if bad or not self.env_types:
             raise ValueError(
@@ -171,65 +153,6 @@ def parse_range(text: str, what: str) -> list[int]:
     if not out:
         raise ValueError(f"{what} {text!r}: names nothing")
     return list(dict.fromkeys(out))
-
-
-def scene_seed(run_seed: int, env_type: int, seed: int, episode: int) -> int:
-    """The scene's (and episode's) seed: a 32-bit draw of SeedSequence(run_seed,
-    (env_type, seed, episode)), like datasets.demo_run.episode_seed; it does not
-    depend on the method, the grid's size or the order episodes run in."""
-    state = np.random.SeedSequence(
-        entropy=run_seed, spawn_key=(env_type, seed, episode)
-    )
-    return int(state.generate_state(1, dtype=np.uint32)[0])
-
-
-def make_key(method: str, env_type: int, seed: int, episode: int) -> str:
-    return f"{method}/env{env_type}/seed{seed}/ep{episode}"
-
-
-def parse_key(key: str) -> tuple[str, int, int, int]:
-    """ "naive/env3/seed0/ep1" -> ("naive", 3, 0, 1)."""
-    m = KEY.match(key)
-    if m is None:
-        raise ValueError(
-            f"--key {key!r}: write method/envE/seedS/epK, e.g. naive/env3/seed0/ep1"
-        )
-    return m["method"], int(m["env"]), int(m["seed"]), int(m["ep"])
-
-
-@dc.dataclass(frozen=True)
-class EvaluationItem:
-    """One episode of one method; picklable, for the executor's workers."""
-
-    method: str
-    env_type: int
-    seed: int
-    episode: int
-    scene_seed: int
-    task: str
-    split: str
-    # The method's pipeline settings (checkpoint paths absolute).
-    pipeline: PipelineConfig
-    # Where the scene is cached ("" : generate it, cache nothing).
-    scenes_dir: str = ""
-    # Film the episode to this MP4 ("" : no video).
-    video: str = ""
-
-    @property
-    def key(self) -> str:
-        return make_key(self.method, self.env_type, self.seed, self.episode)
-
-    def identity(self) -> dict:
-        """The fields every row of this item carries."""
-        return {
-            "key": self.key,
-            "method": self.method,
-            "env_type": self.env_type,
-            "seed": self.seed,
-            "episode": self.episode,
-            "scene_seed": self.scene_seed,
-            "task": self.task,
-        }
 
 
 def _absolute(path: str) -> str:
@@ -278,194 +201,7 @@ def work_items(config: EvaluationConfig) -> list[EvaluationItem]:
     ]
 
 
-# ------------------------------------------------------------------- the worker
-
-
-def _scene_path(item: EvaluationItem) -> Path:
-    return (
-        Path(item.scenes_dir) / f"env{item.env_type}_seed{item.seed}_ep{item.episode}"
-    )
-
-
-def episode_scene(item: EvaluationItem) -> tuple[sp.SceneSpec, str]:
-    """The item's scene and its file's SHA-256: read from ``scenes_dir`` if an
-    earlier method generated it, else generated (oracle-validated) and written
-    there first, so every method runs the scene as read from the same file.
-
-    Raises:
-        GenerationError: no valid scene for this seed (also when an earlier item
-            found none: the reason is kept beside the scenes).
-    """
-    if not item.scenes_dir:
-        scene = _generate(item)
-        return scene, hashlib.sha256(sp.scene_to_yaml(scene).encode()).hexdigest()
-    base = _scene_path(item)
-    yaml_path, failed = base.with_suffix(".yaml"), base.with_suffix(".txt")
-    if not yaml_path.is_file():
-        if failed.is_file():
-            raise GenerationError(failed.read_text().strip())
-        try:
-            scene = _generate(item)
-        except GenerationError as e:
-            atomic_write_text(failed, one_line(e) + "\n")
-            raise
-        # Two workers may write the same (deterministic) scene: the rename is atomic.
-        sp.save_scene(scene, yaml_path)
-    text = yaml_path.read_text()
-    return load_scene(yaml_path), hashlib.sha256(text.encode()).hexdigest()
-
-
-def _generate(item: EvaluationItem) -> sp.SceneSpec:
-    scenario = PipelineScenario(
-        env_type=item.env_type,
-        seed=item.scene_seed,
-        split=item.split,
-        episode_seed=item.scene_seed,
-        pipeline=item.pipeline,
-    )
-    return scenario_scene(scenario)
-
-
-def run_evaluation_item(item: EvaluationItem) -> dict:
-    """Runs one episode (in a worker): its scene, then the pipeline with the
-    method's settings; returns the result row (a ``no_scene`` row where the scene
-    cannot be generated)."""
-    import torch
-
-    from w2s_drake.pipeline import run_pipeline_episode
-
-    # One torch thread: the machine's other core runs another episode.
-    torch.set_num_threads(1)
-    t0 = time.perf_counter()
-    row = item.identity()
-    try:
-        scene, digest = episode_scene(item)
-    except GenerationError as e:
-        row.update(
-            success=False,
-            collision=False,
-            stage=SCENE_STAGE,
-            failure_reason=f"no scene: {one_line(e)}",
-            target="",
-            scene_sha256="",
-            result=None,
-        )
-    else:
-        result = run_pipeline_episode(
-            scene=scene,
-            config=item.pipeline,
-            seed=item.scene_seed,
-            video_path=item.video or None,
-        )
-        row.update(
-            success=result.success,
-            collision=result.collision,
-            stage=result.stage,
-            failure_reason=result.failure_reason,
-            target=scene.target.source,
-            scene_sha256=digest,
-            result=result.to_json(),
-        )
-    row["outcome"] = outcome_of(row)
-    row["wall_s"] = round(time.perf_counter() - t0, 3)
-    return row
-
-
-def error_row(item: EvaluationItem, error: str, seconds: float) -> dict:
-    """The row of an item whose worker raised or died: not an outcome."""
-    return {
-        **item.identity(),
-        "success": False,
-        "collision": False,
-        "stage": "",
-        "failure_reason": f"error: {error}",
-        "outcome": "error",
-        "error": True,
-        "wall_s": round(seconds, 3),
-    }
-
-
 # ---------------------------------------------------------- checks and resuming
-
-
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def check_models(config: EvaluationConfig) -> EvaluationConfig:
-    """Loads the skill (and the affordance model, if a method needs it) here,
-    before anything is dispatched or written. Returns the config with the weights'
-    digests and the skill's gripper offset resolved.
-
-    Raises:
-        ValueError: (CheckpointError) a checkpoint is missing or broken.
-    """
-    from w2s_drake.learning import checkpoint as ckpt
-    from w2s_drake.skills.bc_policy import check_policy
-    from w2s_drake.skills.start_sampler import StartDomain
-
-    pipeline = config.pipeline
-    skill = Path(pipeline.skill).expanduser()
-    if not (skill / ckpt.CONFIG).is_file():
-        raise ValueError(
-            f"no skill checkpoint at {pipeline.skill} (train one: w2s train-skill)"
-        )
-    check_policy(skill, task=config.task)
-    StartDomain.load(skill)
-    offset = pipeline.gripper_logit_offset
-    if offset is None:
-        offset = ckpt.gripper_logit_offset(skill)
-    pipeline = dc.replace(pipeline, gripper_logit_offset=offset)
-    affordance_sha = ""
-    needing = [m for m in config.methods if get_method(m).needs_affordance]
-    if needing:
-        from w2s_drake.affordance.affordance_model import AffordanceModel
-
-        path = Path(pipeline.affordance).expanduser()
-        if not (path / ckpt.CONFIG).is_file():
-            raise ValueError(
-                f"no affordance model at {pipeline.affordance} for {', '.join(needing)}"
-                " (train one: w2s train-affordance; or --methods naive)"
-            )
-        model = AffordanceModel(path)
-        if model.task not in (None, config.task):
-            raise ValueError(f"{path}: is a {model.task} model, not {config.task}")
-        affordance_sha = _sha256(path / ckpt.BEST_WEIGHTS)
-    cvae_sha = ""
-    if any(get_method(m).needs_cvae for m in config.methods):
-        from w2s_drake.baselines.cvae_model import CVAEModel
-
-        path = Path(pipeline.cvae).expanduser()
-        if not (path / ckpt.CONFIG).is_file():
-            raise ValueError(
-                f"no CVAE at {pipeline.cvae} for cvae (train one: w2s train-baseline "
-                "--method cvae)"
-            )
-        model = CVAEModel(path)
-        if model.task not in (None, config.task):
-            raise ValueError(f"{path}: is a {model.task} CVAE, not {config.task}")
-        cvae_sha = _sha256(path / ckpt.BEST_WEIGHTS)
-    policy_sha = {}
-    for chooser, (field, role, action) in POLICY_CHECKPOINTS.items():
-        if not any(get_method(m).chooser == chooser for m in config.methods):
-            continue
-        where = getattr(pipeline, field)
-        path = Path(where).expanduser()
-        if not (path / ckpt.CONFIG).is_file():
-            raise ValueError(
-                f"no {ROLE_NAMES[role]} policy at {where} for {chooser} (train "
-                f"one: w2s train-baseline --method {chooser})"
-            )
-        check_policy(path, task=config.task, role=role, action=action)
-        policy_sha[f"{field}_weights_sha256"] = _sha256(path / ckpt.BEST_WEIGHTS)
-    return dc.replace(
-        config,
-        pipeline=pipeline,
-        skill_weights_sha256=_sha256(skill / ckpt.BEST_WEIGHTS),
-        affordance_weights_sha256=affordance_sha,
-        cvae_weights_sha256=cvae_sha,
-        **policy_sha,
-    )
 
 
 def _shared_pipeline(config: EvaluationConfig) -> dict:

@@ -12,11 +12,10 @@ can differ from the recorded row; both outcomes are reported side by side.
 import dataclasses as dc
 from pathlib import Path
 
+from w2s_drake.evaluation.method_episode import parse_key
 from w2s_drake.evaluation.method_evaluation import (
     RESULTS,
-    check_models,
     method_item,
-    parse_key,
     read_run_config,
 )
 from w2s_drake.evaluation.method_summary import (
@@ -26,6 +25,7 @@ from w2s_drake.evaluation.method_summary import (
     outcome_of,
     read_results,
 )
+from w2s_drake.evaluation.model_checks import MODEL_DIGESTS, check_models
 from w2s_drake.executor import ExecutorConfig, map_unordered, resolve
 from w2s_drake.fileio import atomic_write_json
 
@@ -41,16 +41,12 @@ def _run_config(out: Path, methods: list[str]):
     if config is None:
         raise ValueError(f"{out}: no evaluation here (no run_config.yaml)")
     checked = check_models(dc.replace(config, out=str(out), methods=methods))
-    for name in (
-        "skill_weights_sha256",
-        "affordance_weights_sha256",
-        "cvae_weights_sha256",
-    ):
+    for name in ("skill_weights_sha256", *MODEL_DIGESTS):
         then, now = getattr(config, name), getattr(checked, name)
         if then and now and now != then:
             raise ValueError(
-                f"{out}: the {name.split('_')[0]} weights changed since the run "
-                "(a replay would not be of these results)"
+                f"{out}: the {name.removesuffix('_weights_sha256')} weights changed "
+                "since the run (a replay would not be of these results)"
             )
     return dc.replace(config, out=str(out))
 

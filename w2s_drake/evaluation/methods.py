@@ -12,14 +12,16 @@ A baseline that chooses a start its own way (the CVAE of issue 17: chooser
 ``bc-joint``) is a ``chooser`` of the pipeline and one more entry here; an ablation is
 the affordance chooser with another checkpoint (``affordance``). The methods of
 issue 17 that are not built yet are listed in ``NOT_BUILT`` with what they need, so
-asking for one says so in one line instead of "unknown method".
+asking for one says so in one line instead of "unknown method". A method runs
+place where the place pipeline runs its chooser (pipeline.PLACE_CHOOSERS: naive
+and ours); ``PLACE_MISSING`` says what each other one lacks (``check_task``).
 """
 
 import copy
 import dataclasses as dc
 from typing import Optional
 
-from w2s_drake.pipeline import CHOOSERS, PipelineConfig
+from w2s_drake.pipeline import CHOOSERS, PLACE_CHOOSERS, PipelineConfig
 
 # The seed's figures (shared/paper/ §4): which methods each compares with ours.
 FIGURES = {
@@ -77,6 +79,12 @@ class Method:
     def needs_cvae(self) -> bool:
         """Whether the method samples starts from the generative baseline's CVAE."""
         return self.chooser == "cvae"
+
+    def missing_for(self, task: str) -> str:
+        """What the method lacks to run ``task`` ("" where it runs it)."""
+        if task == "grasp" or self.chooser in PLACE_CHOOSERS:
+            return ""
+        return PLACE_MISSING[self.chooser]
 
     def pipeline_config(self, base: PipelineConfig) -> PipelineConfig:
         """``base`` (the run's settings, unchanged) with this method's changes."""
@@ -172,6 +180,46 @@ NOT_BUILT = {
     "ablations": "the affordance ablations need their variants' checkpoints "
     "(docs/affordance.md); none is trained yet",
 }
+
+
+# What the baselines lack to run place, by chooser: the place pipeline runs the
+# naive and affordance choosers only (pipeline.PLACE_CHOOSERS); every baseline
+# model is trained on grasp data so far (docs/baselines.md).
+PLACE_MISSING = {
+    "cvae": "a place CVAE (trained on place rollouts; none recorded yet) and the "
+    "place pipeline's cvae chooser",
+    "bc2-ee": "a place BC2-EE policy (trained on BC2 demonstrations of place "
+    "starts; none recorded yet) and the place pipeline's BC2 episode",
+    "bc2-joint": "a place BC2-joint policy (trained on BC2 demonstrations of place "
+    "starts; none recorded yet) and the place pipeline's BC2 episode",
+    "bc-ee": "end-to-end place demonstrations (w2s demos --task e2e-place is "
+    "refused so far), a BC-EE policy trained on them and the place pipeline's "
+    "end-to-end episode",
+    "bc-joint": "end-to-end place demonstrations (w2s demos --task e2e-place is "
+    "refused so far), a BC-joint policy trained on them and the place pipeline's "
+    "end-to-end episode",
+}
+
+
+def check_task(names: list[str], task: str) -> None:
+    """Refuses, in one line, the methods of ``names`` that cannot run ``task`` yet,
+    naming what each lacks.
+
+    Raises:
+        ValueError: one or more of the methods cannot run ``task``.
+    """
+    missing = [(n, get_method(n).missing_for(task)) for n in names]
+    missing = [(n, why) for n, why in missing if why]
+    if missing:
+        raise ValueError(
+            f"--task {task}: "
+            + "; ".join(
+                f"method {n!r} cannot run {task} yet: needs {w}" for n, w in missing
+            )
+            + f" (methods that run {task}: "
+            + ", ".join(n for n, m in METHODS.items() if not m.missing_for(task))
+            + ")"
+        )
 
 
 def get_method(name: str) -> Method:

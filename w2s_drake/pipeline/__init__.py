@@ -43,6 +43,7 @@ from w2s_drake.pipeline.pipeline_config import (
     BC2_CHOOSERS,
     CHOOSERS,
     E2E_CHOOSERS,
+    PLACE_CHOOSERS,
     POLICY_CHECKPOINTS,
     STAGES,
     PipelineConfig,
@@ -51,6 +52,7 @@ from w2s_drake.pipeline.pipeline_config import (
     load_scenario,
     scenario_place_scene,
     scenario_scene,
+    shipped_models,
 )
 from w2s_drake.pipeline.pipeline_episode import known_scene, run_pipeline_episode
 from w2s_drake.pipeline.policy_episode import run_bc2_episode, run_e2e_episode
@@ -59,6 +61,7 @@ __all__ = [
     "BC2_CHOOSERS",
     "CHOOSERS",
     "E2E_CHOOSERS",
+    "PLACE_CHOOSERS",
     "POLICY_CHECKPOINTS",
     "STAGES",
     "PipelineConfig",
@@ -71,4 +74,5 @@ __all__ = [
     "run_pipeline_episode",
     "scenario_place_scene",
     "scenario_scene",
+    "shipped_models",
 ]

@@ -37,8 +37,27 @@ POLICY_CHECKPOINTS = {
     "bc-ee": ("bc_ee", "e2e", "ee"),
     "bc-joint": ("bc_joint", "e2e", "joint"),
 }
+# The choosers the place pipeline runs (the baselines' checkpoints and episodes
+# are grasp's so far; evaluation/methods.PLACE_MISSING says what each lacks).
+PLACE_CHOOSERS = ("naive", "affordance")
 # The stages a result names, in order.
 STAGES = ("observe", "know", "choose", "reach", "skill")
+
+
+def shipped_models(task: str) -> dict[str, str]:
+    """The checkpoint directory of each learnt model for ``task``, by PipelineConfig
+    field, where the repo ships them (models/; PipelineConfig's defaults are
+    grasp's). A directory may not exist yet: no place affordance model or baseline
+    is shipped so far."""
+    return {
+        "skill": f"models/skills/{task}_cpu",
+        "affordance": f"models/affordance/{task}_cpu",
+        "cvae": f"models/baselines/cvae_{task}_cpu",
+        "bc2_ee": f"models/baselines/bc2_ee_{task}_cpu",
+        "bc2_joint": f"models/baselines/bc2_joint_{task}_cpu",
+        "bc_ee": f"models/baselines/bc_ee_{task}_cpu",
+        "bc_joint": f"models/baselines/bc_joint_{task}_cpu",
+    }
 
 
 @dc.dataclass
@@ -105,6 +124,14 @@ class PipelineConfig:
                 )
         if len(self.q_initial) != 7:
             raise ValueError("PipelineConfig.q_initial: need 7 joint angles (rad)")
+
+    @classmethod
+    def for_task(cls, task: str, **fields) -> "PipelineConfig":
+        """A config for ``task`` with its shipped models' directories
+        (shipped_models); ``fields`` set any field, those paths included."""
+        if task not in sp.TASKS:
+            raise ValueError(f"PipelineConfig.task: {task!r} not in {sp.TASKS}")
+        return cls(task=task, **{**shipped_models(task), **fields})
 
     def with_shipped_paths(self) -> "PipelineConfig":
         """A copy whose checkpoint paths are found from any working directory

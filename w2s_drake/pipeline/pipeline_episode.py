@@ -26,6 +26,7 @@ from w2s_drake.pipeline.episode_diagram import (
 from w2s_drake.pipeline.pipeline_config import (
     BC2_CHOOSERS,
     E2E_CHOOSERS,
+    PLACE_CHOOSERS,
     PipelineConfig,
     PipelineResult,
 )
@@ -165,7 +166,7 @@ def run_pipeline_episode(
         raise ValueError(f"the scene is for {scene.task}, the pipeline {config.task}")
     scene.require_target("the pipeline")
     if config.task == "place":
-        if config.chooser not in ("naive", "affordance"):
+        if config.chooser not in PLACE_CHOOSERS:
             raise ValueError(
                 f"chooser {config.chooser!r}: the place pipeline runs the naive and "
                 "affordance choosers only (the baselines are grasp checkpoints)"
