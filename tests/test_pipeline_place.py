@@ -45,6 +45,8 @@ def test_the_place_pipeline_refuses_bad_input_in_one_line(place_skill, capsys):
     cases = [
         (["--method", "naive", "--skill", "models/skills/grasp_cpu"], "not place"),
         ([], "no affordance checkpoint at models/affordance/place_cpu"),
+        # Refused before its (place) checkpoint is looked for.
+        (["--method", "cvae"], "method 'cvae' cannot run place yet: needs a place"),
     ]
     for extra, message in cases:
         assert main(["run", "--task", "place", *extra]) == 2

@@ -289,7 +289,7 @@ def test_the_registry_maps_a_name_to_a_start_chooser_and_config():
         (["--env-types", "7"], "env_types: [7]"),
         (["--seeds", "a-b"], "--seeds 'a-b'"),
         (["--task", "pick"], "task: 'pick' not in"),
-        (["--affordance", "/nonexistent"], "no affordance model at /nonexistent"),
+        (["--affordance", "/nonexistent"], "no grasp affordance model at /nonexistent"),
         (
             ["--methods", "bc2-joint", "--bc2-joint", "/nonexistent"],
             "no BC2 policy at /nonexistent for bc2-joint",
