@@ -43,10 +43,17 @@ def check_bc2_demos(dirs: list[str]) -> None:
 
 
 def train_bc2(
-    config: TrainConfig, out_dir: Path, *, resume: bool = False, progress: bool = True
+    config: TrainConfig,
+    out_dir: Path,
+    *,
+    resume: bool = False,
+    progress: bool = True,
+    sample_cache: str | None = "",
+    prepare_workers: int = 1,
 ) -> dict:
     """Trains (or resumes) a BC2 policy on ``config.data``; returns the metrics
-    (learning/bc_training.train_skill's).
+    (learning/bc_training.train_skill's, as are ``sample_cache``
+    and ``prepare_workers``).
 
     Raises:
         ValueError: a dataset is not BC2 demonstrations, ``config`` is not a BC2
@@ -55,4 +62,11 @@ def train_bc2(
     if config.role != "bc2":
         raise ValueError(f"TrainConfig.role {config.role!r}: a BC2 policy is 'bc2'")
     check_bc2_demos([*config.data, *config.val_data])
-    return train_skill(config, out_dir, resume=resume, progress=progress)
+    return train_skill(
+        config,
+        out_dir,
+        resume=resume,
+        progress=progress,
+        sample_cache=sample_cache,
+        prepare_workers=prepare_workers,
+    )

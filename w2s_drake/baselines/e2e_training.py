@@ -49,10 +49,17 @@ def check_e2e_demos(dirs: list[str]) -> None:
 
 
 def train_e2e(
-    config: TrainConfig, out_dir: Path, *, resume: bool = False, progress: bool = True
+    config: TrainConfig,
+    out_dir: Path,
+    *,
+    resume: bool = False,
+    progress: bool = True,
+    sample_cache: str | None = "",
+    prepare_workers: int = 1,
 ) -> dict:
     """Trains (or resumes) an end-to-end policy on ``config.data``; returns the
-    metrics (learning/bc_training.train_skill's).
+    metrics (learning/bc_training.train_skill's, as are ``sample_cache``
+    and ``prepare_workers``).
 
     Raises:
         ValueError: a dataset is not end-to-end demonstrations or is empty,
@@ -66,4 +73,11 @@ def train_e2e(
     check_e2e_demos(config.data)
     if config.val_data:
         check_e2e_demos(config.val_data)
-    return train_skill(config, out_dir, resume=resume, progress=progress)
+    return train_skill(
+        config,
+        out_dir,
+        resume=resume,
+        progress=progress,
+        sample_cache=sample_cache,
+        prepare_workers=prepare_workers,
+    )

@@ -30,9 +30,11 @@ interrupted.
 import argparse
 
 from w2s_drake.cli.training_options import (
+    add_sample_cache_arguments,
     add_training_arguments,
     config_overrides,
     print_summary,
+    sample_cache_options,
 )
 
 METHODS = ("cvae", "bc2-ee", "bc2-joint", "bc-ee", "bc-joint")
@@ -74,6 +76,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--max-scenes", type=int, default=0, help="first N scenes of each dataset"
     )
+    # The behaviour-cloned policies' (bc2-*, bc-*); the CVAE prepares no samples.
+    add_sample_cache_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -128,7 +132,13 @@ def _bc2(args: argparse.Namespace) -> int:
     overrides = config_overrides(args)
     overrides.pop("batch_scenes", None)
     config = preset(args.preset, args.method, **overrides)
-    metrics = train(config, args.out, resume=args.resume, progress=not args.no_progress)
+    metrics = train(
+        config,
+        args.out,
+        resume=args.resume,
+        progress=not args.no_progress,
+        **sample_cache_options(args),
+    )
     best = metrics["best"]
     line = (
         f"{config.task} {args.method} ({metrics['parameters']} params): "

@@ -12,9 +12,11 @@ with ``--resume`` (and, if wanted, more ``--epochs``) to continue. Exit status: 
 import argparse
 
 from w2s_drake.cli.training_options import (
+    add_sample_cache_arguments,
     add_training_arguments,
     config_overrides,
     print_summary,
+    sample_cache_options,
 )
 
 
@@ -38,6 +40,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--val-fraction", type=float, default=0.1)
     p.add_argument("--chunk-len", type=int, default=None)
+    add_sample_cache_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -49,7 +52,11 @@ def run(args: argparse.Namespace) -> int:
         overrides["chunk_len"] = args.chunk_len
     config = train_preset(args.preset, **overrides)
     metrics = train_skill(
-        config, args.out, resume=args.resume, progress=not args.no_progress
+        config,
+        args.out,
+        resume=args.resume,
+        progress=not args.no_progress,
+        **sample_cache_options(args),
     )
     last = metrics["history"][-1]
     val = (

@@ -55,6 +55,38 @@ def add_training_arguments(
     p.add_argument("--json", action="store_true", help="JSON summary on the last line")
 
 
+def add_sample_cache_arguments(p: argparse.ArgumentParser) -> None:
+    """--sample-cache DIR, --no-sample-cache and --prepare-workers N: where the
+    prepared behaviour-cloning samples are cached (learning/sample_cache.py) and how
+    many processes prepare those it lacks; read back by ``sample_cache_options``."""
+    p.add_argument(
+        "--sample-cache",
+        default="",
+        metavar="DIR",
+        help="cache of prepared samples (default: $W2S_DRAKE_SAMPLE_CACHE, else "
+        "$W2S_DRAKE_CACHE/samples, else ~/.cache/w2s_drake/samples)",
+    )
+    p.add_argument(
+        "--no-sample-cache",
+        action="store_true",
+        help="prepare every sample, read and write no cache",
+    )
+    p.add_argument(
+        "--prepare-workers",
+        type=int,
+        default=1,
+        help="processes preparing the samples the cache lacks",
+    )
+
+
+def sample_cache_options(args: argparse.Namespace) -> dict:
+    """train_skill's ``sample_cache`` and ``prepare_workers`` from the options."""
+    return {
+        "sample_cache": None if args.no_sample_cache else args.sample_cache,
+        "prepare_workers": args.prepare_workers,
+    }
+
+
 def config_overrides(args: argparse.Namespace) -> dict:
     """The training config's fields the shared options set (``epochs``, ``lr`` and
     the batch size only where given)."""

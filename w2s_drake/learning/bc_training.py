@@ -1,9 +1,10 @@
 """Behaviour-cloning training of a skill policy (paper supplementary §1.2).
 
-``train_skill(config, out_dir)`` reads the demo datasets, caches FPS / grouping per
-step (bc_dataset.py), trains with Adam at a constant learning rate on truncated-BPTT
-chunks, validates on held-out objects after every epoch and writes the checkpoint
-directory (checkpoint.py) after every epoch; ``resume=True`` continues from it. The
+``train_skill(config, out_dir)`` reads the demo datasets, prepares FPS / grouping per
+step (bc_dataset.py; once per demo shard: sample_cache.py keeps them on disk), trains
+with Adam at a constant learning rate on truncated-BPTT chunks, validates on held-out
+objects after every epoch and writes the checkpoint directory (checkpoint.py) after
+every epoch; ``resume=True`` continues from it. The
 epoch loop and the checkpointing are the shared trainer's (trainer.py); this module
 gives it the chunked batch step, the validation and the metrics.
 
@@ -19,13 +20,11 @@ joint-delta error, mrad) in place of the pose, translation and rotation errors.
 
 import dataclasses as dc
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from w2s_drake.datasets.demo_dataset import DemoDataset
 from w2s_drake.datasets.episode import EpisodeRecord
 from w2s_drake.learning import checkpoint as ckpt
 from w2s_drake.learning.bc_dataset import (
@@ -49,6 +48,11 @@ from w2s_drake.learning.policy_network import (
     policy_preset,
 )
 from w2s_drake.learning.rotation import transform_from_translation_6d
+from w2s_drake.learning.sample_cache import (
+    SampleCache,
+    dataset_samples,
+    default_cache_dir,
+)
 from w2s_drake.learning.trainer import Panel, Trainer, check_config, save_curves
 
 # What a trained policy is for (TrainConfig.role).
@@ -117,20 +121,6 @@ def train_preset(name: str, **overrides) -> TrainConfig:
         epochs=epochs,
     )
     return dc.replace(base, **overrides)
-
-
-def read_demos(dirs: list[str], task: str) -> tuple[Iterator[EpisodeRecord], int]:
-    """(every demo of the datasets, read one at a time in directory then index order,
-    their number).
-
-    Raises:
-        ValueError: a dataset holds demos of another task.
-    """
-    datasets = [DemoDataset(Path(d)) for d in dirs]
-    for ds in datasets:
-        if ds.task != task:
-            raise ValueError(f"{ds.root}: holds {ds.task!r} demos, training {task!r}")
-    return (r for ds in datasets for r in ds), sum(len(ds) for ds in datasets)
 
 
 def _given(records: list[EpisodeRecord], task: str):
@@ -293,6 +283,8 @@ def train_skill(
     progress: bool = True,
     records: list[EpisodeRecord] | None = None,
     val_records: list[EpisodeRecord] | None = None,
+    sample_cache: str | None = "",
+    prepare_workers: int = 1,
 ) -> dict:
     """Trains (or resumes training of) a skill policy; returns the final metrics.
 
@@ -304,6 +296,11 @@ def train_skill(
             directory holds no checkpoint at all); the stored config must match
             ``config`` except for RESUME_MAY_CHANGE. A finished run resumed with
             more ``epochs`` goes on.
+        sample_cache: the directory of the prepared samples of ``config.data`` and
+            ``val_data`` (sample_cache.py); "" its default, None no cache.
+            Samples of ``records`` are never cached.
+        prepare_workers: processes preparing the samples the cache lacks (the
+            samples do not depend on it).
 
     Raises:
         ValueError: no demos, a task mismatch, a checkpoint in the way (one this
@@ -326,24 +323,29 @@ def train_skill(
 
     # 1. Data: demos -> cached samples; validation held out by object.
     t0 = time.perf_counter()
-    if records is None:
-        source, total = read_demos(config.data, config.task)
-    else:
-        source, total = _given(records, config.task)
-    samples = build_samples(source, config.network, progress=progress, total=total)
+    cache = None
+    if sample_cache is not None:
+        cache = SampleCache(Path(sample_cache) if sample_cache else default_cache_dir())
+
+    def prepare(given: list[EpisodeRecord] | None, dirs: list[str]):
+        if given is not None:
+            source, total = _given(given, config.task)
+            return build_samples(source, config.network, progress=progress, total=total)
+        return dataset_samples(
+            dirs,
+            config.task,
+            config.network,
+            cache=cache,
+            workers=prepare_workers,
+            progress=progress,
+        )
+
+    samples = prepare(records, config.data)
     if not samples:
         raise ValueError(f"no demos in {config.data}")
-    if val_records is None and config.val_data:
-        source, total = read_demos(config.val_data, config.task)
-    elif val_records is not None:
-        source, total = _given(val_records, config.task)
-    else:
-        source = None
-    if source is not None:
+    if val_records is not None or config.val_data:
         train_samples = samples
-        val_samples = build_samples(
-            source, config.network, progress=progress, total=total
-        )
+        val_samples = prepare(val_records, config.val_data)
     else:
         rng = np.random.default_rng([config.seed, 0xBC])
         train_idx, val_idx = split_by_object(samples, config.val_fraction, rng)
