@@ -306,11 +306,13 @@ def train_skill(
         ValueError: no demos, a task mismatch, a checkpoint in the way (one this
             run did not start: weights without the training state to resume, or
             any checkpoint without ``resume``), a config that differs from the
-            checkpoint's, a device that is not there, ``out_dir`` a file.
-            CheckpointError (a ValueError): the training state to resume is
-            truncated or unreadable. All are raised before data preparation, with
-            nothing written.
+            checkpoint's, a device that is not there, ``out_dir`` a file,
+            ``prepare_workers`` < 1. CheckpointError (a ValueError): the training
+            state to resume is truncated or unreadable. All are raised before data
+            preparation, with nothing written.
     """
+    if prepare_workers < 1:
+        raise ValueError(f"prepare_workers must be >= 1, got {prepare_workers}")
     trainer = Trainer.start(
         config,
         out_dir,

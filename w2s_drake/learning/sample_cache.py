@@ -210,10 +210,10 @@ def dataset_samples(
     workers: int = 1,
     progress: bool = False,
 ) -> list[EpisodeSamples]:
-    """EpisodeSamples of every demo of the datasets ``dirs``, in directory then
-    index order (as bc_training.read_demos reads them), from ``cache`` where it
-    holds them; shards it lacks are prepared (in ``workers`` processes) and written
-    to it (``cache`` None: every shard is prepared, nothing written).
+    """EpisodeSamples of every demo of the datasets ``dirs``, in directory order
+    and, within each, episode index order, from ``cache`` where it holds them;
+    shards it lacks are prepared (in ``workers`` processes) and written to it
+    (``cache`` None: every shard is prepared, nothing written).
 
     Raises:
         ValueError: a dataset holds demos of another task, ``workers`` < 1.
@@ -240,8 +240,10 @@ def dataset_samples(
     )
     todo = []
     for k, indices, name in shards:
-        key = shard_key(datasets[k].root / name, indices, network) if cache else ""
-        cached = cache.load(key, len(indices)) if cache else None
+        key, cached = "", None
+        if cache is not None:
+            key = shard_key(datasets[k].root / name, indices, network)
+            cached = cache.load(key, len(indices))
         if cached is None:
             todo.append((k, indices, key))
             continue
@@ -249,7 +251,7 @@ def dataset_samples(
         bar.update(len(indices))
 
     def done(k: int, indices: list[int], key: str, samples) -> None:
-        if cache and samples:
+        if cache is not None and samples:
             cache.save(key, samples)
         by_index[k].update(zip(indices, samples, strict=True))
         bar.update(len(indices))
