@@ -108,8 +108,8 @@ def train_preset(name: str, **overrides) -> TrainConfig:
 
     ``cpu``: the cpu network, 8 episodes x 8-step chunks, 12 epochs (about 53 min
     on 1000 grasp demos with 2 threads on the 2-core machine: 4.4 min an epoch, plus
-    5 min of sampling). ``paper``: the
-    paper's network, 16 episodes x 16-step chunks, 100 epochs.
+    5 min of sampling, which later runs and resumes read from the sample cache).
+    ``paper``: the paper's network, 16 episodes x 16-step chunks, 100 epochs.
     """
     if name not in PRESET_NAMES:
         raise ValueError(f"unknown preset {name!r}; known: {PRESET_NAMES}")
