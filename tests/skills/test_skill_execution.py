@@ -1,14 +1,19 @@
 """Skill execution: twists from relative transforms, the executor in the station."""
 
 import copy
+import dataclasses as dc
 
 import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.systems.analysis import Simulator
 
 from w2s_drake.datasets.episode import relative_actions
+from w2s_drake.perception.point_cloud import Cloud, SegmentedClouds
+from w2s_drake.robot import panda
 from w2s_drake.skills.skill_execution import (
     ExecutionConfig,
+    SkillExecutor,
     _ExecState,
     step_towards,
     twist_from_relative,
@@ -19,6 +24,7 @@ from w2s_drake.station.outcome import (
     grasp_succeeded,
     placed_in_container,
 )
+from w2s_drake.station.station import MakeRobotDiagram
 
 
 def test_twist_integrates_to_the_relative_transform():
@@ -94,14 +100,17 @@ def test_a_grasp_failed_early_never_succeeds_later():
 
 def test_the_executor_state_copies_deeply_without_sharing_memory():
     state = _ExecState(
-        phase="skill", phase_start=0.5, step=3, memory=[np.zeros(2)], end_reason="x"
+        phase="skill",
+        phase_start=0.5,
+        step=3,
+        memory=[np.zeros(2)],
+        end_reason="x",
+        width_seen=0.04,
+        blocked_at=1.5,
     )
     clone = copy.deepcopy(state)
-    assert (clone.phase, clone.phase_start, clone.step, clone.end_reason) == (
-        "skill",
-        0.5,
-        3,
-        "x",
+    assert dc.astuple(dc.replace(clone, memory=None)) == dc.astuple(
+        dc.replace(state, memory=None)
     )
     clone.memory[0][0] = 1.0
     assert state.memory[0][0] == 0.0  # the policy's memory is not shared
@@ -112,3 +121,63 @@ def test_bad_execution_config_is_rejected():
         ExecutionConfig(task="throw")
     with pytest.raises(ValueError, match="velocity_scale"):
         ExecutionConfig(velocity_scale=2.0)
+
+
+class _GripAtOnce:
+    """A policy that asks for the gripper at its first step."""
+
+    def initial_memory(self):
+        return None
+
+    def act(self, obs, memory):
+        return RigidTransform(), 1.0, memory
+
+
+def _close(config: ExecutionConfig, measured) -> tuple[list[float], list[str]]:
+    """The executor alone: the width commands and phases of 2.1 s of a grasp that
+    grips at once, the measured width ``measured(command)`` fed back each step."""
+    robot, model = MakeRobotDiagram(scene=None)
+    executor = SkillExecutor(
+        policy=_GripAtOnce(), plant=robot.plant(), model=model, config=config
+    )
+    context = executor.CreateDefaultContext()
+    empty = Cloud(np.zeros((0, 3), np.float32), 0)
+    executor.GetInputPort("panda_state").FixValue(
+        context, np.r_[panda.Q_HOME, np.zeros(7)]
+    )
+    executor.GetInputPort("segmented_clouds").FixValue(
+        context, SegmentedClouds(empty, empty, None, None)
+    )
+    width_port = executor.GetInputPort("gripper_width")
+    executor.initialize(context, np.asarray(panda.Q_HOME))
+    simulator = Simulator(executor, context)
+    widths, phases = [], []
+    for i in range(63):
+        command = executor.GetOutputPort("gripper_width_desired").Eval(context)[0]
+        width_port.FixValue(context, [measured(command)])
+        simulator.AdvanceTo((i + 0.5) / config.rate_hz)
+        widths.append(
+            float(executor.GetOutputPort("gripper_width_desired").Eval(context)[0])
+        )
+        phases.append(executor.phase(context))
+    return widths, phases
+
+
+def test_a_close_ends_early_only_on_blocked_fingers():
+    fixed = ExecutionConfig(task="grasp")
+    early = ExecutionConfig(task="grasp", gripper_stop_speed=0.01)
+    # Fingers stopped by a 4 cm object once the command passes it.
+    widths, phases = _close(early, lambda command: max(command, 0.04))
+    blocked = next(i for i, w in enumerate(widths) if w == 0.0)
+    # Blocked two steps after contact (0.8 s); the command jumps to the grip.
+    assert 0.8 < blocked / early.rate_hz < 0.95
+    assert phases.index("post") - blocked == round(early.gripper_settle_s * 30)
+    # The same close with the fixed phase: 1.8 s, the command ramping to 0.
+    widths, phases = _close(fixed, lambda command: max(command, 0.04))
+    assert phases.index("post") == round(fixed.gripper_s * 30)
+    assert widths[30] > 0.02
+    # Free fingers (a missed grasp) follow the command: never blocked.
+    widths, phases = _close(early, lambda command: command)
+    assert phases.index("post") == round(early.gripper_s * 30)
+    with pytest.raises(ValueError, match="gripper_stop_speed"):
+        ExecutionConfig(gripper_stop_speed=-1.0)

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlantConfig
 
 from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec
 from w2s_drake.datasets.rollout_dataset import SceneRollouts
@@ -45,6 +46,7 @@ from w2s_drake.skills.scene_observation import (
     observe_scene,
 )
 from w2s_drake.skills.skill_episode import SkillEpisodeRunner
+from w2s_drake.skills.skill_execution import ExecutionConfig
 from w2s_drake.skills.start_sampler import (
     NoStartError,
     StartDomain,
@@ -194,8 +196,18 @@ def episode_runner(
     )
 
 
-def run_rollout_scene(spec: RolloutSceneSpec) -> SceneRollouts:
+def run_rollout_scene(
+    spec: RolloutSceneSpec,
+    *,
+    plant: MultibodyPlantConfig | None = None,
+    execution: ExecutionConfig | None = None,
+) -> SceneRollouts:
     """Generates, observes and rolls out one scene (see the module docstring).
+
+    ``plant`` and ``execution`` replace the rollouts' physics settings and skill
+    timing (the scene's generation and oracle check keep theirs): for measuring
+    them (scripts/tools/rollout_label_check.py). A record made with them does not
+    say so and replays with the defaults: runs use the defaults.
 
     Raises:
         GenerationError: no oracle-validated scene for this seed.
@@ -241,7 +253,16 @@ def run_rollout_scene(spec: RolloutSceneSpec) -> SceneRollouts:
     timings["sample_s"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    runner = episode_runner(scene, policy, spec.task, held, starts[0].q)
+    # Only what is given: a place runner has its own execution (its settle).
+    physics = {"plant": plant, "execution": execution}
+    runner = episode_runner(
+        scene,
+        policy,
+        spec.task,
+        held,
+        starts[0].q,
+        **{k: v for k, v in physics.items() if v is not None},
+    )
     timings["build_s"] = time.perf_counter() - t
     t, cpu = time.perf_counter(), time.process_time()
     records: list[EpisodeRecord] = []

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -124,9 +125,14 @@ def grasp_keyframes(scene: sp.SceneSpec, config: StationDemoConfig) -> list[np.n
 
 
 def run_station_demo(
-    config: StationDemoConfig, *, video: str | Path | None = None
+    config: StationDemoConfig,
+    *,
+    video: str | Path | None = None,
+    plant: MultibodyPlantConfig | None = None,
 ) -> StationDemoResult:
-    """Builds the scene and station, runs the scripted grasp, optionally records."""
+    """Builds the scene and station, runs the scripted grasp, optionally records.
+    ``plant``: the station's physics settings (default StationConfig's), e.g. to
+    check that a grasp holds at another time step."""
     scene = demo_scene(config)
     home, pregrasp, grasp, lift = grasp_keyframes(scene, config)
     t = np.cumsum([0.0, *config.durations])
@@ -138,7 +144,10 @@ def run_station_demo(
         [0.0, t[2], t[3], t[-1]], np.array([[open_w, open_w, 0.0, 0.0]])
     )
 
-    station_config = StationConfig(scene_cameras=[video_camera()] if video else [])
+    station_config = StationConfig(
+        scene_cameras=[video_camera()] if video else [],
+        **({} if plant is None else {"plant": plant}),
+    )
     station = MakeStation(scene=scene, config=station_config)
     diagram, recorder = MakeTrajectoryFollowingDiagram(
         station=station,

@@ -78,6 +78,9 @@ class SkillEpisodeRunner:
             but for a collision that would have come after a failed hold; the
             record's steps and timings end there. False runs every episode to
             its end.
+        plant: the station's MultibodyPlantConfig (time step, contact model;
+            default StationConfig's): physics settings under measurement
+            (scripts/tools/rollout_label_check.py).
         held_X_EO: place: the held object's pose in the TCP frame E (its grasp).
             Each run then starts with it in the hand at X_WE(q) @ X_EO, q the
             arm's configuration at the start (the reach's start with a reach),
@@ -103,6 +106,7 @@ class SkillEpisodeRunner:
         decomposition=None,
         stop_at_failure: bool = True,
         held_X_EO=None,
+        plant=None,
     ):
         t0 = time.perf_counter()
         self._held_X_EO = held_X_EO
@@ -125,6 +129,7 @@ class SkillEpisodeRunner:
             scene_cameras=[camera] if camera is not None and not reach else [],
             # The skill sees the target cloud only: no obstacle or table FPS.
             perception=PerceptionConfig(clouds=["target"]),
+            **({} if plant is None else {"plant": plant}),
         )
         scene.require_target("a skill episode")
         self.station = MakeStation(

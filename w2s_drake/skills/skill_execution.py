@@ -38,6 +38,11 @@ from w2s_drake.perception.point_cloud import SegmentedClouds
 from w2s_drake.robot import panda
 
 PHASES = ("wait", "skill", "gripper", "post", "hold", "done")
+# How far (m) the width command must be ahead of the measured width for stopped
+# fingers to count as blocked: the ramp gains gripper_speed / rate_hz (1.7 mm at
+# 5 cm/s and 30 Hz) a step on blocked fingers, so 3 mm is two steps after contact,
+# and above the PD's lag in free motion (kd / kp x speed, under 1 mm).
+GRIP_LAG = 3e-3
 
 
 @dc.dataclass
@@ -85,6 +90,13 @@ class ExecutionConfig:
     # A gentle 5 cm/s closing lets the pads centre the object instead of knocking it.
     gripper_s: float = 1.8
     gripper_speed: float = 0.05
+    # > 0: the close ends early once the fingers are blocked (an object between
+    # them): the measured width moves slower than this (m/s) while the command is
+    # GRIP_LAG ahead of it. The command then jumps to its goal (the force limit's
+    # grip, which the ramp would reach later) and the phase ends gripper_settle_s
+    # after; 0 keeps the fixed gripper_s (docs/affordance.md, "Rollout speed").
+    gripper_stop_speed: float = 0.0
+    gripper_settle_s: float = 0.2
     # Lift (grasp) or retreat (place) distance along world +z, m, and its duration, s.
     post_distance: float = 0.10
     post_s: float = 1.0
@@ -100,6 +112,11 @@ class ExecutionConfig:
             raise ValueError(f"ExecutionConfig.task {self.task!r} not in {TASKS}")
         if self.rate_hz <= 0 or self.max_steps <= 0:
             raise ValueError(f"rate_hz and max_steps must be positive: {self}")
+        if self.gripper_stop_speed < 0 or self.gripper_settle_s < 0:
+            raise ValueError(
+                "gripper_stop_speed and gripper_settle_s must be >= 0: "
+                f"{self.gripper_stop_speed}, {self.gripper_settle_s}"
+            )
         if not 0 < self.velocity_scale <= 1:
             raise ValueError(
                 f"velocity_scale must be in (0, 1], got {self.velocity_scale}"
@@ -132,6 +149,10 @@ class _ExecState:
     memory: Any = None
     # "" while running; why the skill ended otherwise ("gripper", "timeout", ...).
     end_reason: str = ""
+    # The gripper phase's previous measured width (m; nan before its first step)
+    # and when the fingers were found blocked (s; nan: not yet).
+    width_seen: float = float("nan")
+    blocked_at: float = float("nan")
 
     def __deepcopy__(self, memo):
         # Drake clones abstract state by deepcopy at every update (30 Hz); the
@@ -143,6 +164,8 @@ class _ExecState:
             step=self.step,
             memory=copy.deepcopy(self.memory, memo),
             end_reason=self.end_reason,
+            width_seen=self.width_seen,
+            blocked_at=self.blocked_at,
         )
 
 
@@ -250,6 +273,7 @@ class SkillExecutor(LeafSystem):
         input_ports:
         - panda_state
         - segmented_clouds
+        - gripper_width
         output_ports:
         - panda_q_desired
         - panda_v_desired
@@ -285,6 +309,9 @@ class SkillExecutor(LeafSystem):
         self.log: list[StepRecord] = []
 
         self._state_port = self.DeclareVectorInputPort("panda_state", 14)
+        # The measured finger opening, m: read only by a close that ends when the
+        # fingers are blocked (ExecutionConfig.gripper_stop_speed).
+        self._width_port = self.DeclareVectorInputPort("gripper_width", 1)
         self._clouds_port = self.DeclareAbstractInputPort(
             "segmented_clouds", Value(SegmentedClouds(*[None] * 4))
         )
@@ -395,7 +422,11 @@ class SkillExecutor(LeafSystem):
             goal = 0.0 if config.task == "grasp" else config.open_width
             step = config.gripper_speed * self._dt
             width = float(np.clip(goal, width - step, width + step))
-            if t - exe.phase_start >= config.gripper_s - 1e-9:
+            if config.gripper_stop_speed > 0:
+                width = self._close_until_blocked(context, exe, width, goal)
+            if t - exe.phase_start >= config.gripper_s - 1e-9 or (
+                t - exe.blocked_at >= config.gripper_settle_s - 1e-9
+            ):
                 exe.phase, exe.phase_start = "post", t
         elif exe.phase == "post":
             if t - exe.phase_start >= config.post_s - 1e-9:
@@ -412,6 +443,21 @@ class SkillExecutor(LeafSystem):
         state.get_mutable_discrete_state(self._width_cmd).SetFromVector([width])
         state.get_mutable_abstract_state(self._exec).set_value(exe)
         return EventStatus.Succeeded()
+
+    def _close_until_blocked(
+        self, context, exe: _ExecState, width: float, goal: float
+    ) -> float:
+        """The width command of a close that ends when the fingers are blocked
+        (ExecutionConfig.gripper_stop_speed); updates exe's blocked time."""
+        if not np.isnan(exe.blocked_at):
+            return goal
+        seen = float(self._width_port.Eval(context)[0])
+        speed = abs(seen - exe.width_seen) / self._dt
+        exe.width_seen = seen
+        if speed < self._config.gripper_stop_speed and abs(width - seen) > GRIP_LAG:
+            exe.blocked_at = context.get_time()
+            return goal
+        return width
 
 
 def relative_transform(X_WA: RigidTransform, X_WB: RigidTransform) -> RigidTransform:

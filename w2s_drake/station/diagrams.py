@@ -99,6 +99,10 @@ def MakeSkillDiagram(
         plant_station.GetOutputPort("segmented_clouds"),
         executor.GetInputPort("segmented_clouds"),
     )
+    builder.Connect(
+        plant_station.GetOutputPort("gripper_width"),
+        executor.GetInputPort("gripper_width"),
+    )
     commands = ("panda_q_desired", "panda_v_desired", "gripper_width_desired")
     if scorer is not None and supervisor is None:
         raise ValueError("a scorer needs the supervisor (it scores the hand-over)")
