@@ -102,25 +102,16 @@ def test_a_real_checkpoint_runs_in_the_oracles_episode(tmp_path):
     import dataclasses as dc
 
     import numpy as np
+    from w2s_test_networks import TINY_POLICY
 
     from w2s_drake.learning.bc_training import TrainConfig, train_skill
-    from w2s_drake.learning.pointnet2 import SetAbstractionConfig
-    from w2s_drake.learning.policy_network import PolicyNetworkConfig
     from w2s_drake.skills.benchmarks import synthetic_approach_episode
 
-    tiny = PolicyNetworkConfig(
-        preset="custom",
-        num_points=32,
-        sa1=SetAbstractionConfig(16, 0.02, 8, [8, 8]),
-        sa2=SetAbstractionConfig(4, 0.05, 4, [16]),
-        global_widths=[32],
-        hidden=16,
-    )
     rng = np.random.default_rng(0)
     records = [
         synthetic_approach_episode(rng, steps=6, points=64, index=i) for i in range(4)
     ]
-    train = dc.replace(TrainConfig(network=tiny), epochs=1, batch_episodes=2)
+    train = dc.replace(TrainConfig(network=TINY_POLICY), epochs=1, batch_episodes=2)
     train_skill(train, tmp_path / "skill", records=records, progress=False)
     cfg = ev.SkillEvalConfig(
         task="grasp",

@@ -42,20 +42,12 @@ def tiny_checkpoint(path: Path, *, task: str = "grasp", seed: int = 0) -> str:
     """A loadable checkpoint of a tiny untrained network (its actions mean nothing)."""
     import dataclasses as dc
 
+    from w2s_test_networks import TINY_POLICY
+
     from w2s_drake.learning.bc_dataset import ActionNormalisation
     from w2s_drake.learning.bc_training import TrainConfig, write_initial_checkpoint
-    from w2s_drake.learning.pointnet2 import SetAbstractionConfig
-    from w2s_drake.learning.policy_network import PolicyNetworkConfig
 
-    tiny = PolicyNetworkConfig(
-        preset="custom",
-        num_points=32,
-        sa1=SetAbstractionConfig(16, 0.02, 8, [8, 8]),
-        sa2=SetAbstractionConfig(4, 0.05, 4, [16]),
-        global_widths=[32],
-        hidden=16,
-    )
-    config = dc.replace(TrainConfig(network=tiny), task=task, seed=seed)
+    config = dc.replace(TrainConfig(network=TINY_POLICY), task=task, seed=seed)
     write_initial_checkpoint(config, Path(path), ActionNormalisation())
     return str(path)
 

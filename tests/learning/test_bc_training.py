@@ -6,6 +6,7 @@ import pytest
 import torch
 from pydrake.math import RigidTransform
 from safetensors.torch import load_file
+from w2s_test_networks import TINY_POLICY
 
 from w2s_drake.cli.main import main
 from w2s_drake.datasets.demo_dataset import DemoWriter
@@ -23,22 +24,14 @@ from w2s_drake.learning.bc_training import (
     train_preset,
     train_skill,
 )
-from w2s_drake.learning.pointnet2 import SamplingIndices, SetAbstractionConfig
-from w2s_drake.learning.policy_network import PolicyNetworkConfig
+from w2s_drake.learning.pointnet2 import SamplingIndices
 from w2s_drake.skills.bc_policy import BCSkillPolicy
 from w2s_drake.skills.benchmarks import synthetic_approach_episode
 from w2s_drake.skills.skill_execution import Observation
 
 torch.set_num_threads(1)
 
-TINY = PolicyNetworkConfig(
-    preset="custom",
-    num_points=32,
-    sa1=SetAbstractionConfig(16, 0.02, 8, [8, 8]),
-    sa2=SetAbstractionConfig(4, 0.05, 4, [16]),
-    global_widths=[32],
-    hidden=16,
-)
+TINY = TINY_POLICY
 
 
 def _records(n=6, steps=7, seed=0):

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import torch
 from safetensors.torch import load_file
+from w2s_test_networks import TINY_POLICY
 
 from w2s_drake.cli.main import main
 from w2s_drake.datasets.demo_dataset import DemoDataset, DemoWriter
@@ -18,20 +19,12 @@ from w2s_drake.learning import checkpoint as ckpt
 from w2s_drake.learning import sample_cache as sc
 from w2s_drake.learning.bc_dataset import EpisodeSamples, build_samples
 from w2s_drake.learning.bc_training import TrainConfig, train_skill
-from w2s_drake.learning.pointnet2 import SamplingIndices, SetAbstractionConfig
-from w2s_drake.learning.policy_network import PolicyNetworkConfig
+from w2s_drake.learning.pointnet2 import SamplingIndices
 from w2s_drake.skills.benchmarks import synthetic_approach_episode
 
 torch.set_num_threads(1)
 
-TINY = PolicyNetworkConfig(
-    preset="custom",
-    num_points=32,
-    sa1=SetAbstractionConfig(16, 0.02, 8, [8, 8]),
-    sa2=SetAbstractionConfig(4, 0.05, 4, [16]),
-    global_widths=[32],
-    hidden=16,
-)
+TINY = TINY_POLICY
 
 
 def _dataset(root, *, n=5, steps=4, seed=0):

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import torch
 from safetensors.torch import load_file
+from w2s_test_networks import TINY_POLICY
 
 from w2s_drake.cli.main import main
 from w2s_drake.datasets.demo_dataset import DemoWriter
@@ -25,20 +26,11 @@ from w2s_drake.learning.bc_training import (
     train_skill,
     write_initial_checkpoint,
 )
-from w2s_drake.learning.pointnet2 import SetAbstractionConfig
-from w2s_drake.learning.policy_network import PolicyNetworkConfig
 from w2s_drake.skills.benchmarks import synthetic_approach_episode
 
 torch.set_num_threads(1)
 
-TINY = PolicyNetworkConfig(
-    preset="custom",
-    num_points=32,
-    sa1=SetAbstractionConfig(16, 0.02, 8, [8, 8]),
-    sa2=SetAbstractionConfig(4, 0.05, 4, [16]),
-    global_widths=[32],
-    hidden=16,
-)
+TINY = TINY_POLICY
 
 
 def _records(n=4):
