@@ -148,8 +148,8 @@ def test_unvalidated_grasps_skip_the_physics_and_the_cache(monkeypatch):
     )
     # Every candidate, the cached failure included, in order; the cache untouched.
     assert kept == candidates and cache.calls == []
-    # Validated (the default), the cached failure is skipped and, with no
-    # validations allowed, the search stops at the first unknown grasp.
+    # Validated (the default), the cached failure is skipped and, the budget of 2
+    # spent on the two cached grasps, the search stops before the unknown one.
     cache = _RecordingCache({0: (True, ""), 1: (False, "dropped")})
     kept = list(
         gv.iter_valid_grasps(
@@ -157,10 +157,10 @@ def test_unvalidated_grasps_skip_the_physics_and_the_cache(monkeypatch):
             scene=None,
             widths=[0.05] * 3,
             cache=cache,
-            max_validations=0,
+            max_validations=2,
         )
     )
-    assert kept == [(0, "X0")]
+    assert kept == [(0, "X0")] and ("get", 2) not in cache.calls
 
 
 @pytest.mark.slow

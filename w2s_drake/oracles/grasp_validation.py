@@ -1,6 +1,9 @@
 """Physics re-validation of grasp annotations in the station: reach, close, lift,
 shake, then the grasp oracle itself through the skill execution. Results are cached
-per object and grasp, next to the annotations.
+next to the annotations, per object and grasp, or (the open episodes) per object,
+scene and grasp: a verdict depends on the object's pose (IK reach, the shake's
+physics), so an episode reuses only verdicts of its own scene and is a function of
+its spec alone, whatever earlier runs on the machine cached.
 
 The seed re-validated ACRONYM's grasps in physics for its gripper; we do the same for
 ours: the arm goes by IK to the pre-grasp, moves in to the grasp, closes with the
@@ -9,6 +12,8 @@ object is still 5 cm above its start at the end and the hand touched nothing els
 and the closed-loop grasp oracle, started at the pre-grasp, succeeds with it too.
 """
 
+import hashlib
+import itertools
 import json
 from pathlib import Path
 
@@ -121,11 +126,23 @@ def _closed_loop_check(scene, X_WG, q_pre, decomposition) -> tuple[bool, str]:
     return True, ""
 
 
-class GraspValidityCache:
-    """Per-object JSON of {grasp index: [valid, reason]} in the cache folder."""
+def scene_digest(scene: sp.SceneSpec) -> str:
+    """A short SHA-256 of the scene's YAML, to key verdicts validated in it."""
+    return hashlib.sha256(sp.scene_to_yaml(scene).encode()).hexdigest()[:16]
 
-    def __init__(self, cache_root: Path, source: str):
+
+class GraspValidityCache:
+    """JSON of {grasp key: [valid, reason]} in the cache folder: per object
+    (``source``), or with ``scene`` per object and the scene the grasps are
+    validated in (its scene_digest in the file name), so that no verdict of one pose
+    is reused at another."""
+
+    def __init__(
+        self, cache_root: Path, source: str, *, scene: sp.SceneSpec | None = None
+    ):
         name = source.replace("/", "_")
+        if scene is not None:
+            name = f"{name}@scene_{scene_digest(scene)}"
         version = f"v{ANNOTATION_VERSION}.{VALIDATION_VERSION}"
         self.path = cache_root / "grasps" / f"{version}_{name}_valid.json"
         self._data = json.loads(self.path.read_text()) if self.path.is_file() else {}
@@ -154,20 +171,19 @@ def iter_valid_grasps(
     decomposition: DecompositionConfig | None = None,
     validate: bool = True,
 ):
-    """Yields the (index, X_WG) candidates that are physically valid, in order:
-    cached verdicts are reused, unknown ones validated in the station (at most
-    ``max_validations`` of them, then the search stops). ``validate`` off yields
-    every candidate, the cache untouched (RolloutConfig.validate_grasps)."""
+    """Yields the (index, X_WG) candidates that are physically valid, in order,
+    examining at most ``max_validations`` candidates (then the search stops): each
+    one's verdict is read from the cache, or validated in the station and cached.
+    The budget counts every examined candidate, cached or not, so a warm cache only
+    saves time and never changes which candidates are examined or what is yielded.
+    ``validate`` off yields every candidate, the cache untouched
+    (RolloutConfig.validate_grasps)."""
     if not validate:
         yield from candidates
         return
-    validations = 0
-    for index, X_WG in candidates:
+    for index, X_WG in itertools.islice(candidates, max_validations):
         known = cache.get(index)
         if known is None:
-            if validations >= max_validations:
-                return
-            validations += 1
             known = validate_grasp_in_station(
                 scene, X_WG, width=widths[index], decomposition=decomposition
             )
