@@ -20,9 +20,10 @@ above the object, which almost never picks a horizontal one. A banded episode:
    the camera on the target, the hand path clear, IK, the arm clear along the
    oracle's kinematic dry run), and validates the grasp in physics (reach, close,
    lift, shake, the closed-loop oracle: grasp_validation) once a start is found,
-   cached per object and grasp key (GraspValidityCache ``<source>@bands``, shared by
-   the table and board heights: the candidate filter has checked the hand against
-   both).
+   cached per object, scene and grasp key (GraspValidityCache ``<source>@bands``
+   with the scene: a verdict holds for the pose it was validated at only). At most
+   ``RolloutConfig.max_grasp_validations`` grasps with a start are examined, cached
+   or not, so the episode is a function of its spec alone.
 
 A library object with no grasp in the band is drawn again; the episode's setup error
 then says ``no grasp in the <band> band`` with the range of the object's clear
@@ -184,7 +185,9 @@ def banded_grasp_setup(
                 )
             reasons.append(no_grasp_in_band(instance.source, band, candidates))
             continue
-        validity = GraspValidityCache(cache, f"{instance.source}@bands")
+        # Verdicts of this scene only (the object's pose, the board): the
+        # episode is a function of its spec.
+        validity = GraspValidityCache(cache, f"{instance.source}@bands", scene=scene)
         found = _band_grasp_and_start(
             rng, scene, inside, mesh, points, validity, config, check
         )
@@ -212,13 +215,12 @@ def _band_grasp_and_start(rng, scene, inside, mesh, points, validity, config, ch
     clearance = ArmClearance(robot, model, scene.target.name)
     diff_ik = oracle_diff_ik()
     failures: collections.Counter[str] = collections.Counter()
-    searched = validations = 0
+    searched = examined = 0
     for grasp in ordered:
         if searched >= check.max_grasps:
             break
-        known = validity.get(grasp.key) if config.validate_grasps else None
-        if known is not None and not known[0]:
-            continue
+        # Every grasp is searched for a start, its verdict cached or not: skipping
+        # one known invalid would change the rng's draws for the next ones.
         q0, tried = scene_start(
             rng,
             robot,
@@ -237,10 +239,13 @@ def _band_grasp_and_start(rng, scene, inside, mesh, points, validity, config, ch
             continue
         if not config.validate_grasps:
             return grasp.X_WG, q0
+        # The budget counts every examined grasp, cached or not (as
+        # iter_valid_grasps): a warm cache only saves time.
+        if examined >= config.max_grasp_validations:
+            return None
+        examined += 1
+        known = validity.get(grasp.key)
         if known is None:
-            if validations >= config.max_grasp_validations:
-                return None
-            validations += 1
             known = validate_grasp_in_station(
                 scene, grasp.X_WG, width=grasp.width, decomposition=config.decomposition
             )

@@ -6,7 +6,6 @@ the structure's open side: scene_grasps.py).
 """
 
 import collections
-import hashlib
 import time
 
 import numpy as np
@@ -31,6 +30,7 @@ from w2s_drake.oracles.grasp_validation import (
     PREGRASP,
     GraspValidityCache,
     iter_valid_grasps,
+    scene_digest,
     validate_grasp_in_station,
 )
 from w2s_drake.oracles.oracle_start import OracleStart
@@ -93,7 +93,8 @@ def _grasp_setup(rng, spec, config, decomposition):
                 )
             reasons.append(f"{instance.source}: no grasp from above")
             continue
-        validity = GraspValidityCache(cache, instance.source)
+        # Verdicts of this scene only: the episode is a function of its spec.
+        validity = GraspValidityCache(cache, instance.source, scene=scene)
         found = _grasp_and_start(rng, scene, candidates, grasps, mesh, validity, config)
         if found is not None:
             scene.seed = spec.seed
@@ -231,8 +232,7 @@ def grasp_oracle_start(
     ordered = order_scene_grasps(candidates, p_WCom=p_WCom, X_WNominal=X_WNominal)
     # Validated on the target and its support alone, cached under their own key.
     support = support_scene(scene, decomposition)
-    key = hashlib.sha256(sp.scene_to_yaml(support).encode()).hexdigest()[:16]
-    validity = GraspValidityCache(cache, f"{source}@support_{key}")
+    validity = GraspValidityCache(cache, f"{source}@support_{scene_digest(support)}")
     diff_ik = oracle_diff_ik()
     clearance = ArmClearance(robot, model, scene.target.name)
     with_start = validations = 0
@@ -260,11 +260,13 @@ def grasp_oracle_start(
         if q0 is None:
             continue
         with_start += 1
+        # The budget counts every examined grasp, its verdict cached or not, so
+        # that the check does not depend on what earlier checks cached.
+        if validations >= check.max_validations:
+            break
+        validations += 1
         known = validity.get(grasp.key)
         if known is None:
-            if validations >= check.max_validations:
-                break
-            validations += 1
             known = validate_grasp_in_station(
                 support,
                 X_WG,

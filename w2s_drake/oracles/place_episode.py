@@ -134,7 +134,8 @@ def held_grasp(rng, split, decomposition, config, user=None):
             mesh=instance.mesh(), source=instance.source, cache_root=cache
         )
         X_WO = scene.target.X_WO.GetDeterministicValue()
-        validity = GraspValidityCache(cache, instance.source)
+        # Verdicts of this scene only: the episode is a function of its spec.
+        validity = GraspValidityCache(cache, instance.source, scene=scene)
         # Near-vertical grasps only: the object then hangs below the hand.
         vertical = (
             c
