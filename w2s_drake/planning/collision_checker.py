@@ -544,6 +544,11 @@ class PandaCollisionChecker:
         use = (margins < keep) & (norm > 1e-9)
         return J[use] / norm[use, None], (keep - margins[use])
 
+    @property
+    def arm_velocities(self) -> np.ndarray:
+        """The arm joints' indices in the plant's velocities (7,)."""
+        return self._arm_v
+
     def in_limits(self, q: np.ndarray) -> bool:
         """True iff q (7,) is within the Panda's joint limits."""
         return bool(np.all(q >= self.q_lower) and np.all(q <= self.q_upper))

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from w2s_drake.planning.collision_checker import PandaCollisionChecker
+from w2s_drake.planning.passage_retreat import passage_retreat
 
 
 def hand_retreat(
@@ -26,6 +27,7 @@ def hand_retreat(
     distance: float,
     step: float = 0.05,
     keep_clear: float = 0.0,
+    slide: bool = False,
 ) -> np.ndarray:
     """Out along -z_hand, then straight up: a chain from q towards open space.
 
@@ -39,10 +41,28 @@ def hand_retreat(
         step: TCP travel between chain configurations, m.
         keep_clear: retreat_along's: pairs whose margin is below this also ask
             to rise to it, so the hand slides off a wall it would graze, m.
+        slide: Both legs slide along the walls they pass
+            (passage_retreat.py) instead of keeping their direction.
     Returns:
         (M, 7) collision-free chain starting at q (M >= 1).
     """
     X_WTcp, _ = checker.tcp_pose_and_jacobian(q)
+    if slide:
+        out = passage_retreat(
+            checker,
+            q,
+            direction_W=-X_WTcp.rotation().matrix()[:, 2],
+            distance=distance,
+            step=step,
+        )
+        up = passage_retreat(
+            checker,
+            out[-1],
+            direction_W=np.array([0.0, 0.0, 1.0]),
+            distance=distance,
+            step=step,
+        )
+        return np.concatenate([out, up[1:]])
     out = retreat_along(
         checker,
         q,

@@ -229,6 +229,7 @@ def plan(
                 q_goal,
                 distance=config.retreat_distance,
                 keep_clear=config.retreat_keep_clear,
+                slide=config.retreat_slide,
             )
             if len(chains[1]) > 1 and checker.check_edge(q_start, chains[1][-1]):
                 raw, iterations = np.concatenate([q_start[None], chains[1][::-1]]), 0
@@ -238,6 +239,7 @@ def plan(
                     q_start,
                     distance=config.retreat_distance,
                     keep_clear=config.retreat_keep_clear,
+                    slide=config.retreat_slide,
                 )
         if raw is None:
             search = rrt_connect(

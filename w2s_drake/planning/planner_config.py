@@ -48,6 +48,11 @@ class PlannerConfig:
     # default: at 0.02 it gave the same chains on the quick hard set's deep-shelf
     # and under-table goals and the same solved queries (docs/planning.md).
     retreat_keep_clear: float = 0.0
+    # The retreat slides along the walls it passes: each step's direction the
+    # nearest to the leg's that opens or keeps the near pairs' margins
+    # (passage_retreat.py; retreat_keep_clear then unused). On: it gets the hand
+    # out of every quick deep shelf (docs/planning.md).
+    retreat_slide: bool = True
     # Random corner cuts after the greedy pass (0 turns the random pass off).
     shortcut_iterations: int = 0
     # "none": straight segments with a stop at each waypoint; "spline": a cubic
