@@ -41,7 +41,7 @@ class PlannerConfig:
     goal_bias: float = 0.1
     # Before RRT-Connect, seed each tree with the hand backing out along its own
     # axis by up to this far, m (hand_retreat.py; 0 turns it off).
-    retreat_distance: float = 0.25
+    retreat_distance: float = 0.35
     # Along the retreat, robot pairs whose margin is below this also ask to rise to
     # it (Drake's distance Jacobians in the least-squares step), so the hand
     # slides off a side wall it would graze instead of stopping, m (0: off). Off by
