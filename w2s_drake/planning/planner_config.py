@@ -41,13 +41,18 @@ class PlannerConfig:
     goal_bias: float = 0.1
     # Before RRT-Connect, seed each tree with the hand backing out along its own
     # axis by up to this far, m (hand_retreat.py; 0 turns it off).
-    retreat_distance: float = 0.25
+    retreat_distance: float = 0.35
     # Along the retreat, robot pairs whose margin is below this also ask to rise to
     # it (Drake's distance Jacobians in the least-squares step), so the hand
     # slides off a side wall it would graze instead of stopping, m (0: off). Off by
     # default: at 0.02 it gave the same chains on the quick hard set's deep-shelf
     # and under-table goals and the same solved queries (docs/planning.md).
     retreat_keep_clear: float = 0.0
+    # The retreat slides along the walls it passes: each step's direction the
+    # nearest to the leg's that opens or keeps the near pairs' margins
+    # (passage_retreat.py; retreat_keep_clear then unused). On: it gets the hand
+    # out of every quick deep shelf (docs/planning.md).
+    retreat_slide: bool = True
     # Random corner cuts after the greedy pass (0 turns the random pass off).
     shortcut_iterations: int = 0
     # "none": straight segments with a stop at each waypoint; "spline": a cubic
