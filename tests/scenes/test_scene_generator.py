@@ -97,6 +97,34 @@ def test_oracle_hook_rejects_scenes(generator_config):
         generate_scene(env_type=1, seed=0, config=config, oracle=lambda s: False)
 
 
+def test_a_place_oracle_held_object_condition_redraws_the_held_object(
+    generator_config, tray_obj
+):
+    config = dc.replace(generator_config, container_mesh=tray_obj, max_attempts=2)
+    seen, scenes = [], []
+
+    def oracle(scene):
+        scenes.append(scene)
+        return True
+
+    def never(obj, decomposition):
+        seen.append(obj.source)
+        return False
+
+    oracle.held_object_ok = never
+    with pytest.raises(GenerationError, match="with a grasp the oracle holds"):
+        generate_scene(env_type=1, seed=3, task="place", config=config, oracle=oracle)
+    # At most ten draws per attempt (those too wide are not asked), no scene made.
+    assert not scenes and 0 < len(seen) <= 20
+    # Accepting all but the first object drawn: the scene holds another one.
+    first = seen[0]
+    oracle.held_object_ok = lambda obj, decomposition: obj.source != first
+    scene = generate_scene(
+        env_type=1, seed=3, task="place", config=config, oracle=oracle
+    )
+    assert scenes == [scene] and scene.target.source != first
+
+
 def test_an_oracle_verdict_says_why_and_rejections_are_counted(generator_config):
     verdicts = iter(
         [OracleVerdict(False, "no reachable start"), OracleVerdict(True, "")]

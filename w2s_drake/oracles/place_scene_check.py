@@ -9,7 +9,9 @@ structure's open side, in this order; its OracleVerdict names the step that fail
 
 1. **held grasps**: the held object's annotated grasps within 30 degrees of straight
    down in its upright resting pose (the open episodes' choice, so the object hangs
-   below the hand). None: ``no grasp of the held object from above``.
+   below the hand). None: ``no grasp of the held object from above``. The
+   generator asks this of a library object when it draws it
+   (``place_oracle_completes.held_object_ok``, held_from_above.py) and redraws it.
 2. **release poses through the open side**: hand orientations as the open place
    start draws them (the wrist camera looking at the container from an elevation,
    an azimuth about the robot's side and a roll: RELEASE_ELEVATIONS,
@@ -22,7 +24,8 @@ structure's open side, in this order; its OracleVerdict names the step that fail
    the least start distance, and on the retreat. None: ``no release pose through
    the open side``.
 3. **order**: the open episodes' orientations first (elevations 35-80 degrees),
-   then by the elevation's shortfall below them, the azimuth's offset and the roll.
+   then by the elevation's shortfall below them, the azimuth's offset and the roll;
+   step 2 checks each only when the search reaches it (release_candidates is lazy).
 4. **start**: up to ``start_draws`` poses from start_pose.approach_start_pose
    behind the pose above the container (tilted up to 25 degrees, 4-20 cm back,
    twisted up to 20 degrees), with the oracle's waypoints recomputed from the
@@ -49,6 +52,7 @@ import collections
 import copy
 import dataclasses as dc
 import itertools
+from collections.abc import Iterator
 
 import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis
@@ -69,6 +73,7 @@ from w2s_drake.oracles.grasp_validation import (
     GraspValidityCache,
     validate_grasp_in_station,
 )
+from w2s_drake.oracles.held_from_above import held_object_ok
 from w2s_drake.oracles.oracle_start import HeldInHand, OracleStart
 from w2s_drake.oracles.place_episode import (
     HELD_GRASP_TILT,
@@ -207,23 +212,29 @@ def release_clear(points: ScenePoints, waypoints, held: HeldObject) -> bool:
 
 def release_candidates(
     points: ScenePoints, place: Place, held_objects: list[HeldObject]
-) -> list[tuple[float, HeldObject, RotationMatrix]]:
+) -> Iterator[tuple[float, HeldObject, RotationMatrix]]:
     """(cost, held, R_WE) of the release orientations whose route clears the scene
     and whose hand, swept back from above the container by the least start
-    distance, does too (step 2, ordered as step 3)."""
+    distance, does too (step 2, ordered as step 3).
+
+    Lazy: the cost needs no geometry, so the orientations are ordered first (a
+    stable sort, ties in the order of the product) and each is checked only when
+    the search asks for the next candidate; the sequence is the one that checking
+    them all, then sorting, gives, and a search that stops early checks no more."""
     p_WK = place.X_WK.translation()
     lo = np.rad2deg(START_ELEVATION[0])
-    out = []
-    for held, e, a, r in itertools.product(
-        held_objects, RELEASE_ELEVATIONS, RELEASE_AZIMUTHS, RELEASE_ROLLS
-    ):
+    ordered = sorted(
+        itertools.product(
+            held_objects, RELEASE_ELEVATIONS, RELEASE_AZIMUTHS, RELEASE_ROLLS
+        ),
+        key=lambda c: np.deg2rad(max(0.0, lo - c[1])) + abs(c[2]) / 2 + abs(c[3]) / 4,
+    )
+    for held, e, a, r in ordered:
         R_WE = release_rotation(p_WK, e, a, r)
         if not release_clear(points, place.waypoints(R_WE, held), held):
             continue
         cost = np.deg2rad(max(0.0, lo - e)) + abs(a) / 2 + abs(r) / 4
-        out.append((cost, held, R_WE))
-    out.sort(key=lambda c: c[0])
-    return out
+        yield cost, held, R_WE
 
 
 def held_objects(scene: sp.SceneSpec, decomposition) -> tuple[list, str, object]:
@@ -369,7 +380,8 @@ def place_oracle_start(
     place = Place(scene.container.X_WO.GetDeterministicValue(), geometry)
     points = scene_surface_points(scene, decomposition)
     candidates = release_candidates(points, place, held)
-    if not candidates:
+    first = next(candidates, None)
+    if first is None:
         return OracleStart(
             OracleVerdict(
                 False,
@@ -393,7 +405,7 @@ def place_oracle_start(
     start_failures: collections.Counter[str] = collections.Counter()
     failures: collections.Counter[str] = collections.Counter()
     searched = with_start = validations = 0
-    for _, grip, R_WE in candidates:
+    for _, grip, R_WE in itertools.chain([first], candidates):
         if searched >= check.max_grasps:
             break
         known = validity.get(grip.key)
@@ -486,6 +498,11 @@ def place_oracle_completes(
     return place_oracle_start(scene, config, check).verdict
 
 
+# The generator redraws held objects that fail the check's first step
+# (generator.Oracle; held_from_above.py).
+place_oracle_completes.held_object_ok = held_object_ok
+
+
 def generate_place_scene(
     *, env_type: int, seed: int, config=None
 ) -> tuple[sp.SceneSpec, HeldInHand]:
@@ -506,6 +523,7 @@ def generate_place_scene(
             found.append(start.held)
         return start.verdict
 
+    place_oracle_completes.held_object_ok = held_object_ok
     scene = generate_scene(
         env_type=env_type,
         seed=seed,

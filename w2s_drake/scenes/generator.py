@@ -71,7 +71,11 @@ class OracleVerdict:
 
 # An oracle gets a generated scene and says whether it completes the task without
 # collision: a bool, or an OracleVerdict that also says why not (the generator's
-# rejection reasons then name the failed step).
+# rejection reasons then name the failed step). A place oracle may also carry
+# ``held_object_ok(obj, decomposition) -> bool``, a necessary condition on the held
+# object that it checks first (place_scene_check: a grasp from above): the generator
+# then redraws a held object that fails it, as it redraws one too wide for the
+# container, instead of paying a whole attempt for the oracle to reject it.
 Oracle = Callable[[sp.SceneSpec], "bool | OracleVerdict"]
 
 
@@ -203,9 +207,10 @@ def generate_scene(
     )
     reasons.clear()
     where = f"env type {env_type}, seed {seed}, task {task}"
+    held_ok = getattr(oracle, "held_object_ok", None)
     for attempt in range(config.max_attempts):
         try:
-            scene = _attempt(env_type, seed, task, config, rng)
+            scene = _attempt(env_type, seed, task, config, rng, held_ok)
             if oracle is not None:
                 _ask_oracle(oracle, scene, f"{where}, attempt {attempt}")
             return scene
@@ -250,7 +255,7 @@ class _Item:
     upright: bool  # False: any of the shape's resting faces
 
 
-def _attempt(env_type, seed, task, config, rng) -> sp.SceneSpec:
+def _attempt(env_type, seed, task, config, rng, held_ok=None) -> sp.SceneSpec:
     decomposition = config.decomposition
     # 1. The payload.
     target = _object(
@@ -268,7 +273,7 @@ def _attempt(env_type, seed, task, config, rng) -> sp.SceneSpec:
     radius = float(np.linalg.norm(points[:, :2], axis=1).max())
     height = float(np.ptp(points[:, 2]))
     if task == "place":
-        target = _fitting_held_object(rng, target, points, config)
+        target = _fitting_held_object(rng, target, points, config, held_ok)
         height += float(np.ptp(collision_points(target.shape, decomposition)[:, 2]))
     # 2. The site.
     site = build_site(
@@ -343,8 +348,11 @@ def _payload_only(scene, world: PlacementWorld, payload) -> sp.SceneSpec:
     return dc.replace(scene, target=target, container=placed, obstacles=[])
 
 
-def _fitting_held_object(rng, target, container_points, config, draws: int = 10):
-    """A held object whose widest width fits the container's opening (resampled).
+def _fitting_held_object(
+    rng, target, container_points, config, held_ok=None, draws: int = 10
+):
+    """A held object whose widest width fits the container's opening (resampled),
+    and that the oracle's ``held_ok`` (if any) accepts.
 
     The opening is taken as the container's narrowest outer width less 3 cm of walls;
     the held object's widest horizontal width must be at most 80% of it.
@@ -354,12 +362,18 @@ def _fitting_held_object(rng, target, container_points, config, draws: int = 10)
         widest = lib.horizontal_widths(
             collision_points(target.shape, config.decomposition)
         )
-        if widest[1] <= 0.8 * opening:
+        if widest[1] <= 0.8 * opening and (
+            held_ok is None or held_ok(target, config.decomposition)
+        ):
             return target
         if config.target_mesh:
             break
         target = _object(rng, "graspable", "target", TARGET_RGBA, config)
-    raise _RejectedError("no held object fits the container's opening")
+    if held_ok is None:
+        raise _RejectedError("no held object fits the container's opening")
+    raise _RejectedError(
+        "no held object fits the container's opening with a grasp the oracle holds"
+    )
 
 
 def _object(rng, kind, name, rgba, config, user_mesh: str = "") -> sp.SceneObject:
