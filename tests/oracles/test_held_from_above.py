@@ -152,3 +152,11 @@ def test_lazy_release_candidates_are_the_eager_ones_in_the_same_order(monkeypatc
     for (c0, h0, R0), (c1, h1, R1) in zip(eager, [first, *rest], strict=True):
         assert c0 == c1 and h0 is h1
         assert np.array_equal(R0.matrix(), R1.matrix())
+
+
+def test_the_place_check_hooks_carry_the_condition():
+    from w2s_drake.oracles.oracle_episode import scene_oracle
+
+    assert psc.place_oracle_completes.held_object_ok is hfa.held_object_ok
+    assert scene_oracle("place").held_object_ok is hfa.held_object_ok
+    assert not hasattr(scene_oracle("grasp"), "held_object_ok")
