@@ -21,6 +21,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 from pydrake.multibody.plant import MultibodyPlantConfig
 
 from w2s_drake.affordance import rollouts
@@ -167,6 +168,18 @@ def main() -> None:
         type=float,
         help="end the close when the fingers move slower than this, m/s",
     )
+    parser.add_argument(
+        "--weld-obstacles",
+        action="store_true",
+        help="weld the free obstacles at rest (StationConfig.weld_obstacles)",
+    )
+    parser.add_argument(
+        "--first-scene",
+        type=int,
+        default=0,
+        help="skip the scenes below this index (e.g. --scenes 6 --first-scene 2: "
+        "scenes 2-5, env types 3-6)",
+    )
     args = parser.parse_args()
     reference = None
     if args.compare is not None:
@@ -192,8 +205,13 @@ def main() -> None:
         rollouts.validated_scene = cached_validated_scene(args.scene_cache)
     load_before = os.getloadavg()
     records, cpu_s = [], 0.0
-    for spec in scene_specs(config):
-        record = run_rollout_scene(spec, plant=plant, execution=execution)
+    specs = scene_specs(config)[args.first_scene :]
+    if not specs:
+        raise SystemExit(f"--first-scene {args.first_scene}: no scene left")
+    for spec in specs:
+        record = run_rollout_scene(
+            spec, plant=plant, execution=execution, weld_obstacles=args.weld_obstacles
+        )
         cpu_s += record.timings["rollouts_cpu_s"]
         records.append(record)
         print(f"scene {spec.index}: {record.timings}", file=sys.stderr)
@@ -205,9 +223,16 @@ def main() -> None:
         "load_average_1min": [load_before[0], os.getloadavg()[0]],
         "plant": {f: getattr(plant, f) for f in _PLANT_FIELDS},
         "execution": dc.asdict(execution),
+        "weld_obstacles": args.weld_obstacles,
         "rollouts_cpu_s": cpu_s,
         "cpu_s_per_rollout": cpu_s / len(rows),
         "scene_cpu_s": [r.timings.get("generate_cpu_s") for r in records],
+        "build_cpu_s": [r.timings.get("build_cpu_s") for r in records],
+        "env_types": [int(r.env_type) for r in records],
+        "cpu_s_per_rollout_by_scene": [
+            r.timings["rollouts_cpu_s"] / int((~np.asarray(r.looking_away)).sum())
+            for r in records
+        ],
         "rollouts": rows,
     }
     if reference is not None:

@@ -208,11 +208,13 @@ def run_rollout_scene(
     *,
     plant: MultibodyPlantConfig | None = None,
     execution: ExecutionConfig | None = None,
+    weld_obstacles: bool = False,
 ) -> SceneRollouts:
     """Generates, observes and rolls out one scene (see the module docstring).
 
-    ``plant`` and ``execution`` replace the rollouts' physics settings and skill
-    timing (the scene's generation and oracle check keep theirs): for measuring
+    ``plant``, ``execution`` and ``weld_obstacles`` (StationConfig's) replace the
+    rollouts' physics settings and skill timing (the scene's generation and oracle
+    check keep theirs): for measuring
     them (scripts/tools/rollout_label_check.py). A record made with them does not
     say so and replays with the defaults: runs use the defaults.
 
@@ -259,9 +261,13 @@ def run_rollout_scene(
             away = []  # counted: the scene records fewer negatives
     timings["sample_s"] = time.perf_counter() - t
 
-    t = time.perf_counter()
+    t, cpu = time.perf_counter(), time.process_time()
     # Only what is given: a place runner has its own execution (its settle).
-    physics = {"plant": plant, "execution": execution}
+    physics = {
+        "plant": plant,
+        "execution": execution,
+        "weld_obstacles": weld_obstacles or None,
+    }
     runner = episode_runner(
         scene,
         policy,
@@ -271,6 +277,7 @@ def run_rollout_scene(
         **{k: v for k, v in physics.items() if v is not None},
     )
     timings["build_s"] = time.perf_counter() - t
+    timings["build_cpu_s"] = time.process_time() - cpu
     t, cpu = time.perf_counter(), time.process_time()
     records: list[EpisodeRecord] = []
     for k, start in enumerate(starts):

@@ -81,6 +81,9 @@ class SkillEpisodeRunner:
         plant: the station's MultibodyPlantConfig (time step, contact model;
             default StationConfig's): physics settings under measurement
             (scripts/tools/rollout_label_check.py).
+        weld_obstacles: weld the scene's free obstacles at rest
+            (StationConfig.weld_obstacles; the target, held object and container
+            stay free): a physics setting under measurement, off by default.
         held_X_EO: place: the held object's pose in the TCP frame E (its grasp).
             Each run then starts with it in the hand at X_WE(q) @ X_EO, q the
             arm's configuration at the start (the reach's start with a reach),
@@ -107,6 +110,7 @@ class SkillEpisodeRunner:
         stop_at_failure: bool = True,
         held_X_EO=None,
         plant=None,
+        weld_obstacles: bool = False,
     ):
         t0 = time.perf_counter()
         self._held_X_EO = held_X_EO
@@ -130,6 +134,7 @@ class SkillEpisodeRunner:
             # The skill sees the target cloud only: no obstacle or table FPS.
             perception=PerceptionConfig(clouds=["target"]),
             **({} if plant is None else {"plant": plant}),
+            weld_obstacles=weld_obstacles,
         )
         scene.require_target("a skill episode")
         self.station = MakeStation(

@@ -56,6 +56,7 @@ from w2s_drake.scenes.scene_models import (
     check_no_interpenetration,
 )
 from w2s_drake.scenes.spec import SceneSpec
+from w2s_drake.station.welded_obstacles import with_obstacles_welded
 
 RENDERER = "vtk"
 
@@ -198,6 +199,11 @@ class StationConfig:
     # Reject scenes whose objects start interpenetrating each other, the table or the
     # robot by more than this (m).
     interpenetration_tolerance: float = 2e-3
+    # Weld the scene's free obstacles where the station's physics rests them
+    # (station/welded_obstacles.py): a cheaper plant for skill episodes, which end
+    # at the robot's first obstacle contact; the target and the container stay free.
+    # Opt-in: docs/affordance.md, "Rollout speed", has its label check.
+    weld_obstacles: bool = False
 
     def __post_init__(self):
         for name in ("arm_kp", "arm_kd", "q0"):
@@ -225,6 +231,7 @@ class Station:
     scene_bodies: SceneBodies
     perception: WristPerception
     wrist_sensor: RgbdSensor
+    # The scene the plant holds (with config.weld_obstacles: its obstacles fixed).
     scene: SceneSpec
     config: StationConfig
 
@@ -393,6 +400,8 @@ def MakeStation(
             other, the table or the robot.
     """
     config = config or StationConfig()
+    if config.weld_obstacles:
+        scene = with_obstacles_welded(scene, config.plant, decomposition=decomposition)
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(config.plant, builder)
 
