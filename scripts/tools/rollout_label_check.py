@@ -75,20 +75,54 @@ def cached_validated_scene(cache: Path):
     """rollouts.validated_scene through a directory of scene YAML files (written
     atomically, so parallel checks may share it): a scene's generation and oracle
     check cost about a third of a check's CPU and do not depend on the rollouts'
-    settings. The reference check without a cache shows the labels the same."""
+    settings. The reference check without a cache shows the labels the same.
+    Checks started together generate each scene once: the first takes a lock file
+    (holding its pid), the others sleep until the scene is there, or generate it
+    themselves if the lock's process ended without it."""
     generate = rollouts.validated_scene
 
     def validated_scene(spec) -> sp.SceneSpec:
         path = cache / f"grasp_env{spec.env_type}_{spec.split}_seed{spec.seed}.yaml"
-        if path.is_file():
-            return scene_from_yaml(path.read_text())
-        scene = generate(spec)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(sp.scene_to_yaml(scene))
-        tmp.replace(path)
-        return scene
+        lock = path.with_suffix(".lock")
+        while not path.is_file():
+            try:
+                fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+            except FileExistsError:
+                if not _alive(lock):
+                    lock.unlink(missing_ok=True)
+                time.sleep(2.0)
+                continue
+            os.write(fd, str(os.getpid()).encode())
+            os.close(fd)
+            try:
+                scene = generate(spec)
+                tmp = path.with_suffix(f".{os.getpid()}.tmp")
+                tmp.write_text(sp.scene_to_yaml(scene))
+                tmp.replace(path)
+                return scene
+            finally:
+                lock.unlink(missing_ok=True)
+        return scene_from_yaml(path.read_text())
 
     return validated_scene
+
+
+def _alive(lock: Path) -> bool:
+    """Whether the process named in a lock file still runs (an empty lock: being
+    written, so alive)."""
+    try:
+        text = lock.read_text()
+    except FileNotFoundError:
+        return False
+    if not text:
+        return True
+    try:
+        os.kill(int(text), 0)
+    except (ProcessLookupError, ValueError):
+        return False
+    except PermissionError:
+        pass
+    return True
 
 
 def rollout_labels(records) -> list[dict]:
@@ -215,8 +249,24 @@ def main() -> None:
         cpu_s += record.timings["rollouts_cpu_s"]
         records.append(record)
         print(f"scene {spec.index}: {record.timings}", file=sys.stderr)
+        # Written after every scene (``complete`` false until the last), so a check
+        # cut short still reports the scenes it ran.
+        complete = len(records) == len(specs)
+        result = _result(args, plant, execution, records, cpu_s, load_before)
+        result["complete"] = complete
+        if reference is not None and complete:
+            result["changes"] = label_changes(result["rollouts"], reference)
+        args.out.write_text(json.dumps(result, indent=1))
+    summary = {k: result[k] for k in ("cpu_s_per_rollout", "load_average_1min")}
+    if reference is not None:
+        summary.update({k: result["changes"][k] for k in ("labels", "steps")})
+    print(json.dumps(summary))
+
+
+def _result(args, plant, execution, records, cpu_s, load_before) -> dict:
+    """The JSON written: the settings, the CPU cost, every rollout's labels."""
     rows = rollout_labels(records)
-    result = {
+    return {
         "command": " ".join(sys.argv),
         "ld_preload": os.environ.get("LD_PRELOAD", ""),
         "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
@@ -235,13 +285,6 @@ def main() -> None:
         ],
         "rollouts": rows,
     }
-    if reference is not None:
-        result["changes"] = label_changes(rows, reference)
-    args.out.write_text(json.dumps(result, indent=1))
-    summary = {k: result[k] for k in ("cpu_s_per_rollout", "load_average_1min")}
-    if reference is not None:
-        summary.update({k: result["changes"][k] for k in ("labels", "steps")})
-    print(json.dumps(summary))
 
 
 _PLANT_FIELDS = (
