@@ -3,6 +3,8 @@ configs, label changes are counted against a reference, scenes are cached."""
 
 import argparse
 import importlib.util
+import os
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -84,3 +86,34 @@ def test_the_scene_cache_generates_once_and_reads_back_the_scene(tmp_path, monke
     assert calls == [7] and first is scene
     assert sp.scene_to_yaml(second) == sp.scene_to_yaml(scene)
     assert len(list(tmp_path.iterdir())) == 1
+
+
+def test_a_check_waits_on_another_checks_lock_and_takes_over_a_dead_one(
+    tmp_path, monkeypatch
+):
+    scene = demo_scene(StationDemoConfig())
+    calls = []
+
+    def generate(item):
+        calls.append(item.seed)
+        return scene
+
+    monkeypatch.setattr(tool.rollouts, "validated_scene", generate)
+    monkeypatch.setattr(tool.time, "sleep", lambda s: writes.pop()())
+    cached = tool.cached_validated_scene(tmp_path)
+    item = argparse.Namespace(env_type=1, split="train", seed=7)
+    path = tmp_path / "grasp_env1_train_seed7.yaml"
+    lock = path.with_suffix(".lock")
+    # A live lock (this process): no generation here, the other check's scene read.
+    lock.write_text(str(os.getpid()))
+    writes = [lambda: path.write_text(sp.scene_to_yaml(scene))]
+    assert sp.scene_to_yaml(cached(item)) == sp.scene_to_yaml(scene)
+    assert calls == [] and lock.exists()
+    # A dead process's lock is taken over: generated here, the lock removed.
+    path.unlink()
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    lock.write_text(str(dead.pid))
+    writes = [lambda: None]
+    assert cached(item) is scene
+    assert calls == [7] and not lock.exists() and path.is_file()
