@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Issue 21's long job (docs/skills.md, "To be run"), every step resumable: restore the
 # committed datasets from data/ into $W2S_DATA, record the banded demonstrations,
-# train the grasp skill, sweep its gripper offset on validation. After each step what
-# it finished is copied back into data/ (scripts/tools/job_data.py), to be committed
-# before the session ends. Rerun it as it is to go on where it stopped.
+# train the skill, (grasp) sweep its gripper offset on validation and choose it,
+# measure its start domain, then the test evaluations (bands all, horizontal, open).
+# After each step what it finished is copied back into data/
+# (scripts/tools/job_data.py), to be committed before the session ends. Rerun it as
+# it is to go on where it stopped.
 #
 #   W2S_DATA=~/w2s_data WORKERS=2 scripts/tools/skills_bands_job.sh [grasp|place]
 set -euo pipefail
