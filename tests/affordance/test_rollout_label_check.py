@@ -71,7 +71,8 @@ def test_label_changes_are_counted_against_the_reference():
         tool.label_changes(now[:2], reference)
 
 
-def test_the_scene_cache_generates_once_and_reads_back_the_scene(tmp_path, monkeypatch):
+def _fake_generator(monkeypatch):
+    """The demo scene as every validated scene; the seeds asked for, in order."""
     scene = demo_scene(StationDemoConfig())
     calls = []
 
@@ -80,6 +81,11 @@ def test_the_scene_cache_generates_once_and_reads_back_the_scene(tmp_path, monke
         return scene
 
     monkeypatch.setattr(tool.rollouts, "validated_scene", generate)
+    return scene, calls
+
+
+def test_the_scene_cache_generates_once_and_reads_back_the_scene(tmp_path, monkeypatch):
+    scene, calls = _fake_generator(monkeypatch)
     cached = tool.cached_validated_scene(tmp_path)
     item = argparse.Namespace(env_type=1, split="train", seed=7)
     first, second = cached(item), cached(item)
@@ -91,14 +97,7 @@ def test_the_scene_cache_generates_once_and_reads_back_the_scene(tmp_path, monke
 def test_a_check_waits_on_another_checks_lock_and_takes_over_a_dead_one(
     tmp_path, monkeypatch
 ):
-    scene = demo_scene(StationDemoConfig())
-    calls = []
-
-    def generate(item):
-        calls.append(item.seed)
-        return scene
-
-    monkeypatch.setattr(tool.rollouts, "validated_scene", generate)
+    scene, calls = _fake_generator(monkeypatch)
     monkeypatch.setattr(tool.time, "sleep", lambda s: writes.pop()())
     cached = tool.cached_validated_scene(tmp_path)
     item = argparse.Namespace(env_type=1, split="train", seed=7)

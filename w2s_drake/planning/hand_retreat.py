@@ -47,38 +47,23 @@ def hand_retreat(
         (M, 7) collision-free chain starting at q (M >= 1).
     """
     X_WTcp, _ = checker.tcp_pose_and_jacobian(q)
-    if slide:
-        out = passage_retreat(
+
+    def leg(q_from, direction_W):
+        if slide:
+            return passage_retreat(
+                checker, q_from, direction_W=direction_W, distance=distance, step=step
+            )
+        return retreat_along(
             checker,
-            q,
-            direction_W=-X_WTcp.rotation().matrix()[:, 2],
+            q_from,
+            direction_W=direction_W,
             distance=distance,
             step=step,
+            keep_clear=keep_clear,
         )
-        up = passage_retreat(
-            checker,
-            out[-1],
-            direction_W=np.array([0.0, 0.0, 1.0]),
-            distance=distance,
-            step=step,
-        )
-        return np.concatenate([out, up[1:]])
-    out = retreat_along(
-        checker,
-        q,
-        direction_W=-X_WTcp.rotation().matrix()[:, 2],
-        distance=distance,
-        step=step,
-        keep_clear=keep_clear,
-    )
-    up = retreat_along(
-        checker,
-        out[-1],
-        direction_W=np.array([0.0, 0.0, 1.0]),
-        distance=distance,
-        step=step,
-        keep_clear=keep_clear,
-    )
+
+    out = leg(q, -X_WTcp.rotation().matrix()[:, 2])
+    up = leg(out[-1], np.array([0.0, 0.0, 1.0]))
     return np.concatenate([out, up[1:]])
 
 
