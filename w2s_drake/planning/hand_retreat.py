@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from w2s_drake.planning.collision_checker import PandaCollisionChecker
-from w2s_drake.planning.passage_retreat import passage_retreat
+from w2s_drake.planning.passage_retreat import passage_retreat, rotation_error_W
 
 
 def hand_retreat(
@@ -116,15 +116,7 @@ def retreat_along(
         q_k = candidates[-1]
         for _ in range(newton_steps):
             X_WTcp, J = checker.tcp_pose_and_jacobian(q_k)
-            R_err = R_W0 @ X_WTcp.rotation().matrix().T
-            # Small-angle rotation error (world frame).
-            w = 0.5 * np.array(
-                [
-                    R_err[2, 1] - R_err[1, 2],
-                    R_err[0, 2] - R_err[2, 0],
-                    R_err[1, 0] - R_err[0, 1],
-                ]
-            )
+            w = rotation_error_W(R_W0, X_WTcp.rotation().matrix())
             error = np.concatenate([w, p_target - X_WTcp.translation()])
             # Orientation is weighted against position (rotation_weight) so the
             # retreat can go on near a joint limit; the position along -z_hand is

@@ -27,6 +27,18 @@ from w2s_drake.planning.collision_checker import PandaCollisionChecker
 _SOLVER = ClarabelSolver()
 
 
+def rotation_error_W(R_W0, R_W1) -> np.ndarray:
+    """Small-angle rotation (world frame, rad) that takes R_W1 back to R_W0."""
+    R_err = R_W0 @ R_W1.T
+    return 0.5 * np.array(
+        [
+            R_err[2, 1] - R_err[1, 2],
+            R_err[0, 2] - R_err[2, 0],
+            R_err[1, 0] - R_err[0, 1],
+        ]
+    )
+
+
 def near_pairs(
     checker: PandaCollisionChecker, q: np.ndarray, sense: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -200,15 +212,7 @@ def passage_retreat(
         q_next = q_k
         for _ in range(newton_steps):
             X, J = checker.tcp_pose_and_jacobian(q_next)
-            R_err = R_W0 @ X.rotation().matrix().T
-            # Small-angle rotation error (world frame).
-            w = 0.5 * np.array(
-                [
-                    R_err[2, 1] - R_err[1, 2],
-                    R_err[0, 2] - R_err[2, 0],
-                    R_err[1, 0] - R_err[0, 1],
-                ]
-            )
+            w = rotation_error_W(R_W0, X.rotation().matrix())
             # A joint on its limit leaves six, often near a singularity: the
             # position along the passage then wins over the orientation.
             on_limit = (q_next <= checker.q_lower) | (q_next >= checker.q_upper)
