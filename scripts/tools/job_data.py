@@ -1,6 +1,7 @@
 """Moves the long jobs' datasets between a working directory and the repository's
 data/ (data/README.md): ``save`` copies what a dataset has finished, ``restore``
-copies the committed ones back so that their jobs resume.
+copies the committed ones back so that their jobs resume. Demo datasets
+(``w2s demos``) and rollout datasets (``w2s rollouts``) alike.
 
     python scripts/tools/job_data.py save ~/w2s_data/grasp_train_bands_v2 \
         --to data/demos
@@ -21,6 +22,7 @@ from pathlib import Path
 
 from w2s_drake.datasets.demo_dataset import MANIFEST, file_sha256
 from w2s_drake.datasets.demo_run import RUN_CONFIG
+from w2s_drake.datasets.rollout_dataset import FORMAT as ROLLOUTS
 
 # The home directory written as ~ (a run's --out): the run's identity does not
 # include it, so a resumed run accepts it.
@@ -28,8 +30,14 @@ from w2s_drake.fileio import atomic_write_text, home_as_tilde
 
 
 def _listed(src: Path) -> tuple[str, list[dict]]:
+    """The manifest's text and the files it lists: a demo dataset's shards (with
+    their SHA-256) or a rollout dataset's scene files (``w2s rollouts``: written
+    once, atomically, and never changed, so no checksum is kept for them)."""
     text = (src / MANIFEST).read_text()
-    return text, json.loads(text)["shards"]
+    manifest = json.loads(text)
+    if manifest.get("format") == ROLLOUTS:
+        return text, manifest["scenes"]
+    return text, manifest["shards"]
 
 
 def copy_dataset(src: Path, dst: Path) -> int:
@@ -43,8 +51,13 @@ def copy_dataset(src: Path, dst: Path) -> int:
     copied = 0
     for entry in shards:
         have = dst / entry["file"]
-        if have.is_file() and file_sha256(have) == entry.get("sha256"):
+        if have.is_file() and (
+            file_sha256(have) == entry["sha256"]
+            if "sha256" in entry
+            else have.stat().st_size == (src / entry["file"]).stat().st_size
+        ):
             continue
+        have.parent.mkdir(parents=True, exist_ok=True)
         tmp = have.with_name(f".{have.name}.tmp")
         shutil.copyfile(src / entry["file"], tmp)
         if "sha256" in entry and file_sha256(tmp) != entry["sha256"]:

@@ -5,10 +5,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-from w2s_test_episodes import synthetic_episode
+from w2s_test_episodes import synthetic_episode, synthetic_scene_rollouts
 
 from w2s_drake.datasets.demo_dataset import DemoDataset, DemoWriter
 from w2s_drake.datasets.episode import EpisodeSpec
+from w2s_drake.datasets.rollout_dataset import RolloutDataset, RolloutWriter
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "tools" / "job_data.py"
 spec = importlib.util.spec_from_file_location("job_data", SCRIPT)
@@ -71,3 +72,28 @@ def test_save_copies_only_what_the_manifest_lists_then_restores(tmp_path, monkey
 def test_save_refuses_a_folder_that_is_not_a_dataset(tmp_path):
     out = job_data_cli("save", tmp_path, "--to", tmp_path / "x")
     assert out.returncode == 2 and "not a dataset directory" in out.stderr
+
+
+def test_a_rollout_dataset_is_saved_and_restored_as_its_manifest_lists(tmp_path):
+    src = tmp_path / "work" / "rollouts_a"
+    writer = RolloutWriter(src, task="grasp", config={"scenes": 4})
+    for i in (0, 1):
+        writer.add(synthetic_scene_rollouts(i))
+    writer.add_failure(index=2, seed=9, env_type=3, reason="NoStartError: none")
+    (src / "scenes" / "scene_999999.npz").write_bytes(b"not listed")
+    saved = tmp_path / "repo" / "data"
+    assert job_data.copy_dataset(src, saved / "rollouts_a") == 2
+    assert sorted(p.name for p in (saved / "rollouts_a" / "scenes").iterdir()) == [
+        "scene_000000.npz",
+        "scene_000001.npz",
+    ]
+    writer.add(synthetic_scene_rollouts(3))
+    writer.close()
+    assert job_data.copy_dataset(src, saved / "rollouts_a") == 1
+    out = job_data_cli("restore", saved, "--to", tmp_path / "fresh")
+    assert out.returncode == 0, out.stderr
+    restored = RolloutDataset(tmp_path / "fresh" / "rollouts_a")
+    restored.check_layout()
+    assert restored.indices == [0, 1, 3]
+    with RolloutWriter(restored.root, task="grasp", config={}) as resumed:
+        assert resumed.recorded == {0, 1, 2, 3}

@@ -3,47 +3,17 @@ corrupt file is named and rolled out again, one writer at a time."""
 
 import numpy as np
 import pytest
+from w2s_test_episodes import synthetic_scene_rollouts as record
 
 from w2s_drake.datasets.demo_dataset import DatasetLayoutError
 from w2s_drake.datasets.rollout_dataset import (
     MANIFEST,
     RolloutDataset,
     RolloutWriter,
-    SceneRollouts,
     read_scene,
     scene_file,
     write_scene,
 )
-
-
-def record(index: int, K: int = 4, task: str = "grasp") -> SceneRollouts:
-    rng = np.random.default_rng(index)
-    success = np.array([True, False, False, False][:K])
-    return SceneRollouts(
-        task=task,
-        index=index,
-        seed=100 + index,
-        env_type=1 + index % 6,
-        split="train",
-        scene_yaml=f"seed: {index}\n",
-        object_source="mug/0/0",
-        target_W=rng.normal(size=(8, 3)).astype(np.float32),
-        obstacles_W=np.zeros((0, 3), np.float32),
-        q_views=rng.normal(size=(1, 7)),
-        q=rng.normal(size=(K, 7)),
-        success=success,
-        collision=np.array([False, True, False, False][:K]),
-        failure_reason=["", "collision: panda_hand/box", "dropped", "away"][:K],
-        steps=np.array([30, 12, 40, 0][:K], np.int32),
-        rollout_seed=np.arange(K),
-        looking_away=np.array([False, False, False, True][:K]),
-        distance_m=rng.random(K),
-        view_angle_rad=rng.random(K),
-        target_pixels=np.arange(K, dtype=np.int32),
-        sampling={"tries": 9},
-        timings={"rollouts_s": 1.5},
-        settings={"starts": 3},
-    )
 
 
 def test_a_scene_file_round_trips(tmp_path):

@@ -12,6 +12,7 @@ import time
 import numpy as np
 
 from w2s_drake.datasets.episode import EpisodeRecord, EpisodeSpec, relative_actions
+from w2s_drake.datasets.rollout_dataset import SceneRollouts
 
 REASONS = ("dropped", "collision: panda_hand/table", "no grasp found")
 
@@ -86,3 +87,36 @@ def cpu_bound_episode(spec: EpisodeSpec) -> EpisodeRecord:
     for k in range(int(os.environ.get("W2S_TEST_CPU_ITERS", "3000000"))):
         x += (k % 7) * 0.5
     return synthetic_episode(spec)
+
+
+def synthetic_scene_rollouts(
+    index: int, K: int = 4, task: str = "grasp"
+) -> SceneRollouts:
+    """A rollout dataset's scene record (at most 4 starts), a function of its index."""
+    rng = np.random.default_rng(index)
+    success = np.array([True, False, False, False][:K])
+    return SceneRollouts(
+        task=task,
+        index=index,
+        seed=100 + index,
+        env_type=1 + index % 6,
+        split="train",
+        scene_yaml=f"seed: {index}\n",
+        object_source="mug/0/0",
+        target_W=rng.normal(size=(8, 3)).astype(np.float32),
+        obstacles_W=np.zeros((0, 3), np.float32),
+        q_views=rng.normal(size=(1, 7)),
+        q=rng.normal(size=(K, 7)),
+        success=success,
+        collision=np.array([False, True, False, False][:K]),
+        failure_reason=["", "collision: panda_hand/box", "dropped", "away"][:K],
+        steps=np.array([30, 12, 40, 0][:K], np.int32),
+        rollout_seed=np.arange(K),
+        looking_away=np.array([False, False, False, True][:K]),
+        distance_m=rng.random(K),
+        view_angle_rad=rng.random(K),
+        target_pixels=np.arange(K, dtype=np.int32),
+        sampling={"tries": 9},
+        timings={"rollouts_s": 1.5},
+        settings={"starts": 3},
+    )
