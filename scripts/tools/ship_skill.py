@@ -1,8 +1,13 @@
 """Copy a trained skill checkpoint into models/skills/ with the record of how it was
 made: the commands, its data, its training time and machine, its measured success.
 
-Run: ``python scripts/tools/ship_skill.py --checkpoint CKPT --data DEMOS [--eval EVAL]
---name grasp_cpu``
+Run: ``python scripts/tools/ship_skill.py --checkpoint CKPT --data DEMOS [--eval EVAL
+[--eval EVAL2 ...]] --name grasp_cpu``
+
+The first ``--eval`` is the headline (open episodes, as every skill was measured):
+its gripper logit offset ships with the weights. Further ones (the same weights
+from one approach band, or from all in equal shares) get their own tables, per
+band, and their summaries ship as ``eval_summary_<band>.json``.
 
 Every figure in the written MODEL.md is read from the files the repo's commands
 wrote: the checkpoint's config.yaml and metrics.json (``w2s train-skill``), the demo
@@ -38,6 +43,8 @@ SHIPPED = (
     "metrics.json",
     "curves.png",
 )
+# Shipped when the checkpoint has them (a stale copy is removed otherwise).
+OPTIONAL = ("start_domain.json",)
 
 
 def portable(text: str) -> str:
@@ -52,11 +59,62 @@ def _copy_portable(src: Path, dst: Path) -> None:
 
 def _demos_command(run: dict) -> str:
     ex = run["executor"]
+    fn = run.get("episode_fn", "")
+    bands = run.get("approach_bands") or {}
     return (
         f"w2s demos --task {run['task']} --episodes {run['episodes']} "
-        f"--split {run['split']} --seed {run['seed']} --out {run['out']} "
-        f"--backend {ex['backend']} --workers {ex['workers']} --json"
+        f"--split {run['split']} --seed {run['seed']} --out {run['out']}"
+        + (f" --episode-fn {fn}" if fn else "")
+        + (
+            " --approach-bands "
+            + ",".join(f"{k}={v:g}" for k, v in sorted(bands.items()))
+            if bands
+            else ""
+        )
+        + f" --backend {ex['backend']} --workers {ex['workers']} --json"
     )
+
+
+def _eval_command(ecfg: dict) -> str:
+    ex = ecfg["executor"]
+    band = ecfg.get("approach_band") or ""
+    return (
+        f"w2s eval-skill --task {ecfg['task']} --checkpoint {ecfg['checkpoint']} "
+        f"--episodes {ecfg['episodes']} --split {ecfg['split']} "
+        f"--seed {ecfg['seed']}"
+        + (f" --approach-band {band}" if band else "")
+        + f" --out {ecfg['out']} --backend {ex['backend']} --workers {ex['workers']}"
+        + ("" if ecfg["oracle"] else " --no-oracle")
+        + (f" --weights {ecfg['weights']}" if ecfg["weights"] != "best" else "")
+        + (
+            f" --gripper-logit-offset {ecfg['gripper_logit_offset']:g}"
+            if ecfg.get("gripper_logit_offset")
+            else ""
+        )
+        + " --json"
+    )
+
+
+def _eval_table(ev: Path) -> list[str]:
+    """The evaluation's success table (per band where it ran in bands)."""
+    summary = json.loads((ev / "summary.json").read_text())
+    lines = [
+        "| policy | succeeded | success rate | per band | failures |",
+        "|---|---|---|---|---|",
+    ]
+    for name in ("learnt", "oracle"):
+        if name in summary:
+            s = summary[name]
+            reasons = ", ".join(f"{k} {v}" for k, v in s["failure_reasons"].items())
+            bands = ", ".join(
+                f"{b} {k} / {n}" for b, (k, n) in s.get("per_band", {}).items() if b
+            )
+            lines.append(
+                f"| {name} | {s['succeeded']} / {s['episodes']} | "
+                f"{100 * s['success_rate']:.1f} % | {bands or '-'} | "
+                f"{reasons or '-'} |"
+            )
+    return lines
 
 
 def _train_command(cfg: dict, out: str, threads: int) -> str:
@@ -89,10 +147,11 @@ def check_evaluated(ckpt: Path, ev: Path) -> None:
 def write_record(
     ckpt: Path,
     data: Path,
-    ev: Path | None,
+    evals: list[Path],
     out: Path,
     note: Path | None = None,
 ) -> str:
+    ev = evals[0] if evals else None
     cfg = yaml_load(filename=str(ckpt / "config.yaml"))
     metrics = json.loads((ckpt / "metrics.json").read_text())
     manifest = json.loads((data / "manifest.json").read_text())
@@ -109,7 +168,7 @@ def write_record(
         "",
         "Written by `python scripts/tools/ship_skill.py "
         f"--checkpoint {ckpt} --data {data}"
-        + (f" --eval {ev}" if ev else "")
+        + "".join(f" --eval {e}" for e in evals)
         + f" --name {out.name}"
         + (f" --note {note}" if note else "")
         + "`; every figure below comes from the files those "
@@ -121,23 +180,8 @@ def write_record(
         _demos_command(run),
         _train_command(cfg, str(ckpt), threads),
     ]
-    if ev is not None:
-        ecfg = yaml_load(filename=str(ev / "config.yaml"))
-        ex = ecfg["executor"]
-        lines.append(
-            f"w2s eval-skill --task {ecfg['task']} --checkpoint {ecfg['checkpoint']} "
-            f"--episodes {ecfg['episodes']} --split {ecfg['split']} "
-            f"--seed {ecfg['seed']} --out {ecfg['out']} --backend {ex['backend']} "
-            f"--workers {ex['workers']}"
-            + ("" if ecfg["oracle"] else " --no-oracle")
-            + (f" --weights {ecfg['weights']}" if ecfg["weights"] != "best" else "")
-            + (
-                f" --gripper-logit-offset {ecfg['gripper_logit_offset']:g}"
-                if ecfg.get("gripper_logit_offset")
-                else ""
-            )
-            + " --json"
-        )
+    for e in evals:
+        lines.append(_eval_command(yaml_load(filename=str(e / "config.yaml"))))
     lines += [
         "```",
         "",
@@ -185,18 +229,7 @@ def write_record(
     else:
         summary = json.loads((ev / "summary.json").read_text())
         lines += ["", "## Measured success", ""]
-        lines += [
-            "| policy | succeeded | success rate | failures |",
-            "|---|---|---|---|",
-        ]
-        for name in ("learnt", "oracle"):
-            if name in summary:
-                s = summary[name]
-                reasons = ", ".join(f"{k} {v}" for k, v in s["failure_reasons"].items())
-                lines.append(
-                    f"| {name} | {s['succeeded']} / {s['episodes']} | "
-                    f"{100 * s['success_rate']:.1f} % | {reasons or '-'} |"
-                )
+        lines += _eval_table(ev)
         lines += [
             "",
             f"On {summary['split']} objects"
@@ -210,6 +243,16 @@ def write_record(
             "on the same episodes (`eval_summary.json`, per category in "
             "`success_by_category.png`).",
         ]
+        for e in evals[1:]:
+            band = yaml_load(filename=str(e / "config.yaml")).get("approach_band")
+            lines += [
+                "",
+                f"The same weights from approach band **{band}** "
+                + ("(the three bands in equal shares) " if band == "all" else "")
+                + f"(`eval_summary_{band}.json`):",
+                "",
+            ]
+            lines += _eval_table(e)
     if note:
         lines += ["", "## Notes", "", note.read_text().strip()]
     return "\n".join(lines) + "\n"
@@ -219,14 +262,28 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--checkpoint", required=True, type=Path)
     parser.add_argument("--data", required=True, type=Path, help="its demo dataset")
-    parser.add_argument("--eval", type=Path, default=None, help="w2s eval-skill --out")
+    parser.add_argument(
+        "--eval",
+        type=Path,
+        action="append",
+        default=[],
+        help="w2s eval-skill --out (repeatable; the first is the headline)",
+    )
     parser.add_argument("--name", required=True, help="e.g. grasp_cpu")
     parser.add_argument(
         "--note", type=Path, default=None, help="markdown file: MODEL.md's Notes"
     )
     args = parser.parse_args()
-    if args.eval is not None:
-        check_evaluated(args.checkpoint, args.eval)
+    for e in args.eval:
+        check_evaluated(args.checkpoint, e)
+    bands = [
+        yaml_load(filename=str(e / "config.yaml")).get("approach_band")
+        for e in args.eval
+    ]
+    if any(not b for b in bands[1:]) or len(set(bands[1:])) < len(bands[1:]):
+        raise SystemExit(
+            "every --eval after the first must name its own --approach-band"
+        )
     out = ROOT / "models" / "skills" / args.name
     out.mkdir(parents=True, exist_ok=True)
     for name in SHIPPED:
@@ -234,22 +291,31 @@ def main() -> None:
             _copy_portable(args.checkpoint / name, out / name)
         else:
             shutil.copy2(args.checkpoint / name, out / name)
+    for name in OPTIONAL:
+        if (args.checkpoint / name).is_file():
+            _copy_portable(args.checkpoint / name, out / name)
+        else:
+            (out / name).unlink(missing_ok=True)
     # The gripper logit offset the evaluation ran with ships with the weights, so
     # the shipped skill acts as measured (none evaluated: the checkpoint's own).
     offset = None
-    if args.eval is not None:
-        ecfg = yaml_load(filename=str(args.eval / "config.yaml"))
+    if args.eval:
+        ecfg = yaml_load(filename=str(args.eval[0] / "config.yaml"))
         offset = ecfg.get("gripper_logit_offset")
     if offset is None:
         offset = gripper_logit_offset(args.checkpoint)
     (out / GRIPPER).unlink(missing_ok=True)
     if offset:
         save_gripper_logit_offset(out, offset)
-    if args.eval is not None:
-        _copy_portable(args.eval / "summary.json", out / "eval_summary.json")
+    for old in out.glob("eval_summary_*.json"):
+        old.unlink()
+    if args.eval:
+        _copy_portable(args.eval[0] / "summary.json", out / "eval_summary.json")
         shutil.copy2(
-            args.eval / "success_by_category.png", out / "success_by_category.png"
+            args.eval[0] / "success_by_category.png", out / "success_by_category.png"
         )
+    for e, band in zip(args.eval[1:], bands[1:], strict=True):
+        _copy_portable(e / "summary.json", out / f"eval_summary_{band}.json")
     record = write_record(args.checkpoint, args.data, args.eval, out, args.note)
     atomic_write_text(out / "MODEL.md", portable(record))
     print(f"shipped {args.checkpoint} -> {out}")
