@@ -181,6 +181,32 @@ def iter_valid_grasps(
     if not validate:
         yield from candidates
         return
+    for index, X_WG, valid in grasp_verdicts(
+        candidates,
+        scene=scene,
+        widths=widths,
+        cache=cache,
+        max_validations=max_validations,
+        decomposition=decomposition,
+    ):
+        if valid:
+            yield index, X_WG
+
+
+def grasp_verdicts(
+    candidates,
+    *,
+    scene: sp.SceneSpec,
+    widths: list[float],
+    cache: GraspValidityCache,
+    max_validations: int,
+    decomposition: DecompositionConfig | None = None,
+):
+    """Yields (index, X_WG, valid) for each of the first ``max_validations``
+    (index, X_WG) candidates, in order: its verdict read from the cache, or
+    validated in the station and cached. The budget counts every examined
+    candidate, cached or not (iter_valid_grasps keeps the valid ones). Lazy: a
+    candidate is drawn only after the previous verdict was taken."""
     for index, X_WG in itertools.islice(candidates, max_validations):
         known = cache.get(index)
         if known is None:
@@ -188,5 +214,4 @@ def iter_valid_grasps(
                 scene, X_WG, width=widths[index], decomposition=decomposition
             )
             cache.put(index, *known)
-        if known[0]:
-            yield index, X_WG
+        yield index, X_WG, known[0]

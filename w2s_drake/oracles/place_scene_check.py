@@ -38,8 +38,11 @@ structure's open side, in this order; its OracleVerdict names the step that fail
    pose (mostly: <why>)``.
 5. **physics validation** of the held grasp (reach, close, lift, shake and the
    closed-loop grasp oracle, on the held object alone on the table: the open
-   episodes' validation and cache). None valid: ``none of N held grasps with a start
-   survived physics validation``.
+   episodes' validation), its verdicts cached per object and that scene
+   (GraspValidityCache with ``scene``); ``max_validations`` examined at most,
+   cached or not, and a grasp found invalid is not searched for a start again
+   (HeldGraspSearch), so a warm cache changes nothing but the time. None valid:
+   ``none of N held grasps with a start survived physics validation``.
 6. **the run**: the oracle from that start, the object in the hand, in the whole
    scene, judged as a place episode (DESIGN §5); ``max_oracle_runs`` at most, then
    ``the oracle run failed (Nx): <why>``.
@@ -52,7 +55,7 @@ import collections
 import copy
 import dataclasses as dc
 import itertools
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis
@@ -69,10 +72,7 @@ from w2s_drake.oracles.episode_setup import (
     world_grasps,
 )
 from w2s_drake.oracles.grasp_annotations import load_or_sample_grasps
-from w2s_drake.oracles.grasp_validation import (
-    GraspValidityCache,
-    validate_grasp_in_station,
-)
+from w2s_drake.oracles.grasp_validation import GraspValidityCache, grasp_verdicts
 from w2s_drake.oracles.held_from_above import held_object_ok
 from w2s_drake.oracles.oracle_start import HeldInHand, OracleStart
 from w2s_drake.oracles.place_episode import (
@@ -95,6 +95,7 @@ from w2s_drake.oracles.scene_grasps import (
 )
 from w2s_drake.oracles.waypoint_oracle import WaypointOracle
 from w2s_drake.scenes import spec as sp
+from w2s_drake.scenes.decomposition import DecompositionConfig
 from w2s_drake.scenes.generator import OracleVerdict, generate_scene
 from w2s_drake.scenes.mesh import mesh_hash
 from w2s_drake.scenes.scene_models import find_interpenetrations
@@ -329,6 +330,69 @@ def place_start(
     return None, True
 
 
+@dc.dataclass
+class HeldGraspSearch:
+    """The held grasps with a start and a valid verdict (steps 4 and 5), in the
+    order of the release candidates, and its counts for the verdict's reasons.
+
+    ``find_start(held, R_WE)`` is place_start's ((q0, X_WE0, waypoints) or None,
+    searched); ``cache`` the held scene's verdicts (GraspValidityCache with
+    ``scene=held_scene``)."""
+
+    find_start: Callable[[HeldObject, RotationMatrix], tuple]
+    held_scene: sp.SceneSpec
+    widths: list[float]
+    cache: GraspValidityCache
+    check: SceneCheckConfig
+    decomposition: DecompositionConfig | None = None
+    # Candidates searched for a start (those that passed the cheap checks), and
+    # those with a start.
+    searched: int = 0
+    with_start: int = 0
+
+    def valid_starts(self, candidates) -> Iterator[tuple[HeldObject, tuple]]:
+        """(held, (q0, X_WE0, waypoints)) of the release candidates (cost, held,
+        R_WE) whose start search succeeds and whose held grasp is valid.
+
+        Every candidate is searched for a start (at most ``check.max_grasps``
+        searched) unless its grasp was found invalid earlier in this search, and
+        every one with a start is examined by grasp_verdicts (at most
+        ``check.max_validations``, cached or not, iter_valid_grasps' rule): no
+        cached verdict skips a start search (which draws from the rng), so a cold
+        and a warm cache examine and yield the same."""
+        invalid: set[int] = set()
+        starts: dict[int, tuple[HeldObject, tuple]] = {}
+        X_WO = self.held_scene.target.X_WO.GetDeterministicValue()
+
+        def searched_starts():
+            for _, held, R_WE in candidates:
+                if self.searched >= self.check.max_grasps:
+                    return
+                if held.key in invalid:
+                    continue  # examined in this search: no start search again
+                found, tried = self.find_start(held, R_WE)
+                self.searched += tried
+                if found is None:
+                    continue
+                self.with_start += 1
+                starts[held.key] = held, found
+                yield held.key, X_WO @ held.X_GO.inverse()
+
+        # Lazy: a verdict is taken before the next candidate is searched.
+        for key, _, valid in grasp_verdicts(
+            searched_starts(),
+            scene=self.held_scene,
+            widths=self.widths,
+            cache=self.cache,
+            max_validations=self.check.max_validations,
+            decomposition=self.decomposition,
+        ):
+            if not valid:
+                invalid.add(key)
+                continue
+            yield starts[key]
+
+
 def arm_touches_held(scene, q0, held, decomposition=None) -> bool:
     """Whether the Panda at q0, closed to the held object's width, interpenetrates
     anything in ``scene`` (the arm folded onto the held object, say)."""
@@ -401,34 +465,22 @@ def place_oracle_start(
     held_scene = sp.SceneSpec(
         env_type=0, seed=scene.seed, task="grasp", target=scene.target
     )
-    validity = GraspValidityCache(decomposition.cache_root(), source)
+    # Verdicts of that scene only (the object's pose), as the open episodes key
+    # theirs: the check is a function of the scene, whatever was cached before.
+    validity = GraspValidityCache(decomposition.cache_root(), source, scene=held_scene)
     start_failures: collections.Counter[str] = collections.Counter()
     failures: collections.Counter[str] = collections.Counter()
-    searched = with_start = validations = 0
-    for _, grip, R_WE in itertools.chain([first], candidates):
-        if searched >= check.max_grasps:
-            break
-        known = validity.get(grip.key)
-        if known is not None and not known[0]:
-            continue  # an invalid held grasp: no start search for it
-        found, tried = place_start(
+    search = HeldGraspSearch(
+        find_start=lambda grip, R_WE: place_start(
             rng, points, place, grip, R_WE, env, check, config, start_failures
-        )
-        searched += tried
-        if found is None:
-            continue
-        with_start += 1
-        if known is None:
-            if validations >= check.max_validations:
-                break
-            validations += 1
-            X_WG = scene.target.X_WO.GetDeterministicValue() @ grip.X_GO.inverse()
-            known = validate_grasp_in_station(
-                held_scene, X_WG, width=widths[grip.key], decomposition=decomposition
-            )
-            validity.put(grip.key, *known)
-        if not known[0]:
-            continue
+        ),
+        held_scene=held_scene,
+        widths=widths,
+        cache=validity,
+        check=check,
+        decomposition=decomposition,
+    )
+    for grip, found in search.valid_starts(itertools.chain([first], candidates)):
         q0, X_WE0, waypoints = found
         run_scene = in_hand(scene, X_WE0, grip)
         if arm_touches_held(run_scene, q0, grip, decomposition):
@@ -471,11 +523,11 @@ def place_oracle_start(
         return OracleStart(
             OracleVerdict(False, f"the oracle run failed ({runs}x): {why}")
         )
-    if with_start:
+    if search.with_start:
         return OracleStart(
             OracleVerdict(
                 False,
-                f"none of {with_start} held grasps with a start survived physics"
+                f"none of {search.with_start} held grasps with a start survived physics"
                 " validation",
             )
         )
