@@ -105,7 +105,9 @@ def test_coacd_timeout_is_a_clear_error_or_always_ends(cup_obj, tmp_path):
     hull = prepare_mesh_file(cup_obj, config=dc.replace(config, fallback=True))
     assert hull.fallback.startswith("convex hull (the mesh fills")
     assert "timed out after 0.05 s" in hull.fallback and len(hull.piece_paths) == 1
-    # Cached for that timeout (no coacd run: instant, the same entry) ...
+    # Provisional (test_decomposition_timeouts.py), and reused by this process for
+    # that timeout (no coacd run: instant, the same entry) ...
+    assert hull.provisional
     again = prepare_mesh_file(cup_obj, config=dc.replace(config, fallback=True))
     assert (
         again.fallback == hull.fallback

@@ -100,7 +100,9 @@ def run(args: argparse.Namespace) -> int:
         prepared = prepare_library(split=args.split, config=decomposition, only=only)
         for source, mesh in prepared.items():
             if mesh.fallback:
-                print(f"fallback {source}: {mesh.fallback}")
+                # A timeout's fallback is not cached: the next run decomposes again.
+                again = " (not cached: a timeout's)" if mesh.provisional else ""
+                print(f"fallback {source}: {mesh.fallback}{again}")
         fallbacks = sum(bool(m.fallback) for m in prepared.values())
         print(
             f"prepared {len(prepared)} library instances in "

@@ -22,14 +22,22 @@ machine, or a mesh coacd is slow on) goes to the mesh's convex hull when the mes
 fills at least ``HULL_SOLIDITY`` of it, else to the coarser settings with the same
 time, and if those time out too to the convex hull: a decomposition always ends. The
 entry records which fallback was used (``info.json`` "fallback",
-``PreparedMesh.fallback``), so a prepared mesh never fails at scene time; a fallback
-taken after a timeout is recomputed when a later call allows more time (its
-``timeout_s`` is part of the entry), and with ``DecompositionConfig.fallback`` off an
-entry with a fallback is not used. Delete an entry to decompose it afresh.
+``PreparedMesh.fallback``), so a prepared mesh never fails at scene time; with
+``DecompositionConfig.fallback`` off an entry with a fallback is not used. Delete an
+entry to decompose it afresh.
+
+A fallback after a crash is cached (coacd crashes the same way again). One that a
+timeout led to (coacd's run, or a fallback run, timed out: the machine was loaded)
+is provisional (``PreparedMesh.provisional``): never written to the cache, it lives
+in a private temporary folder of the process that took it, which reuses it for the
+rest of its life (a mesh keeps one shape within a run; a call with a longer timeout
+tries again), and the next process decomposes the mesh again. Entries that earlier
+versions wrote after a timeout (``info.json`` "timed_out_s") are not used either.
 """
 
 from __future__ import annotations
 
+import atexit
 import dataclasses as dc
 import hashlib
 import json
@@ -63,6 +71,11 @@ HULL_SOLIDITY = 0.9
 
 class DecompositionError(MeshError):
     """coacd crashed, timed out or produced no usable convex pieces."""
+
+
+class DecompositionTimeoutError(DecompositionError):
+    """coacd ran past DecompositionConfig.timeout_s (a loaded machine, or a mesh it
+    is slow on): unlike a crash, another run may succeed."""
 
 
 def default_timeout_s() -> float:
@@ -147,6 +160,8 @@ class PreparedMesh:
     decomposition_s: float
     # Empty, or what replaced coacd's decomposition after it crashed or timed out.
     fallback: str = ""
+    # A fallback a timeout led to: not in the cache, kept by this process only.
+    provisional: bool = False
     # What the repair did to the source file (mesh.RepairReport.steps), and what
     # the user should know (separate parts, ...); empty for prepare_mesh.
     repairs: tuple[str, ...] = ()
@@ -194,7 +209,7 @@ def prepare_mesh_file(
     index = config.cache_root() / "files" / f"{file_key}.json"
     if index.is_file():
         known = json.loads(index.read_text())
-        prepared = _load_entry(config, known["key"])
+        prepared = _cached(config, known["key"])
         if prepared is not None:
             return dc.replace(
                 prepared,
@@ -234,18 +249,20 @@ def prepare_mesh(
     """
     config = config or DecompositionConfig()
     key = _digest(mesh_hash(mesh).encode(), 1.0, config.coacd_params())[:24]
-    cached = _load_entry(config, key)
+    cached = _cached(config, key)
     if cached is not None:
         return cached
     crashed = _entry_dir(config, key).with_suffix(".crashed")
     start = time.perf_counter()
-    fallback = ""
+    fallback, timed_out = "", False
     if mesh.is_convex:
         pieces, decomposed = [mesh], False
     elif crashed.is_file():  # coacd crashed on this mesh before: do not wait again
         if not config.fallback:
             raise DecompositionError(crashed.read_text().strip())
-        pieces, fallback = _fall_back(mesh, config, crashed.read_text().strip())
+        pieces, fallback, timed_out = _fall_back(
+            mesh, config, crashed.read_text().strip(), timed_out=False
+        )
         decomposed = True
     else:
         try:
@@ -253,14 +270,12 @@ def prepare_mesh(
         except DecompositionError as e:
             if not config.fallback:
                 raise
-            pieces, fallback = _fall_back(mesh, config, str(e))
+            pieces, fallback, timed_out = _fall_back(
+                mesh, config, str(e), timed_out=isinstance(e, DecompositionTimeoutError)
+            )
         decomposed = True
     seconds = time.perf_counter() - start if decomposed else 0.0
-    timed_out = config.timeout_s if "timed out" in fallback else None
-    _write_entry(config, key, mesh, pieces, seconds, decomposed, fallback, timed_out)
-    entry = _load_entry(config, key)
-    assert entry is not None
-    return entry
+    return _store(config, key, mesh, pieces, seconds, decomposed, fallback, timed_out)
 
 
 def adopt_decomposition(
@@ -275,15 +290,14 @@ def adopt_decomposition(
     (a user's object turned onto a resting pose)."""
     config = config or DecompositionConfig()
     key = _digest(mesh_hash(mesh).encode(), 1.0, config.coacd_params())[:24]
-    cached = _load_entry(config, key)
+    cached = _cached(config, key)
     if cached is not None:
         return cached
     pieces = [
         trimesh.load(p, force="mesh").apply_transform(X_NM)
         for p in prepared.piece_paths
     ]
-    info = json.loads((prepared.visual_path.parent / "info.json").read_text())
-    _write_entry(
+    return _store(
         config,
         key,
         mesh,
@@ -291,11 +305,8 @@ def adopt_decomposition(
         prepared.decomposition_s,
         prepared.decomposed,
         prepared.fallback,
-        info.get("timed_out_s"),
+        prepared.provisional,
     )
-    entry = _load_entry(config, key)
-    assert entry is not None
-    return entry
 
 
 def _digest(data: bytes, scale: float, params: dict) -> str:
@@ -308,29 +319,87 @@ def _entry_dir(config: DecompositionConfig, key: str) -> Path:
     return config.cache_root() / "meshes" / key
 
 
+def _cached(config: DecompositionConfig, key: str) -> PreparedMesh | None:
+    """The cache's entry of ``key``, else the provisional one this process took."""
+    return _load_entry(config, key) or _provisional_entry(config, key)
+
+
 def _load_entry(config: DecompositionConfig, key: str) -> PreparedMesh | None:
-    folder = _entry_dir(config, key)
+    info = _read_info(_entry_dir(config, key), config)
+    if info is None or "timed_out_s" in info or info.get("provisional"):
+        # None, or a fallback after a timeout (written by earlier versions): the
+        # mesh is decomposed again.
+        return None
+    return _entry_from(_entry_dir(config, key), key, info)
+
+
+def _read_info(folder: Path, config: DecompositionConfig) -> dict | None:
+    """The entry's info.json, if the entry is complete and the caller accepts it."""
     info_path = folder / "info.json"
     if not info_path.is_file():
         return None
     info = json.loads(info_path.read_text())
-    pieces = tuple(folder / f"piece_{i:03d}.obj" for i in range(info["pieces"]))
+    pieces = [folder / f"piece_{i:03d}.obj" for i in range(info["pieces"])]
     if not all(p.is_file() for p in pieces):
         return None
     if info.get("fallback") and not config.fallback:
         return None  # made with a fallback the caller does not accept
-    timed_out = info.get("timed_out_s")
-    if timed_out is not None and config.timeout_s > timed_out:
-        return None  # a fallback after a timeout: try again with the longer one
+    return info
+
+
+def _entry_from(folder: Path, key: str, info: dict) -> PreparedMesh:
     return PreparedMesh(
         key=key,
         visual_path=folder / "visual.obj",
-        piece_paths=pieces,
+        piece_paths=tuple(folder / f"piece_{i:03d}.obj" for i in range(info["pieces"])),
         volume=float(info["volume"]),
         decomposed=bool(info["decomposed"]),
         decomposition_s=float(info["decomposition_s"]),
         fallback=str(info.get("fallback", "")),
+        provisional=bool(info.get("provisional", False)),
     )
+
+
+# The provisional entries this process took (a fallback a timeout led to):
+# (cache root, key) -> (the timeout, the folder), in _PROVISIONAL_ROOT, never in the
+# cache. Forked workers inherit both.
+_PROVISIONAL: dict[tuple[str, str], tuple[float, Path]] = {}
+_PROVISIONAL_ROOT: list[Path] = []
+
+
+def _provisional_entry(config: DecompositionConfig, key: str) -> PreparedMesh | None:
+    taken = _PROVISIONAL.get((str(config.cache_root()), key))
+    if taken is None or config.timeout_s > taken[0]:
+        return None  # none, or a call with more time: coacd may finish now
+    info = _read_info(taken[1], config)
+    return None if info is None else _entry_from(taken[1], key, info)
+
+
+def _store(
+    config, key, mesh, pieces, seconds, decomposed, fallback, provisional
+) -> PreparedMesh:
+    """The entry of ``key``: written to the cache, or, ``provisional``, to a
+    private folder this process reuses (unless another process has written a
+    lasting entry of the mesh meanwhile)."""
+    if not provisional:
+        _write_entry(config, key, mesh, pieces, seconds, decomposed, fallback)
+        entry = _load_entry(config, key)
+        assert entry is not None
+        return entry
+    lasting = _load_entry(config, key)
+    if lasting is not None:
+        return lasting
+    if not _PROVISIONAL_ROOT:
+        root = Path(tempfile.mkdtemp(prefix="w2s_provisional_meshes_"))
+        atexit.register(shutil.rmtree, root, ignore_errors=True)
+        _PROVISIONAL_ROOT.append(root)
+    # A folder of its own: forked workers share the root.
+    folder = Path(tempfile.mkdtemp(dir=_PROVISIONAL_ROOT[0], prefix=f"{key}."))
+    info = _write_files(
+        folder, mesh, pieces, seconds, decomposed, fallback, config.timeout_s
+    )
+    _PROVISIONAL[(str(config.cache_root()), key)] = (config.timeout_s, folder)
+    return _entry_from(folder, key, info)
 
 
 # What is tried, in order, after coacd crashed twice with the configured settings.
@@ -346,54 +415,73 @@ FALLBACKS = (
 )
 
 
-def _fall_back(mesh, config: DecompositionConfig, error: str):
-    """(pieces, what was used) after coacd crashed with ``error``: the FALLBACKS
-    settings in turn, else the mesh's convex hull; after a timeout the hull of a
-    mesh that nearly fills it, else the coarser settings with the same time, else
-    the hull."""
+def _fall_back(mesh, config: DecompositionConfig, error: str, *, timed_out: bool):
+    """(pieces, what was used, whether a timeout led to it) after coacd failed with
+    ``error``: after a crash the FALLBACKS settings in turn, else the mesh's convex
+    hull; after a timeout (``timed_out``) the hull of a mesh that nearly fills it,
+    else the coarser settings with the same time, else the hull."""
     hull = mesh.convex_hull
     solidity = mesh.volume / hull.volume if hull.volume > 0 else 0.0
     as_hull = f"convex hull (the mesh fills {solidity:.0%} of it) after: {error}"
-    if "timed out" in error:
+    if timed_out:
         if solidity >= HULL_SOLIDITY:
-            return [hull], as_hull
+            return [hull], as_hull, True
         name, changes = FALLBACKS[-1]
         try:
             pieces = _run_coacd(mesh, dc.replace(config, **changes))
         except DecompositionError as again:
-            return [hull], f"{as_hull}; coacd {name}: {again}"
-        return pieces, f"coacd {name} ({len(pieces)} pieces) after: {error}"
+            return [hull], f"{as_hull}; coacd {name}: {again}", True
+        return pieces, f"coacd {name} ({len(pieces)} pieces) after: {error}", True
+    # A fallback setting that timed out (rather than crashed) might have worked
+    # with more time: what follows it is then provisional too.
     for name, changes in FALLBACKS:
         try:
             pieces = _run_coacd(mesh, dc.replace(config, **changes))
-        except DecompositionError:
+        except DecompositionError as e:
+            timed_out = timed_out or isinstance(e, DecompositionTimeoutError)
             continue
-        return pieces, f"coacd {name} ({len(pieces)} pieces) after: {error}"
-    return [hull], as_hull
+        return (
+            pieces,
+            f"coacd {name} ({len(pieces)} pieces) after: {error}",
+            timed_out,
+        )
+    return [hull], as_hull, timed_out
 
 
-def _write_entry(
-    config, key, mesh, pieces, seconds, decomposed, fallback="", timed_out_s=None
-) -> None:
-    """Writes the entry into a temporary folder, then renames it into place."""
+def _write_files(
+    folder, mesh, pieces, seconds, decomposed, fallback, timed_out_s=None
+) -> dict:
+    """Writes an entry's files into ``folder``; returns its info.json. With
+    ``timed_out_s`` (the timeout coacd ran past) the entry is provisional."""
+    write_obj(mesh, folder / "visual.obj")
+    for i, piece in enumerate(pieces):
+        write_obj(piece, folder / f"piece_{i:03d}.obj")
+    info = dict(
+        pieces=len(pieces),
+        volume=float(mesh.volume),
+        decomposed=decomposed,
+        decomposition_s=seconds,
+        fallback=fallback,
+        **(
+            {}
+            if timed_out_s is None
+            else {"provisional": True, "timed_out_s": timed_out_s}
+        ),
+    )
+    (folder / "info.json").write_text(json.dumps(info, indent=2))
+    return info
+
+
+def _write_entry(config, key, mesh, pieces, seconds, decomposed, fallback) -> None:
+    """Writes a lasting entry into a temporary folder, then renames it into place."""
     folder = _entry_dir(config, key)
     folder.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{key}."))
     try:
-        write_obj(mesh, tmp / "visual.obj")
-        for i, piece in enumerate(pieces):
-            write_obj(piece, tmp / f"piece_{i:03d}.obj")
-        info = dict(
-            pieces=len(pieces),
-            volume=float(mesh.volume),
-            decomposed=decomposed,
-            decomposition_s=seconds,
-            fallback=fallback,
-            **({} if timed_out_s is None else {"timed_out_s": timed_out_s}),
-        )
-        (tmp / "info.json").write_text(json.dumps(info, indent=2))
+        _write_files(tmp, mesh, pieces, seconds, decomposed, fallback)
         if folder.is_dir():
-            # A stale entry (a timeout fallback, now with more time): replaced.
+            # A stale entry (incomplete, a timeout fallback of an earlier version,
+            # or a fallback the caller refused and coacd has now replaced).
             shutil.rmtree(folder, ignore_errors=True)
         try:
             os.rename(tmp, folder)
@@ -411,13 +499,13 @@ def _run_coacd_retrying(mesh, config: DecompositionConfig, crashed: Path) -> lis
     """
     try:
         return _run_coacd(mesh, config)
-    except DecompositionError as e:
-        if "timed out" in str(e):
-            raise
+    except DecompositionTimeoutError:
+        raise
+    except DecompositionError:
         try:
             return _run_coacd(mesh, dc.replace(config, seed=config.seed + 1))
         except DecompositionError as again:
-            if "timed out" not in str(again):
+            if not isinstance(again, DecompositionTimeoutError):
                 crashed.parent.mkdir(parents=True, exist_ok=True)
                 crashed.write_text(f"{again} (twice, seeds {config.seed}, +1)\n")
             raise
@@ -441,7 +529,7 @@ def _run_coacd(mesh: trimesh.Trimesh, config: DecompositionConfig) -> list:
                 env=env,
             )
         except subprocess.TimeoutExpired:
-            raise DecompositionError(
+            raise DecompositionTimeoutError(
                 f"coacd timed out after {config.timeout_s:g} s on a mesh with "
                 f"{len(mesh.faces)} faces; raise the timeout "
                 "(--decomposition-timeout, DecompositionConfig.timeout_s) or "
