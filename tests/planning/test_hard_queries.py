@@ -1,3 +1,5 @@
+import math
+
 import numpy as np
 import pytest
 
@@ -27,7 +29,8 @@ def test_hard_scenes_are_valid_and_seeded():
 
 
 def test_box_query_is_planned_and_passes_the_audit():
-    config = PlannerConfig()
+    # An iteration budget, no wall clock: the result does not depend on the load.
+    config = PlannerConfig(time_limit=math.inf, max_iterations=2000)
     ((checker, queries),) = MakeHardQueries(
         families=("box",),
         scenes_per_family=1,

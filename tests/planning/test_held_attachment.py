@@ -3,6 +3,8 @@ its grasp it moves with the hand, the checker finds its collisions with the scen
 (which the bare hand does not have), its contact with the fingers holding it is not
 a collision, and a plan carrying it keeps it clear of the scene."""
 
+import math
+
 import numpy as np
 import pytest
 from pydrake.common.schema import Transform
@@ -70,7 +72,8 @@ def test_a_bad_attachment_is_refused():
 
 def test_a_plan_carrying_the_held_object_keeps_it_clear():
     scene = _scene([0.2, -0.5, 0.03])
-    config = PlannerConfig()
+    # An iteration budget, no wall clock: the plan does not depend on the load.
+    config = PlannerConfig(time_limit=math.inf, max_iterations=2000)
     checker = MakePandaCollisionChecker(scene=scene, config=config, attached=HELD)
     q_goal = panda.Q_HOME + np.array([0.5, 0.3, 0.0, 0.2, 0.0, -0.2, 0.0])
     result = plan(

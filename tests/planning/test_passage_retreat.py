@@ -1,3 +1,5 @@
+import math
+
 import numpy as np
 import pytest
 
@@ -90,7 +92,9 @@ def test_deep_shelf_query_is_planned_and_passes_the_audit(deep_shelf_query):
         checker=checker,
         q_start=query.q_start,
         q_goal=query.q_goal,
-        config=PlannerConfig(time_limit=30.0),
+        # An iteration budget, no wall clock: the result does not depend on the
+        # load (the sliding retreat alone solves it, docs/planning.md).
+        config=PlannerConfig(time_limit=math.inf, max_iterations=2000),
         rng=np.random.default_rng(0),
     )
     assert result.success, result.message

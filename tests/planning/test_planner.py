@@ -1,3 +1,5 @@
+import math
+
 import numpy as np
 import pytest
 
@@ -11,13 +13,18 @@ from w2s_drake.planning.reaching_queries import MakeBenchmarkScene, SolvePregras
 from w2s_drake.planning.shortcutting import path_length
 from w2s_drake.robot.panda import Q_HOME, Q_LOWER, Q_UPPER
 
+# The tests' budget: RRT-Connect iterations and no wall clock (time_limit=inf),
+# so that a loaded machine can neither fail a query nor change its path (the wall
+# query needs ~21 iterations).
+BUDGET = dict(time_limit=math.inf, max_iterations=500)
+
 
 def _plan(checker, q_start, q_goal, seed=0, **config):
     return plan(
         checker=checker,
         q_start=q_start,
         q_goal=q_goal,
-        config=PlannerConfig(**config),
+        config=PlannerConfig(**{**BUDGET, **config}),
         rng=np.random.default_rng(seed),
         timed=False,
     )
@@ -105,20 +112,25 @@ def test_malformed_queries_raise(wall_checker, bad, match):
 
 def test_timeout_and_iteration_limit(wall_checker, q_left, q_right):
     # No retreat seeds and a tiny budget: the search must give up, each limit with
-    # its own reason.
+    # its own reason (100 us of wall clock: a load can only make it sooner).
     result = _plan(wall_checker, q_left, q_right, time_limit=1e-4, retreat_distance=0)
     assert result.failure_reason == "timeout"
     result = _plan(wall_checker, q_left, q_right, max_iterations=1, retreat_distance=0)
     assert result.failure_reason == "planning_failed"
+    assert result.iterations == 1 and "1 iterations" in result.message
 
 
 def test_deterministic_under_a_seed(wall_checker, q_left, q_right):
-    kwargs = dict(retreat_distance=0.0)  # Force the random search.
+    # Force the random search; BUDGET has no wall clock, so the two runs do the
+    # same work exactly, however loaded the machine.
+    kwargs = dict(retreat_distance=0.0)
     a = _plan(wall_checker, q_left, q_right, seed=3, **kwargs)
     b = _plan(wall_checker, q_left, q_right, seed=3, **kwargs)
     assert a.success and a.iterations > 0
     np.testing.assert_array_equal(a.raw_path, b.raw_path)
     np.testing.assert_array_equal(a.path, b.path)
+    counts = ("iterations", "collision_checks", "config_checks", "edge_checks")
+    assert [getattr(a, k) for k in counts] == [getattr(b, k) for k in counts]
     c = _plan(wall_checker, q_left, q_right, seed=4, **kwargs)
     assert not np.array_equal(a.raw_path, c.raw_path)
 
@@ -135,9 +147,11 @@ def test_narrow_passage_into_a_cubby():
     checker = MakePandaCollisionChecker(scene=scene, config=config)
     q_goal, _ = SolvePregraspIk(scene=scene, checker=checker, rng=rng)
     assert not checker.check_edge(Q_HOME, q_goal)
-    result = _plan(checker, Q_HOME, q_goal)
+    # Within 100 RRT-Connect iterations, about what 1 s of CPU allows on the
+    # project's 2-core machine (81-131 per CPU s, docs/planning.md), instead of
+    # a wall-clock second that a loaded machine does not give.
+    result = _plan(checker, Q_HOME, q_goal, max_iterations=100)
     _assert_free_path(checker, result, Q_HOME, q_goal)
-    assert result.planning_time < 1.0
 
 
 def test_timed_plan_has_trajectory(wall_checker, q_left, q_right):
@@ -145,7 +159,7 @@ def test_timed_plan_has_trajectory(wall_checker, q_left, q_right):
         checker=wall_checker,
         q_start=q_left,
         q_goal=q_right,
-        config=PlannerConfig(),
+        config=PlannerConfig(**BUDGET),
         rng=np.random.default_rng(0),
     )
     assert result.success and result.trajectory is not None

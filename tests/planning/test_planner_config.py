@@ -1,3 +1,5 @@
+import math
+
 import pytest
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
@@ -8,6 +10,11 @@ def test_yaml_round_trip():
     config = PlannerConfig(clearance=0.02, smoothing="kto", time_limit=0.5)
     text = yaml_dump_typed(config)
     assert yaml_load_typed(schema=PlannerConfig, data=text) == config
+    # No wall clock (only max_iterations bounds the search) round-trips too.
+    config = PlannerConfig(time_limit=math.inf, max_iterations=300)
+    text = yaml_dump_typed(config)
+    assert "time_limit: .inf" in text
+    assert yaml_load_typed(schema=PlannerConfig, data=text) == config
 
 
 @pytest.mark.parametrize(
@@ -15,6 +22,7 @@ def test_yaml_round_trip():
     [
         ("time_limit", 0.0),
         ("time_limit", float("nan")),
+        ("time_limit", -math.inf),
         ("clearance", -0.01),
         ("max_step", -1.0),
         ("goal_bias", 1.0),

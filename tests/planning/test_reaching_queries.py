@@ -1,3 +1,5 @@
+import math
+
 import numpy as np
 import pytest
 
@@ -69,7 +71,8 @@ def test_generated_scene_queries_are_planned():
     from w2s_drake.planning.planner import plan
     from w2s_drake.planning.reaching_queries import GeneratedScene
 
-    config = PlannerConfig()
+    # An iteration budget, no wall clock: the result does not depend on the load.
+    config = PlannerConfig(time_limit=math.inf, max_iterations=2000)
     ((checker, queries),) = MakeReachingQueries(
         env_types=(4,),
         scenes_per_type=1,

@@ -1,5 +1,7 @@
 """The plan drives the station's arm; the executed motion stays collision free."""
 
+import math
+
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -14,12 +16,14 @@ from w2s_drake.station.station import MakeStation, StationConfig
 
 def test_station_follows_the_plan_around_the_wall(wall_scene, q_left, q_right):
     scene = wall_scene()
-    checker = MakePandaCollisionChecker(scene=scene, config=PlannerConfig())
+    # An iteration budget, no wall clock: the plan does not depend on the load.
+    config = PlannerConfig(time_limit=math.inf, max_iterations=2000)
+    checker = MakePandaCollisionChecker(scene=scene, config=config)
     result = plan(
         checker=checker,
         q_start=q_left,
         q_goal=q_right,
-        config=PlannerConfig(),
+        config=config,
         rng=np.random.default_rng(0),
     )
     assert result.success and len(result.path) > 2

@@ -36,7 +36,7 @@ FAILURE_REASONS = (
     "goal_out_of_limits",
     "invalid_start",  # the start is in collision (clearance included)
     "invalid_goal",  # the goal is in collision
-    "timeout",  # no path within PlannerConfig.time_limit
+    "timeout",  # no path within PlannerConfig.time_limit (wall clock)
     "planning_failed",  # no path within PlannerConfig.max_iterations
 )
 
@@ -161,9 +161,13 @@ def plan(
     Args:
         checker: The scene's checker (its clearance applies).
         q_start, q_goal: 7 arm joint angles each, rad.
-        config: Search, shortcut and timing settings (``config.time_limit`` bounds
-            checks, search and shortcutting).
-        rng: The only randomness; the same seed gives the same path.
+        config: Search, shortcut and timing settings. ``config.time_limit`` (wall
+            clock) bounds checks, search and shortcutting; ``config.max_iterations``
+            bounds RRT-Connect. With ``time_limit=math.inf`` only the iterations do,
+            and the result does not depend on the machine's speed or load.
+        rng: The only randomness; the same seed gives the same path (exactly so
+            with ``time_limit=math.inf``; under a wall-clock limit as long as it is
+            not reached).
         timed: Also time the path with Toppra (``PlanResult.trajectory``).
 
     Raises:
@@ -172,7 +176,7 @@ def plan(
     q_start = as_configuration(q_start, "start")
     q_goal = as_configuration(q_goal, "goal")
     t_begin = time.perf_counter()
-    deadline = t_begin + config.time_limit
+    deadline = t_begin + config.time_limit  # math.inf: never passed.
     checker.reset_counters()
 
     def failure(reason: str, message: str, iterations: int = 0) -> PlanResult:

@@ -32,8 +32,16 @@ class PlannerConfig:
     # Finger opening during the motion (the two fingers together), m.
     finger_width: float = 2 * FINGER_MAX
     # Wall-clock budget for one query (checks, search and shortcutting), s.
+    # math.inf (YAML ``.inf``): no clock at all, max_iterations alone bounds the
+    # search, so a seeded query gives the same path, iterations and checks on any
+    # machine at any load (the budget the tests use; a wall-clock limit fails
+    # queries when the machine is busy and cuts shortcutting at a load-dependent
+    # point).
     time_limit: float = 1.0
-    # Cap on RRT-Connect iterations (a second, clock-independent limit).
+    # Cap on RRT-Connect iterations: the clock-independent budget, in force
+    # whatever time_limit is. Everything else a query does is bounded by its own
+    # counts (the retreat by retreat_distance, shortcutting by the path's
+    # waypoints and shortcut_iterations).
     max_iterations: int = 20_000
     # Longest joint-space step one RRT extension takes, rad (Euclidean in 7-d).
     max_step: float = 1.0
@@ -76,7 +84,6 @@ class PlannerConfig:
 
     def __post_init__(self):
         positive = {
-            "time_limit": self.time_limit,
             "max_step": self.max_step,
             "screen_margin": self.screen_margin,
             "velocity_scale": self.velocity_scale,
@@ -89,6 +96,12 @@ class PlannerConfig:
                 raise ValueError(
                     f"PlannerConfig.{name}: must be positive, got {value!r}"
                 )
+        # math.inf is allowed here: no wall clock (see the field).
+        if not (isinstance(self.time_limit, (int, float)) and self.time_limit > 0):
+            raise ValueError(
+                "PlannerConfig.time_limit: must be positive (math.inf: no wall "
+                f"clock), got {self.time_limit!r}"
+            )
         for name in (
             "clearance",
             "self_clearance",

@@ -102,7 +102,8 @@ def rrt_connect(
         max_step: Longest extension, rad (Euclidean in 7-d).
         goal_bias: Probability of extending towards the other tree's root.
         max_iterations: Iteration cap.
-        deadline: ``time.perf_counter()`` value after which the search gives up.
+        deadline: ``time.perf_counter()`` value after which the search gives up
+            (``float("inf")``: never; max_iterations alone bounds it).
         start_chain, goal_chain: Optional collision-free chains (M, 7) that begin
             at q_start / q_goal (e.g. hand_retreat's), seeding the two trees.
     """
