@@ -38,7 +38,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--config", default="", help="PlannerConfig YAML (optional)")
-    p.add_argument("--time-limit", type=float, help="seconds (default 1)")
+    p.add_argument(
+        "--time-limit",
+        type=float,
+        help="wall-clock seconds (default 1; inf: no clock, the iteration cap only)",
+    )
     p.add_argument(
         "--clearance",
         type=float,
