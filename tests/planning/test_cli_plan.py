@@ -22,7 +22,9 @@ def scene_file(tmp_path, wall_scene):
 
 
 def _run(capsys, *args):
-    code = main(["plan", *args])
+    # No wall clock (the iteration cap only), so that a loaded machine cannot
+    # fail a query; the flag itself is under test too.
+    code = main(["plan", "--time-limit", "inf", *args])
     out = capsys.readouterr().out.strip().splitlines()
     return code, out
 
@@ -39,7 +41,7 @@ def test_plan_json_around_the_wall(capsys, scene_file, q_left, q_right):
     assert result["num_waypoints"] >= 3 and result["collision_checks"] > 0
     np.testing.assert_allclose(result["path"][0], q_left, atol=1e-6)
     np.testing.assert_allclose(result["path"][-1], q_right, atol=1e-6)
-    assert result["planning_time_s"] < 1.0 and result["duration_s"] > 0
+    assert result["planning_time_s"] > 0 and result["duration_s"] > 0
 
 
 def test_plan_human_output(capsys, scene_file, q_left):

@@ -60,7 +60,7 @@ def plan_and_audit(sets, config: PlannerConfig) -> tuple[int, int, list[str]]:
                 if audit.inside_clearance or audit.in_contact or audit.depth > 0:
                     problems.append(
                         f"{query.family} scene {k} goal {j}: {what} "
-                        f"{audit.depth * 1e3:.2f} mm inside the clearance"
+                        f"{audit.depth * 1e3:.2f} mm deep into the clearance"
                         + (", in contact" if audit.in_contact else "")
                     )
     return queries, solved, problems
