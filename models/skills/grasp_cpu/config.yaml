@@ -1,4 +1,5 @@
 task: grasp
+role: skill
 network:
   preset: cpu
   num_points: 256
@@ -16,17 +17,18 @@ network:
   pooled_widths: []
   hidden: 128
   position_scale_m: 0.1
+  action: ee
 loss:
   alpha: 1.0
   beta: 0.001
   pos_weight: 10.0
-epochs: 20
+epochs: 12
 batch_episodes: 8
 chunk_len: 8
 lr: 0.0001
 seed: 0
 val_fraction: 0.1
-data: [~/w2s_data/grasp_train_v3]
-val_data: [~/w2s_data/oracle_val_grasp_v8]
+data: [~/w2s_data/grasp_train_bands_v2]
+val_data: [~/w2s_data/oracle_val_grasp_bands_v2]
 num_threads: 2
 device: cpu
