@@ -58,3 +58,17 @@ def slow_eval(item: EvalItem) -> dict:
 
     time.sleep(float(os.environ.get("W2S_TEST_SLEEP", "0.05")))
     return synthetic_eval(item)
+
+
+def logged_eval(item: EvalItem) -> dict:
+    """synthetic_eval that first appends "index policy pid" to the file named by
+    $W2S_TEST_CALLS; while $W2S_TEST_RAISE is "index:policy:error" (or ":interrupt")
+    that half raises a RuntimeError (or a KeyboardInterrupt, as a Ctrl-C would)."""
+    with open(os.environ["W2S_TEST_CALLS"], "a") as f:
+        f.write(f"{item.spec.index} {item.policy_name} {os.getpid()}\n")
+    index, policy, kind = (os.environ.get("W2S_TEST_RAISE") or "::").split(":")
+    if (str(item.spec.index), item.policy_name) == (index, policy):
+        if kind == "interrupt":
+            raise KeyboardInterrupt
+        raise RuntimeError(f"simulator crashed on episode {index} ({policy})")
+    return synthetic_eval(item)

@@ -7,12 +7,14 @@
 
 Runs the learnt skill from close-proximity starts in open scenes on objects of
 ``--split`` (test: never seen in training), or on your own mesh (``--target-mesh``;
-``--container-mesh`` for the place task), and the oracle on the same episodes;
-prints both success rates. Rerun the same command to resume. The checkpoint is
-loaded and checked before any episode runs. Episodes that ended in an error (not an
-outcome) are left out of the rates and run again by a rerun. Exit status: 0 done,
-1 some episodes ended in errors, 2 bad input (a broken checkpoint included; nothing
-is recorded), 130 interrupted.
+``--container-mesh`` for the place task), and the oracle on the same episodes (each
+episode in one worker, the oracle first, whose grasp verdicts the learnt skill's
+episode reads back); prints both success rates. Rerun the same command to resume
+(only the episodes and policies without a result run). The checkpoint is loaded and
+checked before any episode runs. Episodes that ended in an error (not an outcome) are
+left out of the rates and run again by a rerun. Exit status: 0 done, 1 some episodes
+ended in errors, 2 bad input (a broken checkpoint included; nothing is recorded), 130
+interrupted.
 """
 
 from __future__ import annotations

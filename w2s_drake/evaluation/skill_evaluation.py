@@ -14,9 +14,15 @@ Before any episode runs (and before ``out`` is touched), the learnt policy is lo
 and checked in this process (skills.bc_policy.check_policy: its task, config,
 normalisation and weights): a broken checkpoint is an error, never a measured 0 %.
 
+One work item (``EpisodeItem``) is one episode: its worker runs the oracle first,
+then the learnt policy, so the learnt episode reads the oracle's grasp verdicts of
+the same scene from the on-disk cache (oracles/grasp_validation.py) and validates
+nothing new; both rows are written together once the item is done.
+
 Results go to ``out``: ``config.yaml``, ``results.jsonl`` (one line per finished
 episode and policy, appended and fsynced; a rerun of the same config resumes after
-the last complete line), ``summary.json`` (rates, failure reasons, per category) and
+the last complete line and runs only the (episode, policy) halves without a row),
+``summary.json`` (rates, failure reasons, per category) and
 ``success_by_category.png``. An episode whose function raised (or whose worker
 died) is an *error*, not a failure: its row says ``"error": true``, it is left out
 of the rates (``errors`` counts it) and a rerun runs it again.
@@ -37,7 +43,13 @@ from pydrake.common.yaml import yaml_dump_typed
 
 from w2s_drake.datasets.demo_run import band_sequence, episode_seed
 from w2s_drake.datasets.episode import APPROACH_BANDS, TASKS, EpisodeSpec
-from w2s_drake.executor import ExecutorConfig, map_unordered
+from w2s_drake.executor import (
+    ExecutorConfig,
+    Outcome,
+    call_caught,
+    map_unordered,
+    resolve,
+)
 from w2s_drake.fileio import (
     atomic_write,
     atomic_write_json,
@@ -52,6 +64,8 @@ SUMMARY = "summary.json"
 PLOT = "success_by_category.png"
 CONFIG = "config.yaml"
 EPISODE_FN = "w2s_drake.evaluation.skill_evaluation:run_eval_item"
+# What the executor runs: one episode, both policies (calls the episode_fn).
+ITEM_FN = "w2s_drake.evaluation.skill_evaluation:run_episode_item"
 # Fields that must agree for a directory to be resumed.
 IDENTITY = (
     "task",
@@ -89,7 +103,8 @@ class SkillEvalConfig:
     oracle: bool = True
     out: str = "out/eval"
     executor: ExecutorConfig = dc.field(default_factory=ExecutorConfig)
-    # "module:function" taking an EvalItem and returning a result row.
+    # "module:function" taking an EvalItem and returning a result row (one
+    # episode of one policy; run_episode_item calls it for each policy in turn).
     episode_fn: str = EPISODE_FN
     # A user's own object instead of library ones (``split`` then only names the
     # run): the target (grasp) or the held object (place), and the container
@@ -143,6 +158,49 @@ class EvalItem:
         return "oracle" if self.checkpoint is None else "learnt"
 
 
+@dc.dataclass(frozen=True)
+class EpisodeItem:
+    """One episode's work item: its EvalItems still to run (the oracle's first,
+    all of the same spec) and the function that runs each; picklable."""
+
+    halves: tuple[EvalItem, ...]
+    episode_fn: str = EPISODE_FN
+
+    @property
+    def spec(self) -> EpisodeSpec:
+        return self.halves[0].spec
+
+
+def error_row(item: EvalItem, outcome: Outcome) -> dict:
+    """The row of an EvalItem whose episode ended in an error (``outcome``)."""
+    return {
+        "index": item.spec.index,
+        "seed": item.spec.seed,
+        "policy": item.policy_name,
+        "success": False,
+        "collision": False,
+        "failure_reason": f"error: {outcome.error}",
+        "object_source": "",
+        "approach_band": item.spec.approach_band,
+        "num_steps": 0,
+        "wall_s": outcome.seconds,
+        "error": True,
+    }
+
+
+def run_episode_item(item: EpisodeItem) -> list[dict]:
+    """Runs one episode's halves in turn in this process (in a worker), the oracle
+    first, so that the learnt policy's episode reads back the grasp verdicts that
+    the oracle's wrote to the cache; returns their rows in that order. A half that
+    raises gets an error row and the next half still runs."""
+    fn = resolve(item.episode_fn)
+    rows = []
+    for half in item.halves:
+        outcome = call_caught(fn, half)
+        rows.append(outcome.value if outcome.ok else error_row(half, outcome))
+    return rows
+
+
 @functools.lru_cache(maxsize=4)
 def _learnt_policy(checkpoint: str, weights: str, offset: Optional[float]):
     from w2s_drake.skills.bc_policy import BCSkillPolicy
@@ -191,6 +249,8 @@ def approach_bands(config: SkillEvalConfig) -> list[str]:
 
 
 def _items(config: SkillEvalConfig) -> list[EvalItem]:
+    """Every (episode, policy) of ``config``, episode by episode, the oracle's
+    first."""
     items = []
     bands = approach_bands(config)
     for i in range(config.episodes):
@@ -203,6 +263,8 @@ def _items(config: SkillEvalConfig) -> list[EvalItem]:
             container_object=config.container_object,
             approach_band=bands[i],
         )
+        if config.oracle:
+            items.append(EvalItem(spec, None, config.weights))
         items.append(
             EvalItem(
                 spec,
@@ -211,9 +273,17 @@ def _items(config: SkillEvalConfig) -> list[EvalItem]:
                 config.gripper_logit_offset,
             )
         )
-        if config.oracle:
-            items.append(EvalItem(spec, None, config.weights))
     return items
+
+
+def episode_items(config: SkillEvalConfig, done: set) -> list[EpisodeItem]:
+    """One work item per episode with a (index, policy) half not in ``done``,
+    holding only those halves (a resumed pair runs only its missing half)."""
+    todo: dict[int, list[EvalItem]] = {}
+    for item in _items(config):
+        if (item.spec.index, item.policy_name) not in done:
+            todo.setdefault(item.spec.index, []).append(item)
+    return [EpisodeItem(tuple(halves), config.episode_fn) for halves in todo.values()]
 
 
 def is_error(row: dict) -> bool:
@@ -322,39 +392,26 @@ def evaluate_skill(config: SkillEvalConfig, *, progress: bool = False) -> dict:
     # Rewrite without a torn tail before appending.
     atomic_write_text(results_path, "".join(json.dumps(r) + "\n" for r in rows))
     done = {(r["index"], r["policy"]) for r in rows if not is_error(r)}
-    todo = [
-        item
-        for item in _items(config)
-        if (item.spec.index, item.policy_name) not in done
-    ]
+    todo = episode_items(config, done)
+    resolve(config.episode_fn)  # a bad path fails here, not in every episode
     with results_path.open("a") as f:
         for item, outcome in map_unordered(
-            config.episode_fn,
+            ITEM_FN,
             todo,
             config=config.executor,
             progress=progress,
             desc=f"{config.task} evaluation",
         ):
             if outcome.ok:
-                row = outcome.value
-            else:
-                row = {
-                    "index": item.spec.index,
-                    "seed": item.spec.seed,
-                    "policy": item.policy_name,
-                    "success": False,
-                    "collision": False,
-                    "failure_reason": f"error: {outcome.error}",
-                    "object_source": "",
-                    "approach_band": item.spec.approach_band,
-                    "num_steps": 0,
-                    "wall_s": outcome.seconds,
-                    "error": True,
-                }
-            f.write(json.dumps(row) + "\n")
+                new = outcome.value
+            else:  # the worker died (or the item failed outside run_episode_item)
+                new = [error_row(half, outcome) for half in item.halves]
+            # Both rows in one write: an interruption leaves none, the oracle's
+            # (and at most a torn tail, dropped on resume) or both.
+            f.write("".join(json.dumps(row) + "\n" for row in new))
             f.flush()
             os.fsync(f.fileno())
-            rows.append(row)
+            rows.extend(new)
     summary = summarise(rows, config, digest)
     atomic_write_json(out / SUMMARY, summary)
     plot_by_category(summary, out / PLOT)
