@@ -37,8 +37,9 @@ def calls(tmp_path, monkeypatch):
 def config(tmp_path, **kw):
     kw.setdefault("episodes", 5)
     kw.setdefault("out", str(tmp_path / "eval"))
+    kw.setdefault("episode_fn", FN)
     checkpoint = tiny_checkpoint(tmp_path / "skill")
-    return ev.SkillEvalConfig(task="grasp", checkpoint=checkpoint, episode_fn=FN, **kw)
+    return ev.SkillEvalConfig(task="grasp", checkpoint=checkpoint, **kw)
 
 
 def clean_summary(cfg):
