@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Issue 14's long job (docs/affordance.md, "State"): the affordance rollouts of the
 # shipped skill, every step resumable. Restores the committed rollout datasets from
-# data/rollouts into $W2S_DATA, records the validation and test scenes, then the
+# data/rollouts into $W2S_DATA, records the validation and test scenes ($EVAL_SCENES
+# each, 100 by default: 2,000 simulated rollouts at 20 starts a scene, issue 14), then the
 # training scenes in chunks of $CHUNK (so that data/ gains a commit-sized step every
 # chunk), and after each step copies what it finished back into data/rollouts
 # (scripts/tools/job_data.py), to be committed before the session ends. Rerun it as
@@ -29,8 +30,8 @@ rollouts() {  # split seed scenes
     --backend ray --workers "${WORKERS:-2}" --json --no-progress
   "$PY" scripts/tools/job_data.py save "$D/${NAME}_$1" --to data/rollouts
 }
-rollouts val 1 60
-rollouts test 2 60
+rollouts val 1 "${EVAL_SCENES:-100}"
+rollouts test 2 "${EVAL_SCENES:-100}"
 for ((n = CHUNK; n < TRAIN_SCENES + CHUNK; n += CHUNK)); do
   rollouts train 0 $((n < TRAIN_SCENES ? n : TRAIN_SCENES))
 done
