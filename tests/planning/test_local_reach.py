@@ -174,3 +174,18 @@ def test_local_reach_off_gives_the_global_bound():
     )
     assert checker.local_reach is None
     assert checker.reach_at(np.stack([Q_HOME, Q_HOME])) is None
+
+
+def test_a_full_reach_cache_keeps_the_rows_it_found(robot):
+    # Over 4096 entries the cache starts afresh; a batch with one row cached and
+    # one not, asked at that moment, still gets both (it once raised KeyError,
+    # met by OMPL on the wall query after some thousand edge checks).
+    checker, _ = robot
+    q2 = Q_HOME + 0.1
+    expected = checker.local_reach(np.stack([Q_HOME, q2]))
+    checker.reach_at(Q_HOME[None])
+    for k in range(4097):
+        checker._reach_cache[k.to_bytes(8, "little")] = expected[0]
+    r = checker.reach_at(np.stack([Q_HOME, q2]))
+    np.testing.assert_allclose(np.stack(r), expected)
+    assert len(checker._reach_cache) == 2

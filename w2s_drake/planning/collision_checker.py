@@ -382,10 +382,12 @@ class PandaCollisionChecker:
         if self.local_reach is None:
             return None
         keys = [q.tobytes() for q in Q]
+        if len(self._reach_cache) > 4096:
+            # Bounded memory: start afresh, before the look-ups (clearing after
+            # them dropped a row found cached, a KeyError below).
+            self._reach_cache.clear()
         todo = [k for k, key in enumerate(keys) if key not in self._reach_cache]
         if todo:
-            if len(self._reach_cache) > 4096:
-                self._reach_cache.clear()
             for k, r in zip(todo, self.local_reach(Q[todo]), strict=True):
                 self._reach_cache[keys[k]] = r
         return tuple(self._reach_cache[key] for key in keys)
