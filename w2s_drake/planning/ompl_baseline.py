@@ -9,6 +9,7 @@ our ``PlannerConfig.max_step``, so the two planners differ only in the search.
 from __future__ import annotations
 
 import dataclasses as dc
+import math
 import time
 
 import numpy as np
@@ -27,6 +28,8 @@ class OmplResult:
     planning_time: float
     # Waypoints (K, 7) rad, or None.
     path: np.ndarray | None
+    # RRT-Connect iterations run, where plan() had a max_iterations (else 0).
+    iterations: int = 0
 
 
 class OmplRrtConnect:
@@ -76,16 +79,57 @@ class OmplRrtConnect:
         self._setup.setPlanner(self._planner)
 
     def plan(
-        self, q_start: np.ndarray, q_goal: np.ndarray, time_limit: float
+        self,
+        q_start: np.ndarray,
+        q_goal: np.ndarray,
+        time_limit: float = math.inf,
+        *,
+        max_iterations: int | None = None,
     ) -> OmplResult:
-        """Plans one query; the search runs for at most ``time_limit`` seconds."""
+        """Plans one query within a wall-clock limit, an iteration cap or both.
+
+        Args:
+            q_start, q_goal: (7,) rad.
+            time_limit: Wall-clock seconds for the search (math.inf: no clock).
+            max_iterations: Cap on RRT-Connect's iterations (None: no cap). A
+                budget that does not depend on the machine's load (as
+                PlannerConfig(time_limit=math.inf, max_iterations=N) for ours):
+                OMPL's IterationTerminationCondition, which the Python bindings
+                lack, so counted here: RRT-Connect asks its termination condition
+                once per iteration (and once more only where the goal state is
+                invalid). A query stopped by it reports OMPL's "Timeout" status.
+
+        Raises:
+            ValueError: neither bounds the search, or a non-positive bound.
+        """
+        if not time_limit > 0:
+            raise ValueError(f"time_limit: must be positive, got {time_limit!r}")
+        if max_iterations is None and math.isinf(time_limit):
+            raise ValueError("plan: give a finite time_limit or a max_iterations")
+        if max_iterations is not None and not (
+            isinstance(max_iterations, (int, np.integer)) and max_iterations >= 1
+        ):
+            raise ValueError(
+                f"max_iterations: must be an integer >= 1, got {max_iterations!r}"
+            )
         self._setup.clear()
         start, goal = self._space.allocState(), self._space.allocState()
         for i in range(7):
             start[i], goal[i] = float(q_start[i]), float(q_goal[i])
         self._setup.setStartAndGoalStates(start, goal)
         t0 = time.perf_counter()
-        status = self._setup.solve(time_limit)
+        counter = None
+        if max_iterations is None:
+            status = self._setup.solve(time_limit)
+        else:
+            ob = self._ob
+            counter = _IterationCount(max_iterations)
+            condition = ob.PlannerTerminationCondition(counter)
+            if math.isfinite(time_limit):
+                condition = ob.plannerOrTerminationCondition(
+                    condition, ob.timedPlannerTerminationCondition(time_limit)
+                )
+            status = self._setup.solve(condition)
         elapsed = time.perf_counter() - t0
         exact = bool(self._setup.haveExactSolutionPath())
         path = None
@@ -98,8 +142,27 @@ class OmplRrtConnect:
                 ]
             )
         return OmplResult(
-            success=exact, status=str(status), planning_time=elapsed, path=path
+            success=exact,
+            status=str(status),
+            planning_time=elapsed,
+            path=path,
+            iterations=counter.calls if counter is not None else 0,
         )
+
+
+class _IterationCount:
+    """A termination condition's function: False (go on) ``limit`` times, then
+    True, as OMPL's C++ IterationTerminationCondition; ``calls`` counts the Falses.
+    """
+
+    def __init__(self, limit: int):
+        self.limit, self.calls = limit, 0
+
+    def __call__(self) -> bool:
+        if self.calls < self.limit:
+            self.calls += 1
+            return False
+        return True
 
 
 _SEEDED = []
