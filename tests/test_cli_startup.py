@@ -66,12 +66,13 @@ def test_the_parsers_constants_are_the_librarys():
     from w2s_drake.cli import plan, tasks, training_options
     from w2s_drake.datasets import episode
     from w2s_drake.learning.policy_network import PRESET_NAMES
-    from w2s_drake.planning.planner_config import SMOOTHING
+    from w2s_drake.planning.planner_config import SMOOTHING, PlannerConfig
     from w2s_drake.robot.panda import FINGER_MAX
     from w2s_drake.scenes.spec import TASKS
 
     assert plan.SMOOTHING == SMOOTHING
     assert plan.MAX_FINGER_WIDTH == 2 * FINGER_MAX
+    assert plan.MAX_ITERATIONS == PlannerConfig().max_iterations
     assert training_options.PRESET_NAMES == PRESET_NAMES
     assert tasks.TASKS == TASKS == episode.TASKS
 

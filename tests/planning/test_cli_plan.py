@@ -44,6 +44,44 @@ def test_plan_json_around_the_wall(capsys, scene_file, q_left, q_right):
     assert result["planning_time_s"] > 0 and result["duration_s"] > 0
 
 
+def test_max_iterations_flag_is_the_budget(
+    capsys, tmp_path, scene_file, q_left, q_right
+):
+    # Without a clock the same seed takes the same iterations: a cap of one fewer
+    # than the wall query needs fails with planning_failed, the cap itself solves.
+    # No hand retreat, which solves this query before any RRT-Connect iteration.
+    config = tmp_path / "planner.yaml"
+    config.write_text("retreat_distance: 0.0\n")
+    args = ["--scene", str(scene_file), "--config", str(config)]
+    args += [f"--start={_vec(q_left)}"]
+    args += [f"--goal={_vec(q_right)}", "--json", "--no-timing"]
+    code, out = _run(capsys, *args, "--max-iterations", "500")
+    result = json.loads(out[-1])
+    assert code == 0 and result["success"], result["message"]
+    needed = result["iterations"]
+    assert 2 <= needed <= 500
+    code, out = _run(capsys, *args, "--max-iterations", str(needed - 1))
+    result = json.loads(out[-1])
+    assert code == 1 and result["failure_reason"] == "planning_failed"
+    assert result["iterations"] == needed - 1
+    assert f"no path within {needed - 1} iterations" in result["message"]
+    code, out = _run(capsys, *args, "--max-iterations", str(needed))
+    result = json.loads(out[-1])
+    assert code == 0 and result["iterations"] == needed
+    # Not a positive integer: one line naming the flag, exit 2.
+    for value in ("0", "-3", "1.5", "many"):
+        code, out = _run(capsys, *args, "--max-iterations", value)
+        result = json.loads(out[-1])
+        assert code == 2 and result["failure_reason"] == "malformed_input"
+        assert result["message"] == (
+            f"--max-iterations: must be a positive integer, got {value!r}"
+        )
+    code, out = _run(capsys, *args[:-2], "--max-iterations", "0")
+    assert code == 2 and out == [
+        "w2s plan: error: --max-iterations: must be a positive integer, got '0'"
+    ]
+
+
 def test_plan_human_output(capsys, scene_file, q_left):
     q_goal = q_left + np.array([0.4, -0.2, 0.0, 0.3, 0.0, 0.0, 0.5])
     code, out = _run(

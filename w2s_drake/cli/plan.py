@@ -12,10 +12,11 @@ import json
 import math
 
 # The parser is built without Drake, numpy or the planner (``w2s --help`` stays
-# fast); these mirror planner_config.SMOOTHING and 2 * panda.FINGER_MAX, and a test
-# keeps them equal.
+# fast); these mirror planner_config.SMOOTHING, 2 * panda.FINGER_MAX and
+# PlannerConfig().max_iterations, and a test keeps them equal.
 SMOOTHING = ("none", "spline", "kto")
 MAX_FINGER_WIDTH = 0.08
+MAX_ITERATIONS = 20_000
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -42,6 +43,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--time-limit",
         type=float,
         help="wall-clock seconds (default 1; inf: no clock, the iteration cap only)",
+    )
+    # Read as text and checked in _config, not by argparse: a bad value is then
+    # one line (JSON with --json) with exit status 2, as a bad PlannerConfig is.
+    p.add_argument(
+        "--max-iterations",
+        metavar="N",
+        help=f"cap on RRT-Connect iterations, a positive integer (default "
+        f"{MAX_ITERATIONS}); with --time-limit inf the only budget, the same result "
+        "at any load",
     )
     p.add_argument(
         "--clearance",
@@ -106,6 +116,7 @@ def _config(args: argparse.Namespace):
         config = load_yaml_typed(PlannerConfig, path=args.config)
     overrides = {
         "time_limit": args.time_limit,
+        "max_iterations": _positive_int(args.max_iterations, "--max-iterations"),
         "clearance": args.clearance,
         "self_clearance": args.self_clearance,
         "finger_width": args.finger_width,
@@ -115,6 +126,23 @@ def _config(args: argparse.Namespace):
     if values:
         config = PlannerConfig(**{**config.__dict__, **values})
     return config
+
+
+def _positive_int(text: str | None, flag: str) -> int | None:
+    """None, or ``text`` as a positive integer.
+
+    Raises:
+        ValueError: not a whole number, or below 1 (one line naming ``flag``).
+    """
+    if text is None:
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise ValueError(f"{flag}: must be a positive integer, got {text!r}")
+    return value
 
 
 def _fail_input(args: argparse.Namespace, message: str) -> int:
