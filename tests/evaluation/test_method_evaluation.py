@@ -3,6 +3,7 @@ kill -9 with nothing lost or duplicated, changed settings refused, errors rerun;
 the same scene for every method; the method registry."""
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -20,6 +21,7 @@ from w2s_drake.evaluation import method_episode as mep
 from w2s_drake.evaluation import method_evaluation as me
 from w2s_drake.evaluation.methods import METHODS, NOT_BUILT, get_method, parse_methods
 from w2s_drake.pipeline import PipelineConfig
+from w2s_drake.planning.planner_config import PlannerConfig
 
 SKILL = str(MODELS_DIR / "skills" / "grasp_cpu")
 HERE = Path(__file__).parent
@@ -112,8 +114,10 @@ def test_changed_settings_are_refused(tmp_path, affordance, change, message):
     me.evaluate(config(out, affordance, episodes=1, seeds=[0]))
     before = (out / me.RESULTS).read_text()
     if change == "planner":
+        # The clock-free budget instead of the default 1 s of wall time (these
+        # synthetic episodes plan nothing: only the recorded settings differ).
         pipeline = PipelineConfig(skill=SKILL, affordance=affordance)
-        pipeline.planner.time_limit = 2.0
+        pipeline.planner = PlannerConfig(time_limit=math.inf, max_iterations=500)
         new = config(out, affordance, pipeline=pipeline)
     elif change == "gripper":
         pipeline = PipelineConfig(
