@@ -1,6 +1,7 @@
 """The deployed pipeline: each stage's failure is a reason in the result, and a
 naive and an optimised start each run end to end (reach, then the skill)."""
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +14,15 @@ from w2s_drake.affordance.affordance_model import AffordanceModel
 from w2s_drake.affordance.network import AffordanceNetwork
 from w2s_drake.optimisation.start_configuration import StartOptimiserConfig
 from w2s_drake.pipeline import PipelineConfig, run_pipeline_episode
+from w2s_drake.planning.planner_config import PlannerConfig
 from w2s_drake.scenes import spec as sp
+
+
+def clock_free_planner() -> PlannerConfig:
+    """The tests' reach budget: RRT-Connect iterations and no wall clock, so that a
+    loaded machine cannot fail the reach (the default 1 s of wall time is some
+    100-150 iterations on an idle machine here, docs/planning.md)."""
+    return PlannerConfig(time_limit=math.inf, max_iterations=500)
 
 
 def clutter(target_xyz=(0.55, 0.0, 0.03), structure=()):
@@ -76,7 +85,9 @@ def test_no_start_fails_at_choose_with_the_sampler_report():
 def test_an_episode_runs_end_to_end_from_a_chosen_start(chooser, model):
     scene = clutter()
     config = PipelineConfig(
-        chooser=chooser, optimiser=StartOptimiserConfig(max_iterations=20)
+        chooser=chooser,
+        optimiser=StartOptimiserConfig(max_iterations=20),
+        planner=clock_free_planner(),
     )
     result = run_pipeline_episode(scene=scene, config=config, seed=0, model=model)
     assert result.stage in ("", "skill"), result.failure_reason
@@ -86,6 +97,7 @@ def test_an_episode_runs_end_to_end_from_a_chosen_start(chooser, model):
     assert robot_env_distance(scene, q) >= 0.01
     assert result.handover_s > 0 and result.sim_s > result.handover_s
     assert result.steps > 0 and result.plan["success"]
+    assert result.plan["iterations"] <= 500
     assert set(result.wall_s) >= {"observe", "know", "choose", "reach", "skill"}
     if chooser == "affordance":
         assert result.optimiser["cost_evaluations"] > 0
@@ -175,9 +187,8 @@ def test_the_cvae_chooser_hands_a_checked_start_to_the_planner():
     margin from the true scene and carries its negative ELBO; a scene where none of
     its samples passes the checks says so at choose."""
     scene = clutter()
-    result = run_pipeline_episode(
-        scene=scene, config=PipelineConfig(chooser="cvae"), seed=0
-    )
+    config = PipelineConfig(chooser="cvae", planner=clock_free_planner())
+    result = run_pipeline_episode(scene=scene, config=config, seed=0)
     assert result.stage not in ("observe", "know"), result.failure_reason
     assert "CVAE starts kept" in result.sampling or "no CVAE start" in (
         result.failure_reason
